@@ -2,6 +2,9 @@
 
 from .exceptions import BrachioError, FrameNotFound, ParamsError, SolveFailed, URDFError
 from .params import LinkParams, Limits, RobotParams
+from .robot import Robot
+from .simulate import simulate
+from .trajectory import Trajectory
 
 __all__ = [
     "BrachioError",
@@ -9,7 +12,10 @@ __all__ = [
     "LinkParams",
     "Limits",
     "ParamsError",
+    "Robot",
     "RobotParams",
     "SolveFailed",
+    "Trajectory",
     "URDFError",
+    "simulate",
 ]

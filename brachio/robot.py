@@ -1,0 +1,471 @@
+r"""Pinocchio model of a planar brachiation robot: dynamics, derivatives, hand kinematics.
+
+:class:`Robot` wraps a Pinocchio ``Model`` and its ``Data`` with what the paper adds
+to a rigid-body tree (eq. 1):
+
+.. math::
+
+    M(\theta)\ddot\theta + V(\theta, \dot\theta)\dot\theta + G(\theta)
+        = B\tau - F_v\dot\theta, \qquad F_v = \mathrm{diag}(b),
+
+where :math:`B` selects the actuated joints (eq. 4) and :math:`b` holds the joints'
+viscous friction coefficients (URDF ``<dynamics damping>``).
+
+Every public method speaks the paper's planar coordinates: a point's (x, y) are its
+coordinates along the plane's basis (e1, e2), which for the brachiator of
+``DESIGN.md`` are the world x and z axes, so that y = 0 is the line.
+
+Pinocchio's pitfalls (``DESIGN.md``) are handled here and nowhere else:
+
+- ``aba``, ``rnea`` and ``nonLinearEffects`` ignore ``model.damping``: the damping
+  torque :math:`-F_v\dot\theta` is added to the input torque, and
+  :math:`-M^{-1}F_v` to :math:`\partial\ddot\theta/\partial\dot\theta`;
+- ``crba`` may fill only the upper triangle: the mass matrix is symmetrised;
+- frame velocities are asked for in ``LOCAL_WORLD_ALIGNED``.
+"""
+
+from __future__ import annotations
+
+import os
+from os import PathLike
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from . import urdf as urdf_module
+from .exceptions import FrameNotFound, URDFError
+from .params import RobotParams
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_REVOLUTE = {
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+}
+
+
+def _symmetrize_upper(matrix: np.ndarray) -> np.ndarray:
+    """Return the symmetric matrix whose upper triangle is that of ``matrix``."""
+    upper = np.triu(matrix)
+    return upper + np.triu(upper, 1).T
+
+
+class Robot:
+    r"""A planar robot of revolute joints, some of them passive, on Pinocchio.
+
+    Build the brachiator of the paper with ``Robot(params)``, or load any planar
+    revolute robot with :meth:`from_urdf`.
+
+    Attributes:
+        model: Pinocchio model; its ``damping`` holds :math:`b` in [N·m·s/rad].
+        data: Pinocchio data, scratch space for every call.
+        urdf: URDF text the model was built from.
+        params: The :class:`RobotParams` of a brachiator, or None for a loaded URDF.
+        nq: Number of joint coordinates, equal to ``nv``.
+        nv: Number of joint velocities.
+        nu: Number of actuated joints, the length of ``u``.
+        actuated: Indices in ``v`` of the actuated joints.
+        B: Input selection matrix of eq. (4), shape (nv, nu).
+        damping: Viscous friction coefficients :math:`b`, shape (nv,), [N·m·s/rad].
+        plane: Rows e1, e2 of the plane's basis in the world frame, shape (2, 3):
+            planar (x, y) of a world point p are ``plane @ p``.
+        q_lower, q_upper: Joint angle bounds [rad], shape (nq,); ±inf where none.
+        v_max: Joint speed bounds [rad/s], shape (nv,); inf where none.
+        tau_max: Torque bounds of the actuated joints [N·m], shape (nu,); inf where none.
+        end_effector_frame: Name of the end effector's frame (the swing hand).
+        support_frame: Name of the support hand's frame, or None.
+    """
+
+    def __init__(self, params: RobotParams | None = None) -> None:
+        """Build the brachiator with the given parameters (Table 1 when omitted).
+
+        The model goes through the URDF of :func:`brachio.urdf.build`, so that what
+        Pinocchio simulates is exactly what the URDF file says.
+        """
+        params = RobotParams.paper() if params is None else params
+        text = urdf_module.build(params)
+        model = pin.buildModelFromXML(text)
+        model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+        self._setup(
+            model,
+            text,
+            end_effector=urdf_module.SWING_HAND,
+            support=urdf_module.SUPPORT_HAND,
+            passive=(0,),
+        )
+        self.params = params
+        self.q_lower = np.full(self.nq, -params.limits.q_max)
+        self.q_upper = np.full(self.nq, params.limits.q_max)
+        self.v_max = np.full(self.nv, params.limits.v_max)
+        self.tau_max = np.full(self.nu, params.limits.tau_max)
+        names = [self.model.names[i] for i in range(1, self.model.njoints)]
+        if names != list(urdf_module.JOINT_NAMES):  # pragma: no cover - a URDF bug
+            raise URDFError(f"joint order {names} is not {list(urdf_module.JOINT_NAMES)}")
+
+    @classmethod
+    def from_urdf(
+        cls,
+        source: str | PathLike,
+        *,
+        end_effector: str,
+        end_effector_offset: Sequence[float] | None = None,
+        support: str | None = None,
+        passive: Sequence[int] = (0,),
+        gravity: float | None = None,
+    ) -> "Robot":
+        r"""Load a planar robot of revolute joints from a URDF file or string.
+
+        Args:
+            source: Path to a URDF file, or the URDF text itself.
+            end_effector: Name of the frame (link or joint) of the end effector.
+            end_effector_offset: Position [m] of the end effector point in that
+                frame; when given, a frame ``f"{end_effector}_tip"`` is added there.
+            support: Name of the support hand's frame, if the URDF has one.
+            passive: Indices in ``v`` of the unactuated joints (default: the first).
+            gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
+                default (9.81) when omitted.
+
+        Returns:
+            The robot, with limits read from the URDF (a zero range or zero effort
+            means "no limit" and becomes ±inf).
+
+        Raises:
+            URDFError: The URDF cannot be parsed, a joint is not revolute, the joint
+                axes are not parallel (the robot is not planar), or ``passive``
+                names a joint that does not exist.
+            FrameNotFound: ``end_effector`` or ``support`` is not a frame of the model.
+        """
+        text, path = _read_urdf(source)
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception as error:  # Pinocchio raises ValueError or RuntimeError
+            where = f" {path}" if path else ""
+            raise URDFError(f"cannot parse URDF{where}: {error}") from None
+        if gravity is not None:
+            model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
+        robot = cls.__new__(cls)
+        if end_effector_offset is not None:
+            parent = _frame_id(model, end_effector)
+            frame = model.frames[parent]
+            offset = np.asarray(end_effector_offset, dtype=float).reshape(3)
+            placement = frame.placement * pin.SE3(np.eye(3), offset)
+            name = f"{end_effector}_tip"
+            model.addFrame(pin.Frame(name, frame.parentJoint, parent, placement, pin.FrameType.OP_FRAME))
+            end_effector = name
+        robot._setup(model, text, end_effector=end_effector, support=support, passive=passive)
+        robot.params = None
+        robot.urdf_path = path
+        lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+        no_range = ~(upper > lower)
+        lower[no_range], upper[no_range] = -np.inf, np.inf
+        robot.q_lower, robot.q_upper = lower, upper
+        v_max = model.velocityLimit.copy()
+        v_max[~(v_max > 0)] = np.inf
+        robot.v_max = v_max
+        tau_max = model.effortLimit[robot.actuated].copy()
+        tau_max[~(tau_max > 0)] = np.inf
+        robot.tau_max = tau_max
+        return robot
+
+    def _setup(
+        self,
+        model: pin.Model,
+        text: str,
+        *,
+        end_effector: str,
+        support: str | None,
+        passive: Sequence[int],
+    ) -> None:
+        """Check that the model is planar and revolute, and set the attributes."""
+        if model.nq != model.nv:
+            raise URDFError(
+                f"nq = {model.nq} != nv = {model.nv}: every joint must be 'revolute' "
+                "(a URDF 'continuous' joint has two coordinates in Pinocchio)"
+            )
+        if model.nv == 0:
+            raise URDFError("the URDF has no movable joint")
+        data = model.createData()
+        pin.forwardKinematics(model, data, pin.neutral(model))
+        axes = []
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            kind = joint.shortname()
+            if kind not in _REVOLUTE:
+                raise URDFError(
+                    f"joint {model.names[j]!r} is a {kind}: brachio models revolute joints only"
+                )
+            local_axis = _revolute_axis(joint, kind)
+            axes.append(data.oMi[j].rotation @ local_axis)
+        normal = axes[0] / np.linalg.norm(axes[0])
+        for j, axis in enumerate(axes, start=1):
+            if np.linalg.norm(np.cross(normal, axis)) > 1e-9:
+                raise URDFError(
+                    f"joint {model.names[j]!r} turns about {np.round(axis, 6).tolist()}, not "
+                    f"parallel to {np.round(normal, 6).tolist()}: the robot is not planar"
+                )
+        self.plane = _plane_basis(normal)
+        self.model = model
+        self.data = data
+        self.urdf = text
+        self.urdf_path = None
+        self.nq, self.nv = model.nq, model.nv
+        passive = [int(i) for i in passive]
+        for i in passive:
+            if not 0 <= i < self.nv:
+                raise URDFError(f"passive joint index {i} is not in [0, {self.nv})")
+        self.actuated = np.array([i for i in range(self.nv) if i not in passive], dtype=int)
+        self.nu = len(self.actuated)
+        self.B = np.zeros((self.nv, self.nu))
+        self.B[self.actuated, np.arange(self.nu)] = 1.0
+        self.damping = np.array(model.damping, dtype=float)
+        self.end_effector_frame = end_effector
+        self.support_frame = support
+        self._ee_id = _frame_id(model, end_effector)
+        self._support_id = None if support is None else _frame_id(model, support)
+
+    # Dynamics, eq. (1) --------------------------------------------------------------
+
+    def torque(self, u: np.ndarray) -> np.ndarray:
+        r"""Joint torques :math:`B\tau` [N·m] of the actuated torques ``u``, shape (nv,)."""
+        return self.B @ u
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        r"""Joint-space inertia :math:`M(\theta)` [kg·m²], full and symmetric (CRBA)."""
+        return _symmetrize_upper(pin.crba(self.model, self.data, q))
+
+    def coriolis(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        r"""Coriolis and centrifugal torques :math:`V(\theta, \dot\theta)\dot\theta` [N·m]."""
+        nle = pin.nonLinearEffects(self.model, self.data, q, v)
+        return nle - pin.computeGeneralizedGravity(self.model, self.data, q)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        r"""Gravity torques :math:`G(\theta) = \partial U / \partial\theta` [N·m]."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def friction(self, v: np.ndarray) -> np.ndarray:
+        r"""Viscous friction torques :math:`F_v\dot\theta = \mathrm{diag}(b)\dot\theta` [N·m]."""
+        return self.damping * v
+
+    def forward_dynamics(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray, tau_ext: np.ndarray | None = None
+    ) -> np.ndarray:
+        r"""Joint accelerations [rad/s²] of eq. (1), by ABA with the joint damping.
+
+        .. math::
+
+            \ddot\theta = M^{-1}(\theta)\left(B u - V(\theta,\dot\theta)\dot\theta
+                - G(\theta) - F_v\dot\theta\right)
+
+        Args:
+            q: Joint angles [rad], shape (nq,).
+            v: Joint velocities [rad/s], shape (nv,).
+            u: Torques of the actuated joints [N·m], shape (nu,).
+            tau_ext: Optional external joint torques [N·m], shape (nv,), added to
+                the right-hand side (a push, a disturbance).
+        """
+        tau = self.B @ u - self.damping * v
+        if tau_ext is not None:
+            tau = tau + tau_ext
+        return pin.aba(self.model, self.data, q, v, tau).copy()
+
+    def dynamics_derivatives(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""Partial derivatives of :math:`\ddot\theta` (analytic, ``computeABADerivatives``).
+
+        With :math:`\tau = Bu - F_v\dot\theta`,
+
+        .. math::
+
+            \frac{\partial\ddot\theta}{\partial\dot\theta}
+                = \left.\frac{\partial\,\mathrm{ABA}}{\partial\dot\theta}\right|_\tau
+                  - M^{-1}F_v, \qquad
+            \frac{\partial\ddot\theta}{\partial u} = M^{-1}B.
+
+        Returns:
+            ``(ddq_dq, ddq_dv, ddq_du)`` of shapes (nv, nq), (nv, nv), (nv, nu).
+        """
+        tau = self.B @ u - self.damping * v
+        ddq_dq, ddq_dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, tau)
+        minv = _symmetrize_upper(minv)
+        return ddq_dq.copy(), ddq_dv - minv * self.damping, minv[:, self.actuated]
+
+    # State space, eq. (2) and (19) --------------------------------------------------
+
+    def f(self, x: np.ndarray) -> np.ndarray:
+        r"""Drift of eq. (2): :math:`f(x) = [\dot\theta;\ -M^{-1}(V\dot\theta + G + F_v\dot\theta)]`."""
+        q, v = x[: self.nq], x[self.nq :]
+        return np.concatenate([v, self.forward_dynamics(q, v, np.zeros(self.nu))])
+
+    def g(self, x: np.ndarray) -> np.ndarray:
+        r"""Input matrix of eq. (2): :math:`g(x) = [0;\ M^{-1}(\theta)B]`, shape (2nv, nu).
+
+        With it, :math:`\dot x = f(x) + g(x)u` for the actuated torques ``u`` [N·m].
+        """
+        minv = pin.computeMinverse(self.model, self.data, x[: self.nq])
+        minv = _symmetrize_upper(minv)
+        return np.vstack([np.zeros((self.nv, self.nu)), minv[:, self.actuated]])
+
+    def state_derivative(
+        self, x: np.ndarray, u: np.ndarray, tau_ext: np.ndarray | None = None
+    ) -> np.ndarray:
+        r""":math:`\dot x = [\dot\theta;\ \ddot\theta]` for the state ``x = (θ, θ̇)`` and torques ``u``."""
+        q, v = x[: self.nq], x[self.nq :]
+        return np.concatenate([v, self.forward_dynamics(q, v, u, tau_ext)])
+
+    def euler_step(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        r"""One explicit Euler step of eq. (19): :math:`x_{k+1} = x_k + T(f(x_k) + g(x_k)u_k)`.
+
+        Args:
+            x: State ``(θ, θ̇)`` in [rad] and [rad/s], shape (2nv,).
+            u: Actuated torques [N·m], held over the step.
+            dt: Step :math:`T` in [s].
+        """
+        return x + dt * self.state_derivative(x, u)
+
+    def rk4_step(
+        self, x: np.ndarray, u: np.ndarray, dt: float, tau_ext: np.ndarray | None = None
+    ) -> np.ndarray:
+        r"""One classical Runge–Kutta step of :math:`\dot x = f(x) + g(x)u`, over ``dt`` [s].
+
+        ``u`` (and the optional external joint torque ``tau_ext``) is held over the step.
+        """
+        k1 = self.state_derivative(x, u, tau_ext)
+        k2 = self.state_derivative(x + 0.5 * dt * k1, u, tau_ext)
+        k3 = self.state_derivative(x + 0.5 * dt * k2, u, tau_ext)
+        k4 = self.state_derivative(x + dt * k3, u, tau_ext)
+        return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+    # Energy -------------------------------------------------------------------------
+
+    def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        r"""Kinetic energy :math:`\tfrac12\dot\theta^T M\dot\theta` [J]."""
+        return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Potential energy in gravity [J], zero for every centre of mass on the line."""
+        return float(pin.computePotentialEnergy(self.model, self.data, q))
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Total mechanical energy [J]."""
+        return self.kinetic_energy(q, v) + self.potential_energy(q)
+
+    # Hand kinematics, planar (x, y) -------------------------------------------------
+
+    def _frame_position(self, q: np.ndarray, frame_id: int) -> np.ndarray:
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, frame_id)
+        return self.plane @ placement.translation
+
+    def end_effector(self, q: np.ndarray) -> np.ndarray:
+        """Planar position (x, y) [m] of the end effector (the swing hand)."""
+        return self._frame_position(q, self._ee_id)
+
+    def support_hand(self, q: np.ndarray) -> np.ndarray:
+        """Planar position (x, y) [m] of the support hand (the grip)."""
+        if self._support_id is None:
+            raise FrameNotFound("<support hand>", [f.name for f in self.model.frames])
+        return self._frame_position(q, self._support_id)
+
+    def end_effector_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        r"""Planar velocity :math:`\dot X = J(\theta)\dot\theta` [m/s] of the end effector."""
+        pin.forwardKinematics(self.model, self.data, q, v)
+        velocity = pin.getFrameVelocity(self.model, self.data, self._ee_id, _LWA)
+        return self.plane @ velocity.linear
+
+    def end_effector_jacobian(self, q: np.ndarray) -> np.ndarray:
+        r"""Planar Jacobian :math:`J = \partial X / \partial\theta` [m/rad], shape (2, nq)."""
+        jacobian = pin.computeFrameJacobian(self.model, self.data, q, self._ee_id, _LWA)
+        return self.plane @ jacobian[:3]
+
+    def end_effector_derivatives(
+        self, q: np.ndarray, v: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        r"""End effector position, velocity and their derivatives, in one pass.
+
+        Returns:
+            ``(X, Xdot, J, dXdot_dq)``: planar position [m], velocity [m/s], the
+            Jacobian :math:`J = \partial X/\partial\theta = \partial\dot X/\partial\dot\theta`
+            (2, nq), and :math:`\partial\dot X/\partial\theta` (2, nq) [m/(rad·s)].
+        """
+        model, data = self.model, self.data
+        zero = np.zeros(self.nv)
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, zero)
+        placement = pin.updateFramePlacement(model, data, self._ee_id)
+        dv_dq, dv_dv = pin.getFrameVelocityDerivatives(model, data, self._ee_id, _LWA)
+        velocity = pin.getFrameVelocity(model, data, self._ee_id, _LWA)
+        plane = self.plane
+        return (
+            plane @ placement.translation,
+            plane @ velocity.linear,
+            plane @ dv_dv[:3],
+            plane @ dv_dq[:3],
+        )
+
+    # Convenience --------------------------------------------------------------------
+
+    def neutral_state(self) -> np.ndarray:
+        """The zero state ``x = (θ, θ̇) = 0``, shape (2nv,)."""
+        return np.zeros(self.nq + self.nv)
+
+    def copy(self) -> "Robot":
+        """A robot on the same model with its own Pinocchio data (for another thread)."""
+        other = object.__new__(Robot)
+        other.__dict__.update(self.__dict__)
+        other.model = self.model.copy()
+        other.data = other.model.createData()
+        return other
+
+    def __repr__(self) -> str:
+        name = self.model.name or "robot"
+        return (
+            f"Robot({name!r}, nq={self.nq}, nu={self.nu}, actuated={self.actuated.tolist()}, "
+            f"end_effector={self.end_effector_frame!r})"
+        )
+
+
+def _read_urdf(source: str | PathLike) -> tuple[str, Path | None]:
+    """Return the URDF text of a path or of a string, and the path if there is one."""
+    if isinstance(source, PathLike) or (
+        isinstance(source, str) and "<" not in source and len(source) < 4096
+    ):
+        path = Path(source)
+        if not path.is_file():
+            raise URDFError(f"URDF file not found: {os.fspath(path)!r}")
+        return path.read_text(encoding="utf-8"), path
+    if not isinstance(source, str):
+        raise URDFError(f"expected a URDF path or string, got {type(source).__name__}")
+    return source, None
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Return the index of frame ``name`` or raise FrameNotFound listing the frames."""
+    if not model.existFrame(name):
+        raise FrameNotFound(name, [frame.name for frame in model.frames])
+    return model.getFrameId(name)
+
+
+def _revolute_axis(joint: pin.JointModel, kind: str) -> np.ndarray:
+    """Unit axis of a revolute joint in its own frame."""
+    if kind == "JointModelRevoluteUnaligned":
+        return np.asarray(joint.extract().axis, dtype=float)
+    return np.eye(3)["XYZ".index(kind[-1])]
+
+
+def _plane_basis(normal: np.ndarray) -> np.ndarray:
+    r"""Basis (e1, e2) of the plane of motion, so that :math:`e_1 \times e_2 = n`.
+
+    e2 is "up": world z with its component along the axis removed, so that a hanging
+    robot hangs along −e2 and the line is y = 0. For the brachiator's axis (0, −1, 0)
+    this gives e1 = world x, e2 = world z.
+    """
+    up = np.array([0.0, 0.0, 1.0])
+    e2 = up - normal * (normal @ up)
+    if np.linalg.norm(e2) < 1e-9:  # the axis is vertical: the plane is horizontal
+        e2 = np.array([0.0, 1.0, 0.0]) - normal * normal[1]
+    e2 /= np.linalg.norm(e2)
+    e1 = np.cross(e2, normal)
+    return np.vstack([e1, e2])
