@@ -21,7 +21,9 @@ Pinocchio's pitfalls (``DESIGN.md``) are handled here and nowhere else:
   torque :math:`-F_v\dot\theta` is added to the input torque, and
   :math:`-M^{-1}F_v` to :math:`\partial\ddot\theta/\partial\dot\theta`;
 - ``crba`` may fill only the upper triangle: the mass matrix is symmetrised;
-- frame velocities are asked for in ``LOCAL_WORLD_ALIGNED``.
+- frame velocities are asked for in ``LOCAL_WORLD_ALIGNED``;
+- ``getFrameVelocityDerivatives`` in ``LOCAL_WORLD_ALIGNED`` misses the frame's
+  rotation: the derivatives are taken in ``LOCAL`` and rotated here.
 """
 
 from __future__ import annotations
@@ -392,17 +394,22 @@ class Robot:
             (2, nq), and :math:`\partial\dot X/\partial\theta` (2, nq) [m/(rad·s)].
         """
         model, data = self.model, self.data
-        zero = np.zeros(self.nv)
-        pin.computeForwardKinematicsDerivatives(model, data, q, v, zero)
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
         placement = pin.updateFramePlacement(model, data, self._ee_id)
-        dv_dq, dv_dv = pin.getFrameVelocityDerivatives(model, data, self._ee_id, _LWA)
-        velocity = pin.getFrameVelocity(model, data, self._ee_id, _LWA)
+        # In LOCAL_WORLD_ALIGNED, Pinocchio's velocity derivatives omit the turning of
+        # the frame (checked against finite differences): take the LOCAL ones and
+        # rotate them, d(R v)/dq = R dv/dq − [R v]× J_ω, with J_ω = R J_local,ω.
+        dv_dq, dv_dv = pin.getFrameVelocityDerivatives(model, data, self._ee_id, pin.LOCAL)
+        rotation = placement.rotation
+        velocity = rotation @ pin.getFrameVelocity(model, data, self._ee_id, pin.LOCAL).linear
+        angular_jacobian = rotation @ dv_dv[3:]
+        dvel_dq = rotation @ dv_dq[:3] - np.cross(velocity, angular_jacobian, axisa=0, axisb=0, axisc=0)
         plane = self.plane
         return (
             plane @ placement.translation,
-            plane @ velocity.linear,
-            plane @ dv_dv[:3],
-            plane @ dv_dq[:3],
+            plane @ velocity,
+            plane @ (rotation @ dv_dv[:3]),
+            plane @ dvel_dq,
         )
 
     # Convenience --------------------------------------------------------------------
