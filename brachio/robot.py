@@ -412,6 +412,101 @@ class Robot:
             plane @ dvel_dq,
         )
 
+    # Prediction model for optimal control (eq. 19) ----------------------------------
+
+    def continuous_derivatives(
+        self, x: np.ndarray, u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""State derivative :math:`\dot x` and its Jacobians, in one ABA-derivatives pass.
+
+        .. math::
+
+            F_x = \begin{bmatrix} 0 & I \\ \partial\ddot\theta/\partial\theta &
+                \partial\ddot\theta/\partial\dot\theta \end{bmatrix}, \qquad
+            F_u = \begin{bmatrix} 0 \\ M^{-1}B \end{bmatrix}
+
+        with the damping handled as in :meth:`dynamics_derivatives`.
+
+        Returns:
+            ``(xdot, Fx, Fu)`` of shapes (2nv,), (2nv, 2nv), (2nv, nu).
+        """
+        nq = self.nq
+        q, v = x[:nq], x[nq:]
+        tau = self.B @ u - self.damping * v
+        ddq_dq, ddq_dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, tau)
+        minv = _symmetrize_upper(minv)
+        nx = nq + self.nv
+        Fx = np.zeros((nx, nx))
+        Fx[:nq, nq:] = np.eye(nq)
+        Fx[nq:, :nq] = ddq_dq
+        Fx[nq:, nq:] = ddq_dv - minv * self.damping
+        Fu = np.zeros((nx, self.nu))
+        Fu[nq:] = minv[:, self.actuated]
+        return np.concatenate([v, self.data.ddq]), Fx, Fu
+
+    def euler_step_derivatives(
+        self, x: np.ndarray, u: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""One Euler step of eq. (19) and its Jacobians, from one ABA-derivatives call.
+
+        .. math::
+
+            x_{k+1} = x_k + T\dot x(x_k, u_k), \qquad
+            A = \partial x_{k+1}/\partial x_k = I + T F_x, \qquad
+            B = \partial x_{k+1}/\partial u_k = T F_u.
+
+        Args:
+            x: State ``(θ, θ̇)`` [rad, rad/s], shape (2nv,).
+            u: Actuated torques [N·m], shape (nu,).
+            dt: Step :math:`T` [s].
+
+        Returns:
+            ``(x_next, A, B)`` of shapes (2nv,), (2nv, 2nv), (2nv, nu).
+        """
+        xdot, Fx, Fu = self.continuous_derivatives(x, u)
+        Fx *= dt
+        Fx[np.diag_indices_from(Fx)] += 1.0
+        Fu *= dt
+        return x + dt * xdot, Fx, Fu
+
+    def rk4_step_derivatives(
+        self, x: np.ndarray, u: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""One classical RK4 step (as :meth:`rk4_step`) and its Jacobians, by the chain rule.
+
+        With :math:`k_1 = \dot x(x)`, :math:`k_2 = \dot x(x + \tfrac{T}{2}k_1)`,
+        :math:`k_3 = \dot x(x + \tfrac{T}{2}k_2)`, :math:`k_4 = \dot x(x + Tk_3)`, each
+        stage's Jacobians follow from the previous stage's:
+        :math:`\partial k_2/\partial x = F_x^{(2)}(I + \tfrac{T}{2}\partial k_1/\partial x)`, ...
+
+        Returns:
+            ``(x_next, A, B)`` of shapes (2nv,), (2nv, 2nv), (2nv, nu).
+        """
+        nx = x.shape[0]
+        eye = np.eye(nx)
+        k1, F1, G1 = self.continuous_derivatives(x, u)
+        k2, F2, G2 = self.continuous_derivatives(x + 0.5 * dt * k1, u)
+        K2x = F2 @ (eye + 0.5 * dt * F1)
+        K2u = F2 @ (0.5 * dt * G1) + G2
+        k3, F3, G3 = self.continuous_derivatives(x + 0.5 * dt * k2, u)
+        K3x = F3 @ (eye + 0.5 * dt * K2x)
+        K3u = F3 @ (0.5 * dt * K2u) + G3
+        k4, F4, G4 = self.continuous_derivatives(x + dt * k3, u)
+        K4x = F4 @ (eye + dt * K3x)
+        K4u = F4 @ (dt * K3u) + G4
+        w = dt / 6.0
+        A = eye + w * (F1 + 2.0 * K2x + 2.0 * K3x + K4x)
+        B = w * (G1 + 2.0 * K2u + 2.0 * K3u + K4u)
+        return x + w * (k1 + 2.0 * k2 + 2.0 * k3 + k4), A, B
+
+    def end_effector_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Planar position (x, y) [m] and velocity [m/s] of the end effector, one FK pass."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q, v)
+        placement = pin.updateFramePlacement(model, data, self._ee_id)
+        velocity = pin.getFrameVelocity(model, data, self._ee_id, _LWA)
+        return self.plane @ placement.translation, self.plane @ velocity.linear
+
     # Convenience --------------------------------------------------------------------
 
     def neutral_state(self) -> np.ndarray:
