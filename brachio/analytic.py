@@ -27,7 +27,9 @@ Notation. :math:`R(\varphi)` is the CCW rotation of the plane,
 :math:`\tfrac{d}{dt}R(\varphi)x = \dot\varphi\,R(\varphi)Sx`; :math:`R` and :math:`S`
 commute and :math:`S^\top S = 1`. Generalised coordinates :math:`q_0` (absolute angle
 of the hub) and :math:`q_j`, :math:`j = 1..n` (angle of child :math:`j` relative to the
-hub); absolute angles :math:`\varphi_0 = q_0`, :math:`\varphi_j = q_0 + q_j`. The hub
+hub); absolute angles :math:`\varphi_0 = q_0`, :math:`\varphi_j = q_0 + q_j`. Indices
+here start at 0 for the hub: :math:`q_0` is the paper's :math:`\theta_1`, :math:`q_j` its
+:math:`\theta_{j+1}`. The hub
 has mass :math:`m_0`, COM :math:`c_0` in its frame and inertia :math:`I_0` about its COM;
 child :math:`j` has :math:`m_j, c_j, I_j` in its own frame, hinged at :math:`a` (hub
 frame). Positions [m] of the centres of mass:
@@ -199,6 +201,28 @@ class _HubModel:
 
     def _u(self, u: ArrayLike) -> FloatArray:
         return _vector("u", u, self.nu)
+
+    # Parameters ----------------------------------------------------------------------
+
+    @property
+    def link_masses(self) -> FloatArray:
+        """Masses :math:`m_i` [kg] of the links, hub first, (nv,)."""
+        return self._geometry.masses.copy()
+
+    @property
+    def link_inertias(self) -> FloatArray:
+        """Inertias :math:`I_i` [kg·m²] of the links about their COMs, (nv,)."""
+        return self._geometry.inertias.copy()
+
+    @property
+    def joint_damping(self) -> FloatArray:
+        """Viscous friction coefficients :math:`b_i` [N·m·s/rad] of the joints, (nv,)."""
+        return self._geometry.damping.copy()
+
+    @property
+    def gravity_acceleration(self) -> FloatArray:
+        """Gravity acceleration vector :math:`g` in the plane [m/s²], (2,)."""
+        return self._geometry.gravity.copy()
 
     # Kinematics ----------------------------------------------------------------------
 
