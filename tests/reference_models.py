@@ -39,6 +39,7 @@ from os import PathLike
 import numpy as np
 
 from brachio.analytic import TwoLink
+from brachio.params import LinkParams, RobotParams
 
 DOUBLE_PENDULUM_URDF = "double_pendulum_description/urdf/double_pendulum.urdf"
 """Path of the double pendulum URDF relative to example-robot-data's model directory."""
@@ -144,3 +145,22 @@ def two_link_from_double_pendulum_urdf(
         gravity_vector=gravity_vector,
         base=_planar(_origin(joint1.find("origin"), f"{path}: joint1 origin")),
     )
+
+
+def random_robot_params(rng: np.random.Generator) -> RobotParams:
+    """Random but physical parameters of the 3-link robot."""
+    links = []
+    for name in ("support_arm", "swing_arm", "body"):
+        mass = rng.uniform(0.2, 5.0)
+        length = rng.uniform(0.2, 2.0)
+        links.append(
+            LinkParams(
+                name,
+                mass=mass,
+                length=length,
+                damping=rng.uniform(0.0, 1.0),
+                com=rng.uniform(0.0, length),
+                inertia=rng.uniform(0.0, 0.3) * mass * length**2,
+            )
+        )
+    return RobotParams(links=tuple(links), gravity=rng.uniform(1.0, 20.0))

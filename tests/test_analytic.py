@@ -19,9 +19,10 @@ import pytest
 
 from brachio.analytic import BranchedThreeLink, TwoLink, rotation
 from brachio.exceptions import ParamsError
-from brachio.params import LinkParams, RobotParams
+from brachio.params import RobotParams
 from reference_models import (
     DOUBLE_PENDULUM_TIP,
+    random_robot_params,
     double_pendulum_urdf_path,
     two_link_from_double_pendulum_urdf,
 )
@@ -30,25 +31,6 @@ PI = np.pi
 N_STATES = 5  # random states per model and test
 
 # Models ---------------------------------------------------------------------------
-
-
-def random_robot_params(rng: np.random.Generator) -> RobotParams:
-    """Random but physical parameters of the 3-link robot."""
-    links = []
-    for name in ("support_arm", "swing_arm", "body"):
-        mass = rng.uniform(0.2, 5.0)
-        length = rng.uniform(0.2, 2.0)
-        links.append(
-            LinkParams(
-                name,
-                mass=mass,
-                length=length,
-                damping=rng.uniform(0.0, 1.0),
-                com=rng.uniform(0.0, length),
-                inertia=rng.uniform(0.0, 0.3) * mass * length**2,
-            )
-        )
-    return RobotParams(links=tuple(links), gravity=rng.uniform(1.0, 20.0))
 
 
 def random_two_link(rng: np.random.Generator) -> TwoLink:
