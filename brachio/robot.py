@@ -108,6 +108,11 @@ class Robot:
             raise URDFError(f"joint order {names} is not {list(urdf_module.JOINT_NAMES)}")
 
     @classmethod
+    def from_toml(cls, path: str | PathLike) -> "Robot":
+        """The brachiator with the parameters of a TOML file (``RobotParams.from_toml``)."""
+        return cls(RobotParams.from_toml(path))
+
+    @classmethod
     def from_urdf(
         cls,
         source: str | PathLike,
@@ -273,6 +278,16 @@ class Robot:
             tau = tau + tau_ext
         return pin.aba(self.model, self.data, q, v, tau).copy()
 
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        r"""Joint torques [N·m] that produce accelerations ``a`` [rad/s²] (RNEA with damping).
+
+        .. math:: \tau = M(\theta)a + V(\theta,\dot\theta)\dot\theta + G(\theta) + F_v\dot\theta
+
+        Returns all nv torques; the passive joints' entries are what the grip would
+        have to supply, zero only for a motion the robot can make unaided.
+        """
+        return pin.rnea(self.model, self.data, q, v, a) + self.damping * v
+
     def dynamics_derivatives(
         self, q: np.ndarray, v: np.ndarray, u: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -356,6 +371,10 @@ class Robot:
         return self.kinetic_energy(q, v) + self.potential_energy(q)
 
     # Hand kinematics, planar (x, y) -------------------------------------------------
+
+    def center_of_mass(self, q: np.ndarray) -> np.ndarray:
+        """Planar position (x, y) [m] of the whole robot's centre of mass."""
+        return self.plane @ pin.centerOfMass(self.model, self.data, q)
 
     def _frame_position(self, q: np.ndarray, frame_id: int) -> np.ndarray:
         pin.forwardKinematics(self.model, self.data, q)

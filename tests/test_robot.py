@@ -121,6 +121,21 @@ def test_end_effector_derivatives_agree(pair):
         close(J, reference.end_effector_jacobian(q))
 
 
+def test_inverse_dynamics_inverts_forward_dynamics(pair):
+    """RNEA with damping returns Bu for the accelerations that ABA gives under u."""
+    robot, reference = pair
+    for q, v, u in list(states(robot))[:50]:
+        a = reference.forward_dynamics(q, v, u)
+        close(robot.inverse_dynamics(q, v, a), robot.B @ u)
+
+
+def test_center_of_mass(pair):
+    """The robot's centre of mass is the hand-derived one."""
+    robot, reference = pair
+    for q, _, _ in states(robot):
+        close(robot.center_of_mass(q), reference.center_of_mass(q))
+
+
 def test_energy(pair):
     """Kinetic and potential energy agree with the hand-derived ones, up to a constant."""
     robot, reference = pair
@@ -274,6 +289,15 @@ def test_unknown_frame_lists_the_frames():
     with pytest.raises(FrameNotFound) as caught:
         Robot.from_urdf(urdf.build(), end_effector="left_hand")
     assert "left_hand" in str(caught.value) and "swing_hand" in str(caught.value)
+
+
+def test_from_toml(tmp_path):
+    """Robot.from_toml builds the brachiator of a parameter file."""
+    params = RobotParams.paper().replace_link(2, mass=3.0)
+    params.to_toml(tmp_path / "robot.toml")
+    robot = Robot.from_toml(tmp_path / "robot.toml")
+    assert robot.params == params
+    assert sum(inertia.mass for inertia in robot.model.inertias) == pytest.approx(6.0)
 
 
 def test_copy_has_its_own_data():
