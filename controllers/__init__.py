@@ -1,5 +1,37 @@
-"""Controllers for brachiation robots: the interface and the NMPC of the paper."""
+"""Controllers for brachiation robots: the interface and the NMPC of the paper.
 
+The NMPC is built from small parts, each its own module: cost terms (``costs``),
+constraints (``constraints``), the condensed horizon problem and its QP
+(``horizon``), the QP data and its ProxSuite adapter (``qp``), and the SQP/RTI
+controller (``nmpc``).
+"""
+
+from .constraints import Constraint, JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller, ZeroTorque
+from .costs import CostTerm, HandPositionCost, HandVelocityCost, TorqueCost
+from .horizon import HorizonData, HorizonProblem
+from .nmpc import KKT, NMPC, NMPCSettings, Plan, build_problem
+from .qp import QP, ProxQPSolver, QPResult
 
-__all__ = ["Controller", "ZeroTorque"]
+__all__ = [
+    "Constraint",
+    "Controller",
+    "CostTerm",
+    "HandPositionCost",
+    "HandVelocityCost",
+    "HorizonData",
+    "HorizonProblem",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "KKT",
+    "NMPC",
+    "NMPCSettings",
+    "Plan",
+    "ProxQPSolver",
+    "QP",
+    "QPResult",
+    "TorqueCost",
+    "TorqueLimit",
+    "ZeroTorque",
+    "build_problem",
+]

@@ -1,0 +1,216 @@
+r"""Cost terms of the horizon problem, eq. (20), in least-squares form.
+
+Every term is a weighted sum of squared residuals over the knots it covers,
+
+.. math::
+
+    \Phi_{term} = \sum_{j} r_j^T W r_j, \qquad W = W^T \succeq 0,
+
+where a *running* term covers the knots :math:`j = 1..N` (its residual may depend on
+:math:`x_j` and on :math:`u_{j-1}`, the pairing of eq. 20) and a *terminal* term only
+:math:`j = N`. A subclass gives :meth:`CostTerm.residual` and
+:meth:`CostTerm.jacobians`; the base class turns them into the Gauss–Newton pair
+:math:`(H, c)` of the condensed QP once, for every term, as pink's ``Task`` does:
+with :math:`W = L^TL` and :math:`E = L\,\partial r/\partial z`,
+
+.. math::
+
+    \Phi(z + \Delta) \approx \Phi(z) + c^T\Delta + \tfrac12\Delta^T H\Delta, \qquad
+    H = 2E^TE, \quad c = 2E^T L r .
+
+:math:`c` is the exact gradient of the term; only the residuals' curvature is dropped
+from :math:`H`. The terms read a :class:`~brachio.controllers.horizon.HorizonData`
+(the rollout and its derivatives) and keep nothing from one call to the next, so their
+targets and weights can be changed between control steps.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .horizon import HorizonData
+
+
+def weight_matrix(name: str, value, size: int) -> np.ndarray:
+    """A symmetric PSD weight of shape (size, size) from a scalar, a diagonal or a matrix.
+
+    Raises:
+        ParamsError: The value has the wrong shape, is not finite, not symmetric, or
+            has a negative eigenvalue.
+    """
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        array = float(array) * np.eye(size)
+    elif array.shape == (size,):
+        array = np.diag(array)
+    if array.shape != (size, size):
+        raise ParamsError(name, np.asarray(value).tolist(), f"must be a scalar, {size} diagonal entries or a {size}x{size} matrix")
+    if not np.all(np.isfinite(array)):
+        raise ParamsError(name, array.tolist(), "must be finite")
+    if not np.allclose(array, array.T, rtol=0.0, atol=1e-12):
+        raise ParamsError(name, array.tolist(), "must be symmetric")
+    if np.linalg.eigvalsh(array).min() < -1e-12:
+        raise ParamsError(name, array.tolist(), "must be positive semidefinite")
+    return array
+
+
+class CostTerm(abc.ABC):
+    r"""One least-squares term :math:`\sum_j r_j^TWr_j` of the horizon cost.
+
+    Attributes:
+        weight: :math:`W`, shape (m, m), symmetric PSD.
+        terminal: True for a term on the last knot only.
+        name: Short name, used in cost breakdowns.
+    """
+
+    name: str = "cost"
+    size: int = 2
+
+    def __init__(self, weight, terminal: bool = False) -> None:
+        self.terminal = bool(terminal)
+        self.weight = weight
+
+    @property
+    def weight(self) -> np.ndarray:
+        """:math:`W`, validated when set."""
+        return self._weight
+
+    @weight.setter
+    def weight(self, value) -> None:
+        field = f"{self.name}{'_terminal' if self.terminal else ''}.weight"
+        weight = weight_matrix(field, value, self.size)
+        eigenvalues, vectors = np.linalg.eigh(weight)
+        self._weight = weight
+        # L with W = LᵀL; the residual scaled by L makes every term a plain sum of squares.
+        self._sqrt = np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None] * vectors.T
+
+    def knots(self, data: "HorizonData") -> slice:
+        """The knots covered, as a slice of the arrays of knots 1..N."""
+        return slice(-1, None) if self.terminal else slice(None)
+
+    @abc.abstractmethod
+    def residual(self, data: "HorizonData") -> np.ndarray:
+        """Residuals :math:`r_j`, shape (K, m) for the K knots covered."""
+
+    @abc.abstractmethod
+    def jacobians(self, data: "HorizonData") -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+        r"""``(∂r/∂x_j (K, m, nx) or None, ∂r/∂u_{j-1} (K, m, nu) or None)``."""
+
+    def value(self, data: "HorizonData") -> float:
+        r"""The term's cost :math:`\sum_j r_j^TWr_j` [cost]."""
+        e = self.residual(data) @ self._sqrt.T
+        return float(np.sum(e * e))
+
+    def qp_objective(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
+        r"""Gauss–Newton pair :math:`(H, c)` of the term in the controls :math:`z`.
+
+        Uses the state sensitivities :math:`S_j = \partial x_j/\partial z` of
+        ``data.sensitivity`` (shape (N, nx, N·nu)).
+
+        Returns:
+            ``(H, c)``, shapes (N·nu, N·nu) and (N·nu,).
+        """
+        knots = self.knots(data)
+        L = self._sqrt
+        e = self.residual(data) @ L.T  # (K, m)
+        jx, ju = self.jacobians(data)
+        n_z = data.us.size
+        K = e.shape[0]
+        E = np.zeros((K, self.size, n_z))
+        if jx is not None:
+            E += (L @ jx) @ data.sensitivity[knots]
+        if ju is not None:
+            # u_{j-1} is column block j-1: the block diagonal of E in (knot, control).
+            first = data.horizon - K
+            nu = ju.shape[2]
+            blocks = E.reshape(K, self.size, data.horizon, nu)
+            idx = np.arange(K)
+            blocks[idx, :, first + idx, :] += L @ ju
+        E = E.reshape(K * self.size, n_z)
+        return 2.0 * (E.T @ E), 2.0 * (E.T @ e.reshape(-1))
+
+    def __repr__(self) -> str:
+        kind = "terminal" if self.terminal else "running"
+        return f"{type(self).__name__}({kind}, weight={self._weight.tolist()})"
+
+
+class HandPositionCost(CostTerm):
+    r"""Hand position error :math:`X(\theta_j) - X_{ref}`, the Q term of eq. (20) [cost/m²].
+
+    Args:
+        weight: Q, shape (2, 2) (or its diagonal, or a scalar).
+        target: :math:`X_{ref}` (x, y) [m]; eq. (20) writes X itself, i.e. the origin.
+        terminal: Cost the last knot only.
+    """
+
+    name = "Q"
+
+    def __init__(self, weight, target=(0.0, 0.0), terminal: bool = False) -> None:
+        super().__init__(weight, terminal)
+        self.target = target
+
+    @property
+    def target(self) -> np.ndarray:
+        """:math:`X_{ref}` (x, y) [m]."""
+        return self._target
+
+    @target.setter
+    def target(self, value) -> None:
+        target = np.asarray(value, dtype=float).reshape(-1)
+        if target.shape != (2,) or not np.all(np.isfinite(target)):
+            raise ParamsError("target", np.asarray(value).tolist(), "must be two finite numbers (x, y) [m]")
+        self._target = target
+
+    def residual(self, data: "HorizonData") -> np.ndarray:
+        return data.X[self.knots(data)] - self._target
+
+    def jacobians(self, data: "HorizonData"):
+        J = data.J[self.knots(data)]
+        jx = np.zeros((J.shape[0], 2, data.nx))
+        jx[:, :, : data.nq] = J
+        return jx, None
+
+
+class HandVelocityCost(CostTerm):
+    r"""Hand velocity :math:`\dot X(\theta_j, \dot\theta_j)`, the R term of eq. (20) [cost/(m/s)²]."""
+
+    name = "R"
+
+    def residual(self, data: "HorizonData") -> np.ndarray:
+        return data.Xdot[self.knots(data)]
+
+    def jacobians(self, data: "HorizonData"):
+        knots = self.knots(data)
+        jx = np.concatenate([data.dXdot_dq[knots], data.J[knots]], axis=2)
+        return jx, None
+
+
+class TorqueCost(CostTerm):
+    r"""Torque effort :math:`u_{j-1}`, the S term of eq. (20) [cost/(N·m)²].
+
+    Args:
+        weight: S, (nu, nu) (or its diagonal, or a scalar).
+        nu: Number of actuated joints.
+    """
+
+    name = "S"
+
+    def __init__(self, weight, nu: int = 2) -> None:
+        self.size = int(nu)
+        super().__init__(weight, terminal=False)
+
+    def residual(self, data: "HorizonData") -> np.ndarray:
+        return data.us
+
+    def jacobians(self, data: "HorizonData"):
+        eye = np.broadcast_to(np.eye(self.size), (data.horizon, self.size, self.size))
+        return None, eye
+
+
+__all__ = ["CostTerm", "HandPositionCost", "HandVelocityCost", "TorqueCost", "weight_matrix"]

@@ -1,0 +1,286 @@
+r"""The horizon problem of eq. (10)–(14), condensed, and its QP linearisation.
+
+Over N knots of step T, from the measured state :math:`x_0`,
+
+.. math::
+
+    \min_{u_0..u_{N-1}} \Phi = \sum_{\text{terms}} \sum_j r_j^TWr_j
+    \quad\text{s.t.}\quad x_{j+1} = F(x_j, u_j) \ \text{(Euler, eq. 19, or RK4)},
+    \quad l \le c(x_j, u_{j-1}) \le u .
+
+**Dense condensed, not multiple shooting.** The states are eliminated: the decision
+variables are the N·nu torques :math:`z = (u_0, ..., u_{N-1})` and every state is a
+function of them, :math:`x_j(z)`. The QP is then dense but small (10 variables for the
+paper's N = 5, 100 for N = 50) and has no equality rows, which suits ProxSuite's dense
+backend; multiple shooting would give N·(nx + nu) = 40 (N = 5) to 400 (N = 50)
+variables and N·nx dynamics equalities, with no sparse advantage at these sizes and a
+larger Python assembly cost. Condensing costs :math:`O(N^2)` small products, done by
+the recursion on the sensitivities :math:`S_j = \partial x_j/\partial z`:
+
+.. math::
+
+    S_1 = [B_0, 0, ..., 0], \qquad
+    S_{j+1} = A_j S_j + [0, ..., B_j, ..., 0],
+
+with :math:`A_j = \partial F/\partial x`, :math:`B_j = \partial F/\partial u` from
+Pinocchio's analytic ABA derivatives (:meth:`brachio.Robot.euler_step_derivatives`).
+The costs give their Gauss–Newton pairs and the constraints their rows in the step
+:math:`\Delta` of z from these :math:`S_j` (``costs.py``, ``constraints.py``).
+
+Rows that no decision can change (:math:`\partial c/\partial z = 0`, e.g. the angles
+at knot 1, :math:`\theta_1 = \theta_0 + T\dot\theta_0` under Euler) are left free in
+the QP and out of the violation measure: they are constants of the problem, and an
+already-violated one would only make every QP infeasible.
+
+This module builds QPs; it never calls a solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+from brachio.robot import Robot
+
+from .constraints import Constraint
+from .costs import CostTerm
+from .qp import QP
+
+INTEGRATORS = ("euler", "rk4")
+
+
+@dataclass
+class HorizonData:
+    """A rollout of the horizon and, once linearised, its derivatives.
+
+    Knot arrays cover j = 1..N (index j − 1) unless said otherwise.
+
+    Attributes:
+        x0: Initial state (θ, θ̇) [rad, rad/s], shape (nx,).
+        us: Controls :math:`u_0..u_{N-1}` [N·m], shape (N, nu).
+        xs: States :math:`x_0..x_N`, shape (N+1, nx).
+        X: Hand positions (x, y) [m], shape (N, 2).
+        Xdot: Hand velocities [m/s], shape (N, 2).
+        J: Hand Jacobians ∂X/∂θ [m/rad], shape (N, 2, nq).
+        dXdot_dq: ∂Ẋ/∂θ [m/(rad·s)], shape (N, 2, nq).
+        A, B: Step Jacobians at knots 0..N−1, shapes (N, nx, nx), (N, nx, nu).
+        sensitivity: :math:`S_j = \\partial x_j/\\partial z`, shape (N, nx, N·nu).
+        free_rows: Rows of the QP's C that no decision can change (bool, (m,)).
+        linearized: True once the derivatives are filled.
+    """
+
+    x0: np.ndarray
+    us: np.ndarray
+    xs: np.ndarray
+    X: np.ndarray
+    Xdot: np.ndarray
+    J: Optional[np.ndarray] = None
+    dXdot_dq: Optional[np.ndarray] = None
+    A: Optional[np.ndarray] = None
+    B: Optional[np.ndarray] = None
+    sensitivity: Optional[np.ndarray] = None
+    free_rows: Optional[np.ndarray] = None
+    linearized: bool = False
+
+    @property
+    def horizon(self) -> int:
+        """N."""
+        return self.us.shape[0]
+
+    @property
+    def nx(self) -> int:
+        """State dimension."""
+        return self.xs.shape[1]
+
+    @property
+    def nq(self) -> int:
+        """Number of joint angles."""
+        return self.xs.shape[1] // 2
+
+
+@dataclass
+class HorizonProblem:
+    """Costs, constraints and prediction model of one horizon, all changeable in place.
+
+    Attributes:
+        robot: The prediction model (may differ from the plant).
+        horizon: N, number of knots.
+        dt: Prediction step T [s].
+        costs: The cost terms (eq. 20, plus any terminal term).
+        constraints: The constraints (eq. 8–9 and the speed limit).
+        integrator: ``"euler"`` (eq. 19) or ``"rk4"``.
+    """
+
+    robot: Robot
+    horizon: int
+    dt: float
+    costs: list[CostTerm] = field(default_factory=list)
+    constraints: list[Constraint] = field(default_factory=list)
+    integrator: str = "euler"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.horizon, (int, np.integer)) and self.horizon >= 1):
+            raise ParamsError("horizon", self.horizon, "must be an integer >= 1")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ParamsError("dt", self.dt, "must be > 0 [s]")
+        if self.integrator not in INTEGRATORS:
+            raise ParamsError("integrator", self.integrator, f"must be one of {INTEGRATORS}")
+
+    @property
+    def nu(self) -> int:
+        """Number of controls per knot."""
+        return self.robot.nu
+
+    # Values -------------------------------------------------------------------------
+
+    def rollout(self, x0: np.ndarray, us: np.ndarray) -> HorizonData:
+        """Integrate the prediction model from ``x0`` under ``us`` (N, nu); no derivatives."""
+        robot, N, dt = self.robot, self.horizon, self.dt
+        us = np.asarray(us, dtype=float).reshape(N, robot.nu)
+        nq = robot.nq
+        xs = np.empty((N + 1, nq + robot.nv))
+        X = np.empty((N, 2))
+        Xdot = np.empty((N, 2))
+        xs[0] = x0
+        step = robot.euler_step if self.integrator == "euler" else robot.rk4_step
+        ee_state = robot.end_effector_state
+        for k in range(N):
+            x = xs[k + 1] = step(xs[k], us[k], dt)
+            X[k], Xdot[k] = ee_state(x[:nq], x[nq:])
+        return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
+
+    def cost(self, data: HorizonData) -> float:
+        r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
+        return float(sum(term.value(data) for term in self.costs))
+
+    def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
+        """Violations of the non-box rows, in the QP's row order, shape (m,).
+
+        Rows flagged in ``free_rows`` (from a linearisation) count as zero.
+        """
+        parts = [c.violation(data).reshape(-1) for c in self.constraints if not c.box]
+        v = np.concatenate(parts) if parts else np.zeros(0)
+        if free_rows is not None and free_rows.shape == v.shape:
+            v = np.where(free_rows, 0.0, v)
+        return v
+
+    # Linearisation ------------------------------------------------------------------
+
+    def linearize(self, data: HorizonData) -> QP:
+        r"""The QP in the step :math:`\Delta` of the controls at the rollout ``data``.
+
+        Fills ``data``'s derivatives (recomputing the rollout on the way, which the
+        step derivatives give for free) and returns
+
+        .. math::
+
+            \min_\Delta \tfrac12\Delta^TH\Delta + g^T\Delta \ \ \text{s.t.}\ \
+            l - c \le C\Delta \le u - c, \ \ u_{min} - z \le \Delta \le u_{max} - z,
+
+        where :math:`g = \nabla\Phi(z)` exactly and :math:`H` is Gauss–Newton.
+        """
+        robot, N, dt = self.robot, self.horizon, self.dt
+        nq, nu = robot.nq, robot.nu
+        nx = nq + robot.nv
+        xs, us = data.xs, data.us
+        A = np.empty((N, nx, nx))
+        B = np.empty((N, nx, nu))
+        J = np.empty((N, 2, nq))
+        dXdot_dq = np.empty((N, 2, nq))
+        step = robot.euler_step_derivatives if self.integrator == "euler" else robot.rk4_step_derivatives
+        ee = robot.end_effector_derivatives
+        for k in range(N):
+            x, A[k], B[k] = step(xs[k], us[k], dt)
+            xs[k + 1] = x
+            data.X[k], data.Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
+        # Sensitivities S_j = ∂x_j/∂z, by the recursion of the module docstring; the
+        # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns.
+        S = np.zeros((N, nx, N * nu))
+        S[0, :, :nu] = B[0]
+        for k in range(1, N):
+            S[k, :, : k * nu] = A[k] @ S[k - 1, :, : k * nu]
+            S[k, :, k * nu : (k + 1) * nu] = B[k]
+        data.A, data.B, data.J, data.dXdot_dq, data.sensitivity = A, B, J, dXdot_dq, S
+        data.linearized = True
+
+        n = N * nu
+        H = np.zeros((n, n))
+        g = np.zeros(n)
+        for term in self.costs:
+            h_term, g_term = term.qp_objective(data)
+            H += h_term
+            g += g_term
+        rows, lows, ups = [], [], []
+        lb = np.full(n, -np.inf)
+        ub = np.full(n, np.inf)
+        z = us.reshape(-1)
+        for constraint in self.constraints:
+            if constraint.box:
+                lo = np.tile(constraint.lower, N)
+                hi = np.tile(constraint.upper, N)
+                lb = np.maximum(lb, lo - z)
+                ub = np.minimum(ub, hi - z)
+                continue
+            C_c, l_c, u_c = constraint.qp_inequalities(data)
+            rows.append(C_c)
+            lows.append(l_c)
+            ups.append(u_c)
+        if rows:
+            C = np.vstack(rows)
+            l = np.concatenate(lows)
+            u = np.concatenate(ups)
+            free = np.max(np.abs(C), axis=1) <= 1e-14
+            l[free], u[free] = -np.inf, np.inf
+            data.free_rows = free
+        else:
+            C, l, u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+            data.free_rows = np.zeros(0, dtype=bool)
+        # The bounds on the step are the box at the current iterate, which may lie a
+        # rounding error outside it: never ask for an infeasible box.
+        ub = np.maximum(ub, lb)
+        return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
+
+    def control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each."""
+        lo = np.full(self.nu, -np.inf)
+        hi = np.full(self.nu, np.inf)
+        for constraint in self.constraints:
+            if constraint.box:
+                lo = np.maximum(lo, constraint.lower)
+                hi = np.minimum(hi, constraint.upper)
+        return lo, hi
+
+    def shift_duals(self, w: np.ndarray, shift: int) -> np.ndarray:
+        """Multipliers of the rows of C for a plan shifted by ``shift`` knots (zeros appended)."""
+        out = np.zeros_like(w)
+        start = 0
+        N = self.horizon
+        for constraint in self.constraints:
+            if constraint.box:
+                continue
+            size = N * constraint.lower.size
+            block = w[start : start + size].reshape(N, -1)
+            if 0 <= shift < N:
+                out[start : start + size].reshape(N, -1)[: N - shift] = block[shift:]
+            start += size
+        return out
+
+
+def stationarity(qp: QP, w: np.ndarray | None, w_box: np.ndarray | None) -> np.ndarray:
+    r"""NLP stationarity at the linearisation point: :math:`\nabla\Phi + C^Tw + w_b`.
+
+    ``qp.g`` is the exact gradient and ``qp.C`` the exact constraint Jacobian at the
+    point, so with the QP's multipliers this is the NLP's Lagrangian gradient.
+    """
+    r = qp.g.copy()
+    if w is not None and qp.n_in:
+        r += qp.C.T @ w
+    if w_box is not None:
+        r += w_box
+    return r
+
+
+__all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS", "stationarity"]

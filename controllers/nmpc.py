@@ -1,0 +1,487 @@
+r"""The paper's nonlinear model predictive controller: SQP (or RTI) over a condensed horizon.
+
+At every control call the controller solves the horizon problem of eq. (10)–(14) with
+the cost of eq. (20) from the measured state, and applies the first control of the
+plan, eq. (17), :math:`h(\delta) = u^*(k|k)`, held by the caller (eq. 18).
+
+Each SQP iteration linearises the horizon (:meth:`HorizonProblem.linearize`: Pinocchio's
+analytic ABA derivatives and the hand's frame Jacobians, Gauss–Newton costs), solves
+the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
+
+- ``mode = "sqp"``: iterate to the NLP's KKT tolerance, with a backtracking line search
+  on the exact ℓ1 merit function :math:`\phi(z) = \Phi(z) + \mu\|[c(z)]\|_1`
+  (violations of the state bounds; the torque box holds at every trial point since
+  the step keeps the torques in it). The penalty follows the multipliers,
+  :math:`\mu \ge 1.1\|w\|_\infty`, which makes Δ a descent direction of :math:`\phi`;
+  Armijo's test uses the directional derivative :math:`D = \nabla\Phi^T\Delta - \mu\|[c]\|_1`.
+- ``mode = "rti"``: the real-time iteration, one QP and a full step per control call,
+  warm-started from the shifted previous plan.
+
+Warm starts: between SQP iterations the QP starts from Δ = 0 and the previous
+multipliers; between control calls the plan and the multipliers are shifted by the
+number of prediction steps in a control interval (2 for the paper: 20 ms / 10 ms) and
+the last control repeated.
+
+KKT residuals of the NLP are measured at the linearisation point with the QP's
+multipliers (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
+stationarity :math:`\|\nabla\Phi + C^Tw + w_b\|_\infty`, primal violation, and
+complementarity :math:`\max|w_i|\,\mathrm{slack}_i`.
+
+A QP that fails, or any non-finite number, raises :class:`brachio.SolveFailed` from
+:meth:`NMPC.solve`; a call of the controller in a closed loop meets it with the
+fallback: the previous plan shifted, clipped to the torque limits, recorded as such.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Optional
+
+import numpy as np
+
+from brachio.exceptions import ParamsError, SolveFailed
+from brachio.robot import Robot
+
+from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .controller import Controller
+from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
+from .horizon import INTEGRATORS, HorizonData, HorizonProblem, stationarity
+from .qp import QP, ProxQPSolver, QPResult
+
+MODES = ("sqp", "rti")
+
+
+@dataclass(frozen=True, eq=False)
+class NMPCSettings:
+    """Settings of the NMPC; validated on construction, changed with :func:`dataclasses.replace`.
+
+    Attributes:
+        horizon: N, prediction and control horizon [knots].
+        dt: Prediction step T [s] (Euler, eq. 19).
+        control_interval: Time between control calls [s], a multiple of ``dt``.
+        target: :math:`X_{ref}` (x, y) [m] of the hand (the support hand's grip, (0, 0)).
+        Q: Hand position weight (2, 2) [cost/m²] (a diagonal or scalar is accepted).
+        R: Hand velocity weight (2, 2) [cost/(m/s)²].
+        S: Torque weight (nu, nu) [cost/(N·m)²].
+        Q_terminal, R_terminal: Optional extra weights on the last knot.
+        mode: ``"sqp"`` (converged, line search) or ``"rti"`` (one QP per call).
+        integrator: Prediction model: ``"euler"`` (eq. 19) or ``"rk4"``.
+        max_iterations: SQP iteration limit per call.
+        tolerance: KKT tolerance (stationarity [cost/(N·m)], violation, complementarity).
+        qp_eps_abs: ProxSuite's absolute tolerance.
+        armijo: Sufficient decrease constant of the line search.
+        min_step: Smallest line-search step before giving up.
+        q_margin: Tightening of the joint angle bounds in the prediction [rad].
+        v_margin: Tightening of the joint speed bounds in the prediction [rad/s].
+    """
+
+    horizon: int = 5
+    dt: float = 0.01
+    control_interval: float = 0.02
+    target: tuple[float, float] = (0.0, 0.0)
+    Q: Any = (5.0, 15.0)
+    R: Any = (0.01, 0.01)
+    S: Any = 0.01
+    Q_terminal: Any = None
+    R_terminal: Any = None
+    mode: str = "sqp"
+    integrator: str = "euler"
+    max_iterations: int = 30
+    tolerance: float = 1e-6
+    qp_eps_abs: float = 1e-9
+    armijo: float = 1e-4
+    min_step: float = 1e-4
+    q_margin: float = 0.0
+    v_margin: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
+            raise ParamsError("horizon", self.horizon, "must be an integer >= 1 [knots]")
+        for name in ("dt", "control_interval", "tolerance", "qp_eps_abs"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParamsError(name, value, "must be a positive number")
+        ratio = self.control_interval / self.dt
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ParamsError("control_interval", self.control_interval, f"must be a whole multiple of dt = {self.dt} [s]")
+        target = np.asarray(self.target, dtype=float).reshape(-1)
+        if target.shape != (2,) or not np.all(np.isfinite(target)):
+            raise ParamsError("target", self.target, "must be two finite numbers (x, y) [m]")
+        object.__setattr__(self, "target", (float(target[0]), float(target[1])))
+        for name in ("Q", "R", "Q_terminal", "R_terminal"):
+            value = getattr(self, name)
+            if value is not None:
+                weight_matrix(name, value, 2)
+        if np.asarray(self.S).ndim == 0:
+            weight_matrix("S", self.S, 1)
+        if self.mode not in MODES:
+            raise ParamsError("mode", self.mode, f"must be one of {MODES}")
+        if self.integrator not in INTEGRATORS:
+            raise ParamsError("integrator", self.integrator, f"must be one of {INTEGRATORS}")
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+            raise ParamsError("max_iterations", self.max_iterations, "must be an integer >= 1")
+        if not (0 < self.armijo < 0.5):
+            raise ParamsError("armijo", self.armijo, "must be in (0, 0.5)")
+        if not (0 < self.min_step < 1):
+            raise ParamsError("min_step", self.min_step, "must be in (0, 1)")
+        for name in ("q_margin", "v_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, "must be >= 0")
+
+    @property
+    def shift(self) -> int:
+        """Prediction steps per control interval: how far a warm start shifts the plan."""
+        return int(round(self.control_interval / self.dt))
+
+    @classmethod
+    def paper(cls) -> "NMPCSettings":
+        """Section 4 of the paper: N = 5, T = 10 ms, 20 ms calls, Q = diag(5, 15),
+        R = diag(0.01, 0.01), S = 0.01·I, target the origin; converged SQP."""
+        return cls()
+
+    @classmethod
+    def reach(cls) -> "NMPCSettings":
+        """Tuned to bring the hand onto the target with null velocity (not the paper's).
+
+        A 0.6 s horizon (N = 30 of 20 ms) sees the whole swing that the paper's 50 ms
+        cannot; a terminal weight on the hand's position and velocity asks for arrival
+        at rest; RK4 prediction keeps the long horizon's model close to the plant;
+        RTI (one QP per call) keeps the cost per call near that of the paper's
+        settings; small margins keep the RK4 plant inside the joint limits.
+        """
+        return cls(
+            horizon=30,
+            dt=0.02,
+            control_interval=0.02,
+            Q=(5.0, 15.0),
+            R=(0.5, 0.5),
+            S=0.001,
+            Q_terminal=(200.0, 200.0),
+            R_terminal=(20.0, 20.0),
+            mode="rti",
+            integrator="rk4",
+            q_margin=0.01,
+            v_margin=0.5,
+        )
+
+
+@dataclass
+class KKT:
+    """KKT residuals of the horizon NLP at a point, with given multipliers.
+
+    Attributes:
+        stationarity: :math:`\\|\\nabla\\Phi + C^Tw + w_b\\|_\\infty` [cost/(N·m)].
+        primal: Largest constraint violation (rad, rad/s or N·m).
+        complementarity: Largest :math:`|w_i|` times its row's slack.
+    """
+
+    stationarity: float = math.inf
+    primal: float = math.inf
+    complementarity: float = math.inf
+
+    def ok(self, tolerance: float) -> bool:
+        """True when all three residuals are at most ``tolerance``."""
+        return max(self.stationarity, self.primal, self.complementarity) <= tolerance
+
+
+@dataclass
+class Plan:
+    """The solution of one horizon.
+
+    Attributes:
+        xs: Predicted states :math:`x_0..x_N` [rad, rad/s], shape (N+1, nx).
+        us: Planned torques :math:`u_0..u_{N-1}` [N·m], shape (N, nu).
+        X: Predicted hand positions at knots 1..N [m], shape (N, 2).
+        cost: :math:`\\Phi` of eq. (20) at the plan [cost].
+        kkt: The NLP's KKT residuals (at the last linearisation point).
+        status: ``"converged"``, ``"max_iter"``, ``"stalled"`` (line search gave
+            up), ``"rti"`` (one iteration by design) or ``"fallback"``.
+        iterations: SQP iterations (QPs solved).
+        qp_status: Status of the last QP.
+        w, w_box: Last QP's multipliers, for warm starts.
+    """
+
+    xs: np.ndarray
+    us: np.ndarray
+    X: np.ndarray
+    cost: float
+    kkt: KKT = field(default_factory=KKT)
+    status: str = "converged"
+    iterations: int = 0
+    qp_status: str = ""
+    w: Optional[np.ndarray] = None
+    w_box: Optional[np.ndarray] = None
+
+    @property
+    def u0(self) -> np.ndarray:
+        """The control to apply now, eq. (17)."""
+        return self.us[0]
+
+
+def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
+    """The horizon problem of the settings on ``robot``: eq. (20) costs, eq. (8)–(9) limits."""
+    costs = [
+        HandPositionCost(settings.Q, settings.target),
+        HandVelocityCost(settings.R),
+        TorqueCost(settings.S, robot.nu),
+    ]
+    if settings.Q_terminal is not None:
+        costs.append(HandPositionCost(settings.Q_terminal, settings.target, terminal=True))
+    if settings.R_terminal is not None:
+        costs.append(HandVelocityCost(settings.R_terminal, terminal=True))
+    constraints = [TorqueLimit(robot.tau_max, robot.nu)]
+    q_lower = robot.q_lower + settings.q_margin
+    q_upper = robot.q_upper - settings.q_margin
+    if np.any(np.isfinite(q_lower) | np.isfinite(q_upper)):
+        constraints.append(JointPositionLimit(q_lower, q_upper))
+    if np.any(np.isfinite(robot.v_max)):
+        constraints.append(JointVelocityLimit(np.maximum(robot.v_max - settings.v_margin, 1e-6)))
+    return HorizonProblem(
+        robot=robot,
+        horizon=settings.horizon,
+        dt=settings.dt,
+        costs=costs,
+        constraints=constraints,
+        integrator=settings.integrator,
+    )
+
+
+def _complementarity(lower: np.ndarray, upper: np.ndarray, w: np.ndarray) -> float:
+    """max over rows of w⁺·(upper slack) and w⁻·(lower slack); infinite slacks count as 0."""
+    if w is None or w.size == 0:
+        return 0.0
+    up = np.maximum(w, 0.0) * np.where(np.isfinite(upper), np.abs(upper), 0.0)
+    lo = np.maximum(-w, 0.0) * np.where(np.isfinite(lower), np.abs(lower), 0.0)
+    return float(max(up.max(), lo.max()))
+
+
+class NMPC(Controller):
+    """Nonlinear MPC of eq. (10)–(17) for a brachiation robot.
+
+    The robot, the settings and ``problem`` (costs, constraints) can all be changed
+    between control calls: setting ``robot`` or ``settings`` rebuilds the problem, and
+    ``problem.costs`` / ``problem.constraints`` are plain lists.
+
+    Args:
+        robot: Prediction model.
+        settings: :class:`NMPCSettings` (``NMPCSettings.paper()`` when omitted).
+
+    Attributes:
+        problem: The :class:`HorizonProblem` solved at every call.
+        solver: The :class:`ProxQPSolver` (one ProxSuite object, reused).
+        plan: The last :class:`Plan`, or None after :meth:`reset`.
+    """
+
+    def __init__(self, robot: Robot, settings: NMPCSettings | None = None) -> None:
+        self._robot = robot
+        self._settings = NMPCSettings.paper() if settings is None else settings
+        self.problem = build_problem(self._robot, self._settings)
+        self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
+        self.plan: Plan | None = None
+        self._info: dict[str, Any] = {}
+
+    @property
+    def robot(self) -> Robot:
+        """The prediction model; setting it rebuilds the problem."""
+        return self._robot
+
+    @robot.setter
+    def robot(self, robot: Robot) -> None:
+        self._robot = robot
+        self.problem = build_problem(robot, self._settings)
+
+    @property
+    def settings(self) -> NMPCSettings:
+        """The settings; setting them rebuilds the problem (and keeps the plan if N holds)."""
+        return self._settings
+
+    @settings.setter
+    def settings(self, settings: NMPCSettings) -> None:
+        if not isinstance(settings, NMPCSettings):
+            raise ParamsError("settings", settings, "must be an NMPCSettings")
+        if settings.horizon != self._settings.horizon:
+            self.plan = None
+        self._settings = settings
+        self.solver.eps_abs = settings.qp_eps_abs
+        self.problem = build_problem(self._robot, settings)
+
+    def set_target(self, target) -> None:
+        """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip)."""
+        self.settings = replace(self._settings, target=tuple(target))
+
+    # Controller interface -----------------------------------------------------------
+
+    def reset(self, x0: np.ndarray | None = None) -> None:
+        """Forget the previous plan and multipliers."""
+        self.plan = None
+        self._info = {}
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
+        start = time.perf_counter()
+        us, w, w_box = self._shifted_guess()
+        lo, hi = self.problem.control_bounds()
+        try:
+            plan = self.solve(x, us, w, w_box)
+            fallback = False
+            error = ""
+        except SolveFailed as failure:
+            # Fallback: the previous plan shifted, clipped to the torque box.
+            fallback = True
+            error = str(failure)
+            us_fb = np.clip(us, lo, hi)
+            plan = Plan(
+                xs=np.full((us_fb.shape[0] + 1, x.shape[0]), np.nan),
+                us=us_fb,
+                X=np.full((us_fb.shape[0], 2), np.nan),
+                cost=math.nan,
+                status="fallback",
+                qp_status=getattr(failure.result, "status", "error"),
+            )
+        self.plan = plan
+        u = np.clip(plan.us[0], lo, hi)  # |τ| ≤ τ_max exactly, whatever the QP's tolerance
+        elapsed = time.perf_counter() - start
+        self._info = {
+            "cost": plan.cost,
+            "sqp_iterations": plan.iterations,
+            "qp_status": plan.qp_status,
+            "status": plan.status,
+            "kkt_stationarity": plan.kkt.stationarity,
+            "kkt_primal": plan.kkt.primal,
+            "kkt_complementarity": plan.kkt.complementarity,
+            "solve_time": elapsed,
+            "fallback": fallback,
+        }
+        if error:
+            self._info["error"] = error[:200]
+        return u
+
+    def step_info(self) -> dict[str, Any]:
+        """Scalars of the last call: cost, iterations, statuses, KKT residuals, time [s]."""
+        return dict(self._info)
+
+    def _shifted_guess(self):
+        """The previous plan and multipliers shifted by one control interval."""
+        N, nu = self._settings.horizon, self._robot.nu
+        plan = self.plan
+        if plan is None or plan.us.shape != (N, nu) or not np.all(np.isfinite(plan.us)):
+            return np.zeros((N, nu)), None, None
+        s = min(self._settings.shift, N)
+        us = np.empty_like(plan.us)
+        us[: N - s] = plan.us[s:]
+        us[N - s :] = plan.us[-1]
+        w = w_box = None
+        if plan.w is not None:
+            w = self.problem.shift_duals(plan.w, s)
+        if plan.w_box is not None and plan.w_box.shape == (N * nu,):
+            w_box = np.zeros_like(plan.w_box)
+            w_box[: (N - s) * nu] = plan.w_box[s * nu :]
+        return us, w, w_box
+
+    # The solve ----------------------------------------------------------------------
+
+    def solve(
+        self,
+        x0: np.ndarray,
+        us: np.ndarray | None = None,
+        w: np.ndarray | None = None,
+        w_box: np.ndarray | None = None,
+    ) -> Plan:
+        """Solve the horizon from ``x0`` by SQP (or one RTI step).
+
+        Args:
+            x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
+            us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
+            w, w_box: Initial guesses of the multipliers (rows of C, bounds).
+
+        Returns:
+            The :class:`Plan`.
+
+        Raises:
+            SolveFailed: A QP was not solved, or a number was not finite; carries the
+                QP and its result.
+        """
+        settings, problem, solver = self._settings, self.problem, self.solver
+        N, nu = problem.horizon, problem.nu
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (self._robot.nq + self._robot.nv,):
+            raise ParamsError("x0", x0.tolist(), f"must have {self._robot.nq + self._robot.nv} entries")
+        if not np.all(np.isfinite(x0)):
+            raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
+        lo, hi = problem.control_bounds()
+        us = np.zeros((N, nu)) if us is None else np.clip(np.asarray(us, dtype=float).reshape(N, nu), lo, hi)
+        data = problem.rollout(x0, us)
+        cost = problem.cost(data)
+        if not math.isfinite(cost):
+            raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
+        mu = 0.0
+        status = "max_iter"
+        kkt = KKT()
+        result: QPResult | None = None
+        rti = settings.mode == "rti"
+        iterations = 0
+        for iterations in range(1, settings.max_iterations + 1):
+            qp = problem.linearize(data)
+            if not (np.all(np.isfinite(qp.H)) and np.all(np.isfinite(qp.g)) and np.all(np.isfinite(qp.C))):
+                raise SolveFailed("the linearised QP is not finite", qp=qp)
+            result = solver.solve(qp, None, None, w, w_box)
+            if not result.found:
+                raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
+            w, w_box = result.w, result.w_box
+            violation = problem.violation(data, data.free_rows)
+            box_violation = max(0.0, float(np.max(-qp.ub, initial=0.0)), float(np.max(qp.lb, initial=0.0)))
+            kkt = KKT(
+                stationarity=float(np.max(np.abs(stationarity(qp, w, w_box)), initial=0.0)),
+                primal=max(float(np.max(violation, initial=0.0)), box_violation),
+                complementarity=max(_complementarity(qp.l, qp.u, w), _complementarity(qp.lb, qp.ub, w_box)),
+            )
+            if not rti and kkt.ok(settings.tolerance):
+                status = "converged"
+                break
+            delta = result.z.reshape(N, nu)
+            if rti:
+                us = np.clip(us + delta, lo, hi)
+                data = problem.rollout(x0, us)
+                cost = problem.cost(data)
+                status = "rti"
+                break
+            # Line search on the ℓ1 merit function.
+            mu = max(mu, 1.1 * float(np.max(np.abs(w), initial=0.0)) + 1e-6)
+            v1 = float(np.sum(violation))
+            merit = cost + mu * v1
+            slope = float(qp.g @ result.z) - mu * v1
+            alpha = 1.0
+            while True:
+                trial_us = np.clip(us + alpha * delta, lo, hi)
+                trial = problem.rollout(x0, trial_us)
+                trial_cost = problem.cost(trial)
+                trial_merit = trial_cost + mu * float(np.sum(problem.violation(trial, data.free_rows)))
+                if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
+                    break
+                alpha *= 0.5
+                if alpha < settings.min_step:
+                    break
+            if not math.isfinite(trial_cost):
+                raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
+            us, data, cost = trial_us, trial, trial_cost
+            if alpha < settings.min_step:
+                status = "stalled"
+                break
+        return Plan(
+            xs=data.xs.copy(),
+            us=us.copy(),
+            X=data.X.copy(),
+            cost=float(cost),
+            kkt=kkt,
+            status=status,
+            iterations=iterations,
+            qp_status=result.status if result is not None else "",
+            w=None if w is None else w.copy(),
+            w_box=None if w_box is None else w_box.copy(),
+        )
+
+
+__all__ = ["KKT", "MODES", "NMPC", "NMPCSettings", "Plan", "build_problem"]

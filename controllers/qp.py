@@ -1,0 +1,294 @@
+r"""Quadratic programs as plain data, their results, and the ProxSuite adapter.
+
+A :class:`QP` is
+
+.. math::
+
+    \min_z \tfrac12 z^T H z + g^T z \quad \text{s.t.} \quad
+    A z = b, \quad l \le C z \le u, \quad l_b \le z \le u_b,
+
+every constraint block optional. A :class:`QPResult` holds a solution and the
+multipliers of each block, with the sign convention of ProxSuite: the Lagrangian is
+:math:`\tfrac12 z^THz + g^Tz + y^T(Az - b) + w^TCz + w_b^Tz`, so a multiplier is
+positive on an active upper bound and negative on an active lower bound.
+
+:class:`ProxQPSolver` keeps one ``proxsuite.proxqp.dense.QP`` object across calls, so
+that its allocations, and the warm starts, carry over from one solve to the next.
+This module knows nothing of robots or horizons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+from proxsuite import proxqp
+
+from brachio.exceptions import ParamsError
+
+# ProxSuite takes finite numbers; an absent bound is sent as this one.
+_INFINITY = 1e20
+
+
+@dataclass
+class QP:
+    """A convex QP in the form of the module docstring.
+
+    Attributes:
+        H: Hessian, symmetric positive semidefinite, shape (n, n).
+        g: Linear term, shape (n,).
+        C: Inequality matrix, shape (m, n), or None.
+        l, u: Inequality bounds, shape (m,); ±inf where absent.
+        lb, ub: Bounds on z, shape (n,), or None; ±inf where absent.
+        A, b: Equality constraints, shapes (p, n) and (p,), or None.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    C: Optional[np.ndarray] = None
+    l: Optional[np.ndarray] = None
+    u: Optional[np.ndarray] = None
+    lb: Optional[np.ndarray] = None
+    ub: Optional[np.ndarray] = None
+    A: Optional[np.ndarray] = None
+    b: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        n = self.g.shape[0]
+        if self.H.shape != (n, n):
+            raise ParamsError("QP.H", self.H.shape, f"must be ({n}, {n}) to match g")
+        for name, matrix, lo, hi in (("C", self.C, self.l, self.u), ("A", self.A, self.b, self.b)):
+            if matrix is None:
+                continue
+            if matrix.ndim != 2 or matrix.shape[1] != n:
+                raise ParamsError(f"QP.{name}", matrix.shape, f"must have {n} columns")
+            for vector in (lo, hi):
+                if vector is None or vector.shape != (matrix.shape[0],):
+                    raise ParamsError(f"QP.{name}", matrix.shape, "needs bounds with one entry per row")
+        for name in ("lb", "ub"):
+            vector = getattr(self, name)
+            if vector is not None and vector.shape != (n,):
+                raise ParamsError(f"QP.{name}", vector.shape, f"must have shape ({n},)")
+
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return self.g.shape[0]
+
+    @property
+    def n_in(self) -> int:
+        """Number of inequality rows of C."""
+        return 0 if self.C is None else self.C.shape[0]
+
+    @property
+    def n_eq(self) -> int:
+        """Number of equality rows."""
+        return 0 if self.A is None else self.A.shape[0]
+
+    def objective(self, z: np.ndarray) -> float:
+        r""":math:`\tfrac12 z^THz + g^Tz`."""
+        return float(0.5 * z @ self.H @ z + self.g @ z)
+
+    def save(self, path) -> None:
+        """Write the QP to a ``.npz`` file, to replay a failing solve."""
+        arrays = {k: v for k, v in self.__dict__.items() if v is not None}
+        with open(path, "wb") as file:
+            np.savez(file, **arrays)
+
+    @classmethod
+    def load(cls, path) -> "QP":
+        """Read a QP written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            return cls(**{k: data[k] for k in data.files})
+
+
+@dataclass
+class QPResult:
+    """A QP's solution and multipliers, as qpsolvers' ``Solution``.
+
+    Attributes:
+        qp: The problem solved.
+        found: True when the solver reports a solution (solved, or the closest
+            primal-feasible solution of an infeasible QP, see ``status``).
+        z: Primal solution, shape (n,), or None.
+        y: Equality multipliers, shape (p,).
+        w: Inequality multipliers of the rows of C, shape (m,).
+        w_box: Multipliers of the bounds on z, shape (n,).
+        iterations: Solver iterations.
+        status: The solver's status, e.g. ``"solved"``, ``"closest_feasible"``,
+            ``"max_iter"``, ``"primal_infeasible"``, ``"not_run"``.
+        extras: Solver-specific figures (run time [s], residuals, ...).
+    """
+
+    qp: QP
+    found: bool
+    z: Optional[np.ndarray] = None
+    y: Optional[np.ndarray] = None
+    w: Optional[np.ndarray] = None
+    w_box: Optional[np.ndarray] = None
+    iterations: int = 0
+    status: str = "not_run"
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def primal_residual(self) -> float:
+        r"""Largest constraint violation, :math:`\max(|Az-b|, [Cz-u]_+, [l-Cz]_+, ...)`.
+
+        Returns ``inf`` when there is no solution.
+        """
+        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
+            return math.inf
+        qp, z = self.qp, self.z
+        residual = 0.0
+        if qp.A is not None and qp.n_eq:
+            residual = max(residual, float(np.max(np.abs(qp.A @ z - qp.b))))
+        if qp.C is not None and qp.n_in:
+            cz = qp.C @ z
+            residual = max(residual, float(np.max(np.maximum(cz - qp.u, qp.l - cz))))
+        if qp.lb is not None:
+            residual = max(residual, float(np.max(qp.lb - z)))
+        if qp.ub is not None:
+            residual = max(residual, float(np.max(z - qp.ub)))
+        return max(residual, 0.0)
+
+    def dual_residual(self) -> float:
+        r"""Stationarity :math:`\|Hz + g + A^Ty + C^Tw + w_b\|_\infty`; ``inf`` without a solution."""
+        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
+            return math.inf
+        qp = self.qp
+        r = qp.H @ self.z + qp.g
+        if qp.A is not None and qp.n_eq and self.y is not None:
+            r = r + qp.A.T @ self.y
+        if qp.C is not None and qp.n_in and self.w is not None:
+            r = r + qp.C.T @ self.w
+        if self.w_box is not None:
+            r = r + self.w_box
+        return float(np.max(np.abs(r))) if r.size else 0.0
+
+    def is_optimal(self, eps_abs: float) -> bool:
+        """True when both residuals are below ``eps_abs``."""
+        return self.primal_residual() <= eps_abs and self.dual_residual() <= eps_abs
+
+
+_STATUS = {
+    proxqp.PROXQP_SOLVED: "solved",
+    proxqp.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: "closest_feasible",
+    proxqp.PROXQP_MAX_ITER_REACHED: "max_iter",
+    proxqp.PROXQP_PRIMAL_INFEASIBLE: "primal_infeasible",
+    proxqp.PROXQP_DUAL_INFEASIBLE: "dual_infeasible",
+    proxqp.PROXQP_NOT_RUN: "not_run",
+}
+_FOUND = {"solved", "closest_feasible"}
+
+
+class ProxQPSolver:
+    r"""Dense ProxQP, one solver object reused from call to call.
+
+    The bounds ``lb ≤ z ≤ ub`` are passed to ProxSuite as extra rows of C rather than as
+    its box constraints: with box constraints ProxSuite refuses (or crashes on) an
+    explicit dual warm start (``DESIGN.md``), and a shifted dual guess is what makes
+    warm starts across control steps pay off. The object is rebuilt only when the
+    problem's dimensions change.
+
+    Args:
+        eps_abs: Absolute tolerance of the primal and dual residuals.
+        max_iter: Iteration limit.
+        infeasibility_solving: Ask ProxSuite for the closest primal-feasible solution
+            of an infeasible QP (status ``"closest_feasible"``) instead of failing:
+            linearised state bounds can be infeasible when the state is already at
+            them and the torque cannot stop it in time.
+    """
+
+    def __init__(
+        self, eps_abs: float = 1e-9, max_iter: int = 1000, infeasibility_solving: bool = True
+    ) -> None:
+        if not (eps_abs > 0):
+            raise ParamsError("eps_abs", eps_abs, "must be > 0")
+        self.eps_abs = float(eps_abs)
+        self.max_iter = int(max_iter)
+        self.infeasibility_solving = bool(infeasibility_solving)
+        self._solver: Any = None
+        self._dims: tuple[int, int, int] | None = None
+
+    def _setup(self, n: int, n_eq: int, n_in: int) -> Any:
+        solver = proxqp.dense.QP(n, n_eq, n_in)
+        settings = solver.settings
+        settings.eps_abs = self.eps_abs
+        settings.eps_rel = 0.0
+        settings.max_iter = self.max_iter
+        settings.verbose = False
+        settings.primal_infeasibility_solving = self.infeasibility_solving
+        settings.initial_guess = proxqp.InitialGuess.WARM_START
+        self._solver, self._dims = solver, (n, n_eq, n_in)
+        return solver
+
+    def solve(
+        self,
+        qp: QP,
+        z0: np.ndarray | None = None,
+        y0: np.ndarray | None = None,
+        w0: np.ndarray | None = None,
+        w_box0: np.ndarray | None = None,
+    ) -> QPResult:
+        """Solve ``qp``, warm-started from the given primal and dual guesses (zeros if None).
+
+        Returns:
+            The result; ``found`` is False when ProxSuite did not solve the QP or
+            returned non-finite numbers. Never raises for a solver failure.
+        """
+        n, n_eq = qp.n, qp.n_eq
+        C, l, u = qp.C, qp.l, qp.u
+        n_rows = qp.n_in
+        box = qp.lb is not None or qp.ub is not None
+        if box:
+            lb = np.full(n, -np.inf) if qp.lb is None else qp.lb
+            ub = np.full(n, np.inf) if qp.ub is None else qp.ub
+            eye = np.eye(n)
+            C = eye if C is None or n_rows == 0 else np.vstack([C, eye])
+            l = lb if n_rows == 0 else np.concatenate([l, lb])
+            u = ub if n_rows == 0 else np.concatenate([u, ub])
+        n_in = 0 if C is None else C.shape[0]
+        if n_in:
+            l = np.clip(l, -_INFINITY, _INFINITY)
+            u = np.clip(u, -_INFINITY, _INFINITY)
+        solver = self._solver
+        if self._dims != (n, n_eq, n_in):
+            solver = self._setup(n, n_eq, n_in)
+            solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
+        else:
+            solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=True)
+        x_guess = np.zeros(n) if z0 is None else z0
+        y_guess = np.zeros(n_eq) if y0 is None else y0
+        z_guess = np.zeros(n_in)
+        if w0 is not None and n_rows:
+            z_guess[:n_rows] = w0
+        if w_box0 is not None and box:
+            z_guess[n_rows:] = w_box0
+        try:
+            solver.solve(x_guess, y_guess, z_guess)
+        except Exception as error:  # noqa: BLE001 - a solver error is a failed result
+            return QPResult(qp, False, status=f"error: {error}")
+        results = solver.results
+        status = _STATUS.get(results.info.status, str(results.info.status))
+        z = np.array(results.x)
+        y = np.array(results.y)
+        dual = np.array(results.z)
+        finite = bool(np.all(np.isfinite(z)) and np.all(np.isfinite(dual)))
+        if not finite:
+            status = "non_finite"
+        return QPResult(
+            qp=qp,
+            found=status in _FOUND and finite,
+            z=z,
+            y=y,
+            w=dual[:n_rows],
+            w_box=dual[n_rows:] if box else None,
+            iterations=int(results.info.iter),
+            status=status,
+            extras={
+                "run_time": results.info.run_time * 1e-6,
+                "pri_res": results.info.pri_res,
+                "dua_res": results.info.dua_res,
+            },
+        )
