@@ -162,8 +162,8 @@ class _SceneRecorder:
 
     def get_scene(self) -> str:
         """Return the scene as one self-contained HTML page that plays offline."""
+        import meshcat
         from meshcat.servers.tree import walk
-        from meshcat.servers.zmqserver import VIEWER_ROOT
 
         blobs: list[bytes] = []
         for node in walk(self.tree):
@@ -177,7 +177,8 @@ class _SceneRecorder:
         commands = "\n".join(
             f'_cmd("{base64.b64encode(blob).decode("ascii")}");' for blob in blobs
         )
-        script = Path(VIEWER_ROOT, "main.min.js").read_text(encoding="utf-8")
+        viewer_root = Path(meshcat.__file__).parent / "viewer" / "dist"
+        script = (viewer_root / "main.min.js").read_text(encoding="utf-8")
         # The script names two URLs, in string literals only: the XHTML namespace and
         # the default WebSocket address (unused offline). "\/" is "/" in a JS string,
         # so escaping the slashes keeps their values and leaves no address in the file.

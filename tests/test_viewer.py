@@ -1,0 +1,231 @@
+"""Tests of brachio.viz.viewer: standalone HTML, live Meshcat server, and real-browser pixels.
+
+The browser tests open pages in headless Chromium (software WebGL) and check the
+screenshot's pixels against where the camera of :class:`Viewer` projects each link.
+Outside CI they skip when Chromium is missing; with ``CI`` set they must run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import brachio
+from brachio import cli
+from brachio.controllers import ZeroTorque
+from brachio.scenarios import SCENARIOS
+from brachio.urdf import HAND_COLOR, LINK_COLORS
+from brachio.viz import viewer as viewer_module
+from brachio.viz.viewer import FOV, Viewer, ViewerError, export_html
+
+WIDTH, HEIGHT = 1000, 700
+URL = re.compile(r"(https?|wss?|tcp)://", re.IGNORECASE)
+
+
+@pytest.fixture(scope="module")
+def robot() -> brachio.Robot:
+    return brachio.Robot()
+
+
+@pytest.fixture(scope="module")
+def swing(robot: brachio.Robot) -> brachio.Trajectory:
+    """0.6 s of free swing from the paper's first initial state (arms along the line)."""
+    scenario = SCENARIOS["paper-1"]
+    return brachio.simulate(robot, scenario.initial_state, ZeroTorque(robot.nu), 0.6)
+
+
+def _chromium() -> str:
+    """Path of Chromium; skip (fail in CI) when it is missing."""
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    if os.environ.get("CI"):
+        pytest.fail("CI is set but chromium is not on PATH (.ci/run installs Debian's chromium)")
+    pytest.skip("chromium not found on PATH: apt-get install chromium to run the browser tests")
+
+
+def _screenshot(url: str, tmp_path, name: str, budget_ms: int = 3000) -> np.ndarray:
+    """Render ``url`` in headless Chromium and return the RGB screenshot, (H, W, 3) floats in [0, 1]."""
+    from PIL import Image
+
+    out = tmp_path / f"{name}.png"
+    command = [
+        _chromium(),
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--enable-unsafe-swiftshader",  # WebGL through software, opted in explicitly
+        f"--user-data-dir={tmp_path / f'profile-{name}'}",
+        f"--screenshot={out}",
+        f"--window-size={WIDTH},{HEIGHT}",
+        f"--virtual-time-budget={budget_ms}",
+        url,
+    ]
+    run = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert out.is_file(), f"chromium wrote no screenshot (exit {run.returncode}):\n{run.stderr[-2000:]}"
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=float) / 255.0
+    assert image.shape == (HEIGHT, WIDTH, 3)
+    return image
+
+
+def _pixels(viewer: Viewer, points: np.ndarray) -> np.ndarray:
+    """Pixel (column, row) of planar points (x, y) [m] for the viewer's side camera."""
+    scale = (HEIGHT / 2.0) / (viewer.distance * math.tan(math.radians(FOV) / 2.0))
+    points = np.atleast_2d(points) - viewer.centre
+    return np.column_stack([WIDTH / 2.0 + scale * points[:, 0], HEIGHT / 2.0 - scale * points[:, 1]])
+
+
+def _colour_mask(image: np.ndarray, rgba) -> np.ndarray:
+    """Pixels whose hue is that of ``rgba`` (within 0.03 of a turn), saturated and not dark."""
+    from matplotlib.colors import rgb_to_hsv
+
+    hsv = rgb_to_hsv(image)
+    want = rgb_to_hsv(np.array(rgba[:3]))
+    dh = np.abs(hsv[..., 0] - want[0])
+    dh = np.minimum(dh, 1.0 - dh)
+    return (dh < 0.03) & (hsv[..., 1] > 0.4) & (hsv[..., 2] > 0.25)
+
+
+def _segments(robot: brachio.Robot, q: np.ndarray) -> dict[int, np.ndarray]:
+    """Planar end points [m] of each link at ``q``: link index -> [[x0, y0], [x1, y1]]."""
+    shoulder = np.array([math.cos(q[0]), math.sin(q[0])]) * robot.params.links[0].length
+    ends = {0: (np.zeros(2), shoulder)}
+    for i in (1, 2):
+        angle = q[0] + q[i]
+        ends[i] = (shoulder, shoulder + robot.params.links[i].length * np.array([math.cos(angle), math.sin(angle)]))
+    return {i: np.array(pair) for i, pair in ends.items()}
+
+
+def _near_segment(shape: tuple[int, int], a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+    """Boolean image of the pixels within ``radius`` [px] of the segment a–b (pixels)."""
+    rows, cols = np.mgrid[0 : shape[0], 0 : shape[1]]
+    p = np.stack([cols, rows], axis=-1).astype(float)
+    ab = b - a
+    s = np.clip(((p - a) @ ab) / max(ab @ ab, 1e-12), 0.0, 1.0)
+    return np.linalg.norm(p - (a + s[..., None] * ab), axis=-1) < radius
+
+
+def _assert_links_drawn(image: np.ndarray, viewer: Viewer, q: np.ndarray) -> None:
+    """Each link's colour appears along its projected segment, and mostly only there."""
+    for link, (a, b) in _segments(viewer.robot, q).items():
+        mask = _colour_mask(image, LINK_COLORS[link])
+        pa, pb = _pixels(viewer, np.array([a, b]))
+        hits = 0
+        for s in np.linspace(0.2, 0.8, 10):  # away from the shared shoulder
+            col, row = (pa + s * (pb - pa)).round().astype(int)
+            hits += bool(mask[max(row - 5, 0) : row + 6, max(col - 5, 0) : col + 6].any())
+        assert hits >= 8, f"link {link}: colour {LINK_COLORS[link]} found at {hits}/10 points of its segment"
+        near = _near_segment(mask.shape, pa, pb, radius=20.0)
+        inside = mask[near].sum() / max(mask.sum(), 1)
+        assert inside > 0.9, f"link {link}: only {inside:.0%} of its colour lies near its segment"
+
+
+def test_export_html_is_one_offline_file(tmp_path, swing, robot):
+    """The exported HTML inlines meshcat's viewer and the animation, and names no network address."""
+    path = export_html(swing, tmp_path / "swing.html", robot, target=(1.0, 0.0))
+    text = path.read_text(encoding="utf-8")
+    assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
+    assert URL.search(text) is None, f"network address in the file: {URL.search(text).group(0)!r}"
+    assert "<script src" not in text and "<link" not in text
+    assert text.count("_cmd(") > 20  # robot, line, target, path segments and the animation
+
+
+def test_exported_html_shows_the_links_where_they_project(tmp_path, swing, robot):
+    """In a real browser, each link's colour is drawn along its projected segment at the last frame."""
+    path = export_html(swing, tmp_path / "swing.html", robot)
+    image = _screenshot(path.as_uri(), tmp_path, "html", budget_ms=4000)
+    framing = Viewer(robot, live=False)
+    framing.frame_trajectory(swing)  # the camera export_html used
+    _assert_links_drawn(image, framing, swing.q[-1])  # the animation played to its end
+    hand = _pixels(framing, swing.ee[-1])[0].round().astype(int)
+    orange = _colour_mask(image, HAND_COLOR)
+    assert orange[hand[1] - 6 : hand[1] + 7, hand[0] - 6 : hand[0] + 7].any(), "no swing hand at its place"
+
+
+def test_live_server_pictures_differ_where_the_swing_arm_moved(tmp_path, robot):
+    """After display(q) for two poses that differ only in θ2, the live page changes around the swing arm only."""
+    q_a = np.array([-math.pi, 0.0, math.pi / 2])
+    q_b = np.array([-math.pi, 1.2, math.pi / 2])
+    _chromium()  # skip before starting a server
+    viewer = Viewer(robot)
+    process = viewer._process
+    try:
+        assert viewer.url.startswith("http://127.0.0.1:")
+        viewer.display(q_a)
+        image_a = _screenshot(viewer.url, tmp_path, "live-a")
+        viewer.display(q_b)
+        image_b = _screenshot(viewer.url, tmp_path, "live-b")
+    finally:
+        viewer.close()
+    assert process.poll() is not None, "the Meshcat server is still running after close()"
+    _assert_links_drawn(image_a, viewer, q_a)
+    _assert_links_drawn(image_b, viewer, q_b)
+    changed = np.abs(image_a - image_b).max(axis=-1) > 0.15
+    moved = np.zeros(changed.shape, dtype=bool)
+    for q in (q_a, q_b):
+        a, b = _pixels(viewer, _segments(robot, q)[1])
+        moved |= _near_segment(changed.shape, a, b, radius=25.0)
+    assert changed[moved].sum() > 500, "the swing arm's region did not change"
+    assert changed[~moved].sum() < 0.02 * changed.sum() + 50, "pixels changed away from the swing arm"
+
+
+def test_server_that_cannot_start_raises_a_viewer_error(monkeypatch):
+    """A server process that exits at once gives a ViewerError quoting its exit code and stderr."""
+    command = [sys.executable, "-c", "import sys; sys.stderr.write('no port for you'); sys.exit(3)"]
+    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND", command)
+    with pytest.raises(ViewerError, match="exited with code 3") as error:
+        Viewer()
+    assert "no port for you" in str(error.value)
+
+
+def test_joining_a_server_that_is_not_there_raises_a_viewer_error():
+    """Joining a ZMQ address where no Meshcat server answers raises ViewerError naming it."""
+    with pytest.raises(ViewerError, match="tcp://127.0.0.1:9"):
+        Viewer(zmq_url="tcp://127.0.0.1:9", start_timeout=0.5)
+
+
+def test_cli_viz_without_server_reports_and_still_writes_outputs(tmp_path, monkeypatch, capsys):
+    """`brachio simulate --viz --html` with no server possible says so and still writes its files."""
+    command = [sys.executable, "-c", "import sys; sys.exit(4)"]
+    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND", command)
+    html = tmp_path / "swing.html"
+    code = cli.main(["simulate", "paper-1", "--out", str(tmp_path / "out"), "--viz", "--html", str(html)])
+    assert code == 0
+    assert (tmp_path / "out" / "trajectory.npz").is_file() and html.is_file()
+    assert "Meshcat viewer unavailable" in capsys.readouterr().err
+
+
+def test_cli_view_html_starts_no_server(tmp_path, swing, monkeypatch):
+    """`brachio view FILE.npz --html FILE` writes the animation without starting any server."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a Meshcat server was started without --viz")
+
+    monkeypatch.setattr(viewer_module, "_start_server", refuse)
+    saved = swing.save(tmp_path / "trajectory.npz")
+    html = tmp_path / "view.html"
+    assert cli.main(["view", str(saved), "--html", str(html)]) == 0
+    assert URL.search(html.read_text(encoding="utf-8")) is None
+
+
+def test_frame_indices_decimate_to_the_frame_rate_and_keep_the_ends():
+    """At 30 fps, 10 ms samples are kept one in three, and the last sample is always kept."""
+    t = 0.01 * np.arange(101)
+    picks = viewer_module.frame_indices(t, 30.0)
+    assert picks[0] == 0 and picks[-1] == 100
+    assert np.all(np.diff(picks)[:-1] == 3)
+    with pytest.raises(ValueError, match="fps"):
+        viewer_module.frame_indices(t, 0.0)
