@@ -107,10 +107,13 @@ class ViewerError(BrachioError):
 def _import_meshcat() -> Any:
     """Import meshcat, or raise an ImportError that says what to install."""
     try:
-        import meshcat
-        import meshcat.animation
-        import meshcat.geometry
-        import meshcat.visualizer
+        with warnings.catch_warnings():
+            # meshcat 0.3's server module imports zmq.eventloop.ioloop, deprecated.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.animation
+            import meshcat.geometry
+            import meshcat.visualizer
     except ImportError as error:  # pragma: no cover - meshcat is a dependency
         raise ImportError(
             "brachio.viz.viewer needs meshcat: pip install meshcat"
