@@ -526,6 +526,122 @@ class Robot:
         velocity = pin.getFrameVelocity(model, data, self._ee_id, _LWA)
         return self.plane @ placement.translation, self.plane @ velocity.linear
 
+    def euler_rollout(
+        self, x0: np.ndarray, us: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r"""Euler rollout of eq. (19) under ``us`` and the hand's path, with lean per-step work.
+
+        Same numbers as repeated :meth:`euler_step` and :meth:`end_effector_state`, for
+        the NMPC's line search, which runs it many times per control call.
+
+        Args:
+            x0: Initial state [rad, rad/s], shape (2nv,).
+            us: Torques [N·m], shape (N, nu).
+            dt: Step T [s].
+
+        Returns:
+            ``(xs, X, Xdot)``: states :math:`x_0..x_N` (N+1, 2nv), hand positions and
+            velocities at knots 1..N [m], [m/s], (N, 2) each.
+        """
+        model, data, fid = self.model, self.data, self._ee_id
+        nq = self.nq
+        N = us.shape[0]
+        xs = np.empty((N + 1, nq + self.nv))
+        xs[0] = x0
+        pos = np.empty((N, 3))
+        vel = np.empty((N, 3))
+        tau = np.zeros(self.nv)
+        act, damping = self.actuated, self.damping
+        aba, fk, place, frame_velocity = pin.aba, pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
+        for k in range(N):
+            x, xn = xs[k], xs[k + 1]
+            q, v = x[:nq], x[nq:]
+            tau[:] = -damping * v
+            tau[act] += us[k]
+            a = aba(model, data, q, v, tau)
+            xn[:nq] = q + dt * v
+            xn[nq:] = v + dt * a
+            fk(model, data, xn[:nq], xn[nq:])
+            pos[k] = place(model, data, fid).translation
+            vel[k] = frame_velocity(model, data, fid, _LWA).linear
+        return xs, pos @ self.plane.T, vel @ self.plane.T
+
+    def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
+        r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs, batched.
+
+        One ``computeABADerivatives`` per step and one
+        ``computeForwardKinematicsDerivatives`` per knot; everything else is done on
+        stacked arrays, once for the whole horizon. The hand's velocity derivatives are
+        taken in LOCAL and rotated, as in :meth:`end_effector_derivatives`.
+
+        Returns:
+            ``(xs, A, B, X, Xdot, J, dXdot_dq)``: states (N+1, 2nv); step Jacobians
+            :math:`A_k = I + T F_x`, :math:`B_k = T F_u` at knots 0..N−1, (N, 2nv, 2nv)
+            and (N, 2nv, nu); and at knots 1..N the hand's position, velocity, Jacobian
+            and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
+        """
+        model, data, fid = self.model, self.data, self._ee_id
+        nq, nv, nu = self.nq, self.nv, self.nu
+        nx = nq + nv
+        N = us.shape[0]
+        xs = np.empty((N + 1, nx))
+        xs[0] = x0
+        dq = np.empty((N, nv, nq))
+        dv = np.empty((N, nv, nv))
+        minv = np.empty((N, nv, nv))
+        rot = np.empty((N, 3, 3))
+        pos = np.empty((N, 3))
+        vel_local = np.empty((N, 3))
+        dvel_dq = np.empty((N, 6, nq))
+        dvel_dv = np.empty((N, 6, nv))
+        tau = np.zeros(nv)
+        zero = np.zeros(nv)
+        act, damping = self.actuated, self.damping
+        aba_derivatives = pin.computeABADerivatives
+        fk_derivatives = pin.computeForwardKinematicsDerivatives
+        place, frame_velocity = pin.updateFramePlacement, pin.getFrameVelocity
+        velocity_derivatives, local = pin.getFrameVelocityDerivatives, pin.LOCAL
+        for k in range(N):
+            x, xn = xs[k], xs[k + 1]
+            q, v = x[:nq], x[nq:]
+            tau[:] = -damping * v
+            tau[act] += us[k]
+            dq[k], dv[k], minv[k] = aba_derivatives(model, data, q, v, tau)
+            xn[:nq] = q + dt * v
+            xn[nq:] = v + dt * data.ddq
+            fk_derivatives(model, data, xn[:nq], xn[nq:], zero)
+            placement = place(model, data, fid)
+            rot[k] = placement.rotation
+            pos[k] = placement.translation
+            dvel_dq[k], dvel_dv[k] = velocity_derivatives(model, data, fid, local)
+            vel_local[k] = frame_velocity(model, data, fid, local).linear
+        # Keep the upper triangle of M⁻¹ (crba-style, DESIGN.md) and mirror it.
+        rows, cols = np.tril_indices(nv, -1)
+        minv[:, rows, cols] = minv[:, cols, rows]
+        A = np.zeros((N, nx, nx))
+        diagonal = np.arange(nx)
+        A[:, diagonal, diagonal] = 1.0
+        A[:, diagonal[:nq], diagonal[nq:]] = dt
+        A[:, nq:, :nq] = dt * dq
+        A[:, nq:, nq:] += dt * (dv - minv * damping)
+        B = np.zeros((N, nx, nu))
+        B[:, nq:] = dt * minv[:, :, act]
+        plane = self.plane
+        velocity = (rot @ vel_local[:, :, None])[:, :, 0]
+        angular = rot @ dvel_dv[:, 3:]
+        linear_dq = rot @ dvel_dq[:, :3]
+        # d(R v)/dq = R dv/dq − [R v]× J_ω, the cross product written out per row.
+        a0, a1, a2 = velocity[:, 0, None], velocity[:, 1, None], velocity[:, 2, None]
+        cross = np.empty((N, 3, nq))
+        cross[:, 0] = a1 * angular[:, 2] - a2 * angular[:, 1]
+        cross[:, 1] = a2 * angular[:, 0] - a0 * angular[:, 2]
+        cross[:, 2] = a0 * angular[:, 1] - a1 * angular[:, 0]
+        X = pos @ plane.T
+        Xdot = velocity @ plane.T
+        J = plane @ (rot @ dvel_dv[:, :3])
+        dXdot_dq = plane @ (linear_dq - cross)
+        return xs, A, B, X, Xdot, J, dXdot_dq
+
     # Convenience --------------------------------------------------------------------
 
     def neutral_state(self) -> np.ndarray:

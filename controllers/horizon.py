@@ -140,6 +140,9 @@ class HorizonProblem:
         """Integrate the prediction model from ``x0`` under ``us`` (N, nu); no derivatives."""
         robot, N, dt = self.robot, self.horizon, self.dt
         us = np.asarray(us, dtype=float).reshape(N, robot.nu)
+        if self.integrator == "euler":
+            xs, X, Xdot = robot.euler_rollout(np.asarray(x0, dtype=float), us, dt)
+            return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
         nq = robot.nq
         xs = np.empty((N + 1, nq + robot.nv))
         X = np.empty((N, 2))
@@ -185,17 +188,22 @@ class HorizonProblem:
         robot, N, dt = self.robot, self.horizon, self.dt
         nq, nu = robot.nq, robot.nu
         nx = nq + robot.nv
-        xs, us = data.xs, data.us
-        A = np.empty((N, nx, nx))
-        B = np.empty((N, nx, nu))
-        J = np.empty((N, 2, nq))
-        dXdot_dq = np.empty((N, 2, nq))
-        step = robot.euler_step_derivatives if self.integrator == "euler" else robot.rk4_step_derivatives
-        ee = robot.end_effector_derivatives
-        for k in range(N):
-            x, A[k], B[k] = step(xs[k], us[k], dt)
-            xs[k + 1] = x
-            data.X[k], data.Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
+        us = data.us
+        if self.integrator == "euler":
+            # One batched pass (Robot.euler_rollout_derivatives): the hot path.
+            xs, A, B, data.X, data.Xdot, J, dXdot_dq = robot.euler_rollout_derivatives(data.x0, us, dt)
+            data.xs = xs
+        else:
+            xs = data.xs
+            A = np.empty((N, nx, nx))
+            B = np.empty((N, nx, nu))
+            J = np.empty((N, 2, nq))
+            dXdot_dq = np.empty((N, 2, nq))
+            ee = robot.end_effector_derivatives
+            for k in range(N):
+                x, A[k], B[k] = robot.rk4_step_derivatives(xs[k], us[k], dt)
+                xs[k + 1] = x
+                data.X[k], data.Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
         # Sensitivities S_j = ∂x_j/∂z, by the recursion of the module docstring; the
         # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns.
         S = np.zeros((N, nx, N * nu))

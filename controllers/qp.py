@@ -198,6 +198,9 @@ class ProxQPSolver:
             of an infeasible QP (status ``"closest_feasible"``) instead of failing:
             linearised state bounds can be infeasible when the state is already at
             them and the torque cannot stop it in time.
+
+    Attributes:
+        retry_cold: After a failed warm-started solve, retry once from scratch.
     """
 
     def __init__(
@@ -208,6 +211,7 @@ class ProxQPSolver:
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         self.infeasibility_solving = bool(infeasibility_solving)
+        self.retry_cold = True
         self._solver: Any = None
         self._dims: tuple[int, int, int] | None = None
 
@@ -219,6 +223,12 @@ class ProxQPSolver:
         settings.max_iter = self.max_iter
         settings.verbose = False
         settings.primal_infeasibility_solving = self.infeasibility_solving
+        # Primal and dual residuals alone let ProxSuite stop with a multiplier on an
+        # inactive row (z off its bound by 1e-4 on a 2-variable QP, reported "solved"):
+        # the duality gap check enforces complementarity too.
+        settings.check_duality_gap = True
+        settings.eps_duality_gap_abs = self.eps_abs
+        settings.eps_duality_gap_rel = 0.0
         settings.initial_guess = proxqp.InitialGuess.WARM_START
         self._solver, self._dims = solver, (n, n_eq, n_in)
         return solver
@@ -267,10 +277,19 @@ class ProxQPSolver:
             z_guess[n_rows:] = w_box0
         try:
             solver.solve(x_guess, y_guess, z_guess)
+            results = solver.results
+            status = _STATUS.get(results.info.status, str(results.info.status))
+            if status not in _FOUND and self.retry_cold:
+                # A warm start from stale multipliers can stall the proximal iterations
+                # (seen as max_iter on a QP that a fresh object solves in 20): retry
+                # once from a new solver object and a zero guess before failing.
+                solver = self._setup(n, n_eq, n_in)
+                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
+                solver.solve(np.zeros(n), np.zeros(n_eq), np.zeros(n_in))
+                results = solver.results
+                status = _STATUS.get(results.info.status, str(results.info.status))
         except Exception as error:  # noqa: BLE001 - a solver error is a failed result
             return QPResult(qp, False, status=f"error: {error}")
-        results = solver.results
-        status = _STATUS.get(results.info.status, str(results.info.status))
         z = np.array(results.x)
         y = np.array(results.y)
         dual = np.array(results.z)

@@ -1,0 +1,129 @@
+"""Tests of the QP data, its result's residuals and the ProxSuite adapter."""
+
+import math
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError
+from brachio.controllers.qp import QP, ProxQPSolver, QPResult
+
+
+def _random_qp(seed: int, n: int = 6, m: int = 8) -> QP:
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, n))
+    C = rng.normal(size=(m, n))
+    return QP(
+        H=M @ M.T + 0.1 * np.eye(n),
+        g=rng.normal(size=n),
+        C=C,
+        l=-np.abs(rng.normal(size=m)) * 0.1,
+        u=np.abs(rng.normal(size=m)) * 0.1,
+        lb=-0.2 * np.ones(n),
+        ub=0.3 * np.ones(n),
+    )
+
+
+def test_solution_meets_kkt_conditions():
+    """A solved random QP has primal and dual residuals below 1e-8 and complementary multipliers."""
+    qp = _random_qp(0)
+    result = ProxQPSolver(eps_abs=1e-10).solve(qp)
+    assert result.found and result.status == "solved"
+    assert result.primal_residual() < 1e-8
+    assert result.dual_residual() < 1e-8
+    cz = qp.C @ result.z
+    assert np.all(np.abs(result.w) * np.minimum(np.abs(cz - qp.u), np.abs(cz - qp.l)) < 1e-7)
+    assert result.is_optimal(1e-8)
+
+
+def test_matches_scipy_on_a_box_qp():
+    """The adapter's solution of a QP with bounds and rows equals SLSQP's to 1e-6."""
+    from scipy.optimize import minimize
+
+    qp = _random_qp(1)
+    result = ProxQPSolver().solve(qp)
+    constraints = [
+        {"type": "ineq", "fun": lambda z: qp.u - qp.C @ z, "jac": lambda z: -qp.C},
+        {"type": "ineq", "fun": lambda z: qp.C @ z - qp.l, "jac": lambda z: qp.C},
+    ]
+    ref = minimize(
+        qp.objective,
+        np.zeros(qp.n),
+        jac=lambda z: qp.H @ z + qp.g,
+        bounds=list(zip(qp.lb, qp.ub)),
+        constraints=constraints,
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    assert ref.success
+    np.testing.assert_allclose(result.z, ref.x, atol=1e-6)
+
+
+def test_warm_start_from_the_solution_takes_no_more_iterations():
+    """Warm-starting the same QP from its own solution needs at most as many iterations as a cold start."""
+    qp = _random_qp(2)
+    solver = ProxQPSolver()
+    cold = solver.solve(qp)
+    warm = solver.solve(qp, cold.z, None, cold.w, cold.w_box)
+    assert warm.found
+    assert warm.iterations <= cold.iterations
+    np.testing.assert_allclose(warm.z, cold.z, atol=1e-7)
+
+
+def test_solver_follows_changing_dimensions():
+    """One adapter solves QPs of different sizes one after the other."""
+    solver = ProxQPSolver()
+    for seed, (n, m) in enumerate([(4, 3), (7, 10), (4, 3)]):
+        result = solver.solve(_random_qp(seed, n, m))
+        assert result.found and result.z.shape == (n,) and result.w.shape == (m,)
+
+
+def test_unbounded_rows_are_accepted():
+    """Infinite bounds on rows and on variables are passed as absent bounds."""
+    qp = QP(
+        H=np.eye(2),
+        g=np.array([-1.0, -1.0]),
+        C=np.array([[1.0, 1.0]]),
+        l=np.array([-np.inf]),
+        u=np.array([np.inf]),
+        lb=np.array([-np.inf, 0.0]),
+        ub=np.array([np.inf, 0.5]),
+    )
+    result = ProxQPSolver().solve(qp)
+    np.testing.assert_allclose(result.z, [1.0, 0.5], atol=1e-7)
+    assert result.w_box[1] > 0  # the upper bound of z[1] is active: positive multiplier
+
+
+def test_infeasible_qp_is_not_reported_solved():
+    """Contradictory rows give a status other than 'solved'."""
+    qp = QP(
+        H=np.eye(1),
+        g=np.zeros(1),
+        C=np.array([[1.0], [1.0]]),
+        l=np.array([1.0, -np.inf]),
+        u=np.array([np.inf, -1.0]),
+    )
+    result = ProxQPSolver(max_iter=200).solve(qp)
+    assert result.status != "solved"
+
+
+def test_unfound_result_has_infinite_residuals():
+    """A result without a solution reports infinite residuals instead of raising."""
+    result = QPResult(qp=_random_qp(3), found=False)
+    assert math.isinf(result.primal_residual()) and math.isinf(result.dual_residual())
+    assert not result.is_optimal(1.0)
+
+
+def test_bad_shapes_are_refused_with_the_field_named():
+    """A Hessian that does not match g raises ParamsError naming QP.H."""
+    with pytest.raises(ParamsError, match="QP.H"):
+        QP(H=np.eye(3), g=np.zeros(2))
+
+
+def test_save_and_load_round_trip(tmp_path):
+    """A QP written to .npz reads back equal."""
+    qp = _random_qp(4)
+    qp.save(tmp_path / "qp.npz")
+    back = QP.load(tmp_path / "qp.npz")
+    for name in ("H", "g", "C", "l", "u", "lb", "ub"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(qp, name))
