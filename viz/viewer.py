@@ -6,7 +6,7 @@ and the orange hands), plus a scene:
 
 - the line, a long thin grey cylinder along the world x axis at height 0 (y = 0 in the
   paper's plane);
-- the target grasp point, a purple sphere, when there is one;
+- the target grasp point, a purple cross in the plane, when there is one;
 - the swing hand's path, a line drawn as the robot moves.
 
 The camera looks at the x–z plane from the side (from −y, x to the right, z up), so
@@ -68,7 +68,7 @@ TARGET_COLOR = 0x9467BD
 """Colour of the target grasp point's marker: purple."""
 
 TARGET_RADIUS = 0.07
-"""Radius of the target marker's sphere [m]."""
+"""Half-size of the target marker, a cross in the plane [m]."""
 
 PATH_COLOR = 0x333333
 """Colour of the swing hand's path."""
@@ -413,12 +413,16 @@ class Viewer:
         # meshcat's cylinders lie along y: turn this one along x.
         line.set_transform(tf.rotation_matrix(math.pi / 2.0, [0.0, 0.0, 1.0]))
         if self.target is not None:
-            marker = scene["target"]
-            marker.set_object(
-                mg.Sphere(TARGET_RADIUS),
-                mg.MeshLambertMaterial(color=TARGET_COLOR, opacity=0.8, transparent=True),
-            )
-            marker.set_transform(tf.translation_matrix(self._world(np.array(self.target))))
+            # A purple cross in the plane: its arms stick out from under a hand that
+            # sits on the target, and being in the plane it shows no parallax.
+            centre = tf.translation_matrix(self._world(np.array(self.target)))
+            for i, angle in enumerate((math.pi / 4.0, -math.pi / 4.0)):
+                arm = scene["target"][f"arm{i}"]
+                arm.set_object(
+                    mg.Box([4.0 * TARGET_RADIUS, 0.3 * TARGET_RADIUS, 0.3 * TARGET_RADIUS]),
+                    mg.MeshLambertMaterial(color=TARGET_COLOR),
+                )
+                arm.set_transform(centre @ tf.rotation_matrix(angle, [0.0, 1.0, 0.0]))
 
     def _reach(self) -> float:
         """Radius [m] of the disc around the grip that the robot can occupy."""
