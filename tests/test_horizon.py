@@ -1,0 +1,125 @@
+"""Tests of the condensed horizon: the QP's linearisation against finite differences of the rollout."""
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError, Robot
+from brachio.controllers import NMPCSettings, build_problem
+from brachio.controllers.horizon import HorizonProblem
+
+ROBOT = Robot()
+
+
+def _problem(integrator: str = "euler", horizon: int = 4):
+    settings = NMPCSettings(horizon=horizon, integrator=integrator, Q_terminal=(3.0, 1.0), R_terminal=0.5)
+    return build_problem(ROBOT, settings)
+
+
+def _point(seed: int, horizon: int):
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([rng.uniform(-2.5, 2.5, 3), rng.normal(0.0, 1.0, 3)])
+    return x0, rng.uniform(-10.0, 10.0, (horizon, 2))
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_sensitivities_match_finite_differences_of_the_rollout(integrator):
+    """∂x_j/∂z from the recursion equals central differences of the rollout to 1e-6."""
+    problem = _problem(integrator)
+    x0, us = _point(0, problem.horizon)
+    data = problem.rollout(x0, us)
+    problem.linearize(data)
+    eps = 1e-6
+    z = us.reshape(-1)
+    for i in range(z.size):
+        dz = np.zeros_like(z)
+        dz[i] = eps
+        plus = problem.rollout(x0, (z + dz).reshape(us.shape)).xs[1:]
+        minus = problem.rollout(x0, (z - dz).reshape(us.shape)).xs[1:]
+        np.testing.assert_allclose(
+            data.sensitivity[:, :, i], (plus - minus) / (2 * eps), atol=1e-6, err_msg=f"Wrong S[:, :, {i}]."
+        )
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_qp_gradient_and_rows_match_finite_differences(integrator):
+    """The QP's g is the gradient of Φ and its C the Jacobian of the constraint values, by central differences."""
+    problem = _problem(integrator)
+    x0, us = _point(1, problem.horizon)
+    data = problem.rollout(x0, us)
+    qp = problem.linearize(data)
+    eps = 1e-6
+    z = us.reshape(-1)
+
+    def values(zz):
+        d = problem.rollout(x0, zz.reshape(us.shape))
+        rows = np.concatenate([c.value(d).reshape(-1) for c in problem.constraints if not c.box])
+        return problem.cost(d), rows
+
+    grad = np.zeros(z.size)
+    jac = np.zeros((qp.n_in, z.size))
+    for i in range(z.size):
+        dz = np.zeros_like(z)
+        dz[i] = eps
+        (fp, cp), (fm, cm) = values(z + dz), values(z - dz)
+        grad[i] = (fp - fm) / (2 * eps)
+        jac[:, i] = (cp - cm) / (2 * eps)
+    np.testing.assert_allclose(qp.g, grad, rtol=1e-6, atol=1e-5, err_msg="Wrong g.")
+    np.testing.assert_allclose(qp.C, jac, atol=1e-6, err_msg="Wrong C.")
+    # The bounds are those of the step: l − c ≤ CΔ ≤ u − c, and the box at z.
+    _, rows = values(z)
+    finite = np.isfinite(qp.u)
+    lower = np.concatenate([np.tile(c.lower, problem.horizon) for c in problem.constraints if not c.box])
+    upper = np.concatenate([np.tile(c.upper, problem.horizon) for c in problem.constraints if not c.box])
+    np.testing.assert_allclose(qp.u[finite], (upper - rows)[finite])
+    np.testing.assert_allclose(qp.l[finite], (lower - rows)[finite])
+    np.testing.assert_allclose(qp.ub, ROBOT.tau_max[0] - z)
+    np.testing.assert_allclose(qp.lb, -ROBOT.tau_max[0] - z)
+
+
+def test_gauss_newton_hessian_is_exact_for_the_torque_term():
+    """With only the torque cost S, H = 2 S ⊗ I_N exactly and g = 2 S z."""
+    problem = _problem()
+    problem.costs = [c for c in problem.costs if c.name == "S"]
+    x0, us = _point(2, problem.horizon)
+    qp = problem.linearize(problem.rollout(x0, us))
+    np.testing.assert_allclose(qp.H, 2 * 0.01 * np.eye(us.size))
+    np.testing.assert_allclose(qp.g, 2 * 0.01 * us.reshape(-1))
+
+
+def test_angles_at_the_first_knot_are_free_rows_under_euler():
+    """Under Euler θ at knot 1 does not depend on the torques: those rows are left unbounded."""
+    problem = _problem()
+    x0, us = _point(3, problem.horizon)
+    data = problem.rollout(x0, us)
+    qp = problem.linearize(data)
+    assert np.all(data.free_rows[:3]) and not np.any(data.free_rows[3:])
+    assert np.all(np.isinf(qp.l[:3])) and np.all(np.isinf(qp.u[:3]))
+
+
+def test_linearize_matches_the_rollout_states():
+    """The states of a linearised horizon are the rollout's."""
+    problem = _problem()
+    x0, us = _point(4, problem.horizon)
+    data = problem.rollout(x0, us)
+    xs = data.xs.copy()
+    problem.linearize(data)
+    np.testing.assert_allclose(data.xs, xs, atol=1e-14)
+
+
+def test_shift_duals_moves_knots_forward():
+    """Shifting the row multipliers by s knots moves each constraint's block up by s rows of knots."""
+    problem = _problem()
+    n_in = sum(problem.horizon * c.lower.size for c in problem.constraints if not c.box)
+    w = np.arange(n_in, dtype=float)
+    shifted = problem.shift_duals(w, 2)
+    block = problem.horizon * 3
+    np.testing.assert_array_equal(shifted[: block - 6], w[6:block])
+    np.testing.assert_array_equal(shifted[block - 6 : block], 0.0)
+
+
+@pytest.mark.parametrize("field,value", [("horizon", 0), ("dt", -0.01), ("integrator", "midpoint")])
+def test_bad_settings_are_refused_naming_the_field(field, value):
+    """A non-positive horizon or step, or an unknown integrator, raises ParamsError naming it."""
+    kwargs = {"robot": ROBOT, "horizon": 5, "dt": 0.01, field: value}
+    with pytest.raises(ParamsError, match=field):
+        HorizonProblem(**kwargs)

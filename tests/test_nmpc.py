@@ -1,0 +1,208 @@
+"""Tests of the NMPC: one horizon's KKT point, the closed loop's limits, and the fallback."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize, nnls
+
+from brachio import ParamsError, Robot, SolveFailed, simulate
+from brachio.controllers import NMPC, NMPCSettings
+from brachio.controllers.qp import QPResult
+from brachio.scenarios import SCENARIOS
+
+ROBOT = Robot()
+Q, R, S = np.diag([5.0, 15.0]), np.diag([0.01, 0.01]), 0.01 * np.eye(2)
+
+
+class ReferenceNLP:
+    """The paper's horizon NLP written out independently of brachio.controllers."""
+
+    def __init__(self, x0, horizon=5, dt=0.01):
+        self.x0, self.N, self.dt = x0, horizon, dt
+
+    def rollout(self, z):
+        xs, x = [], self.x0
+        for u in z.reshape(self.N, 2):
+            x = ROBOT.euler_step(x, u, self.dt)
+            xs.append(x)
+        return np.array(xs)
+
+    def cost(self, z):
+        total = 0.0
+        for x, u in zip(self.rollout(z), z.reshape(self.N, 2)):
+            X = ROBOT.end_effector(x[:3])
+            V = ROBOT.end_effector_velocity(x[:3], x[3:])
+            total += X @ Q @ X + V @ R @ V + u @ S @ u
+        return total
+
+    def constraints(self, z):
+        """g(z) ≥ 0: π ∓ θ_j for j = 2..N (θ_1 does not depend on z) and 20 ∓ θ̇_j for j = 1..N."""
+        xs = self.rollout(z)
+        q, v = xs[1:, :3].reshape(-1), xs[:, 3:].reshape(-1)
+        return np.concatenate([np.pi - q, np.pi + q, 20.0 - v, 20.0 + v])
+
+    def gradient(self, f, z, eps=1e-6):
+        cols = []
+        for i in range(z.size):
+            dz = np.zeros_like(z)
+            dz[i] = eps
+            cols.append((np.atleast_1d(f(z + dz)) - np.atleast_1d(f(z - dz))) / (2 * eps))
+        return np.array(cols).T
+
+
+# The paper-1 start (no bound active at the optimum), and a swing hand folding fast onto
+# the support arm (θ2 → π at 4 rad/s: the angle bound becomes active within 50 ms).
+STARTS = {
+    "paper-1": SCENARIOS["paper-1"].initial_state,
+    "folding": np.array([-1.0, 2.95, 1.3, 0.0, 4.0, 0.0]),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(STARTS))
+def converged(request):
+    """A horizon solved to a tight KKT tolerance from zero torques."""
+    x0 = STARTS[request.param]
+    settings = replace(NMPCSettings.paper(), tolerance=1e-8, max_iterations=100)
+    plan = NMPC(ROBOT, settings).solve(x0)
+    return request.param, x0, plan
+
+
+def test_converged_horizon_satisfies_the_nlp_kkt_conditions(converged):
+    """At the plan, ∇Φ is balanced by nonnegative multipliers of the active constraints, all by finite differences."""
+    name, x0, plan = converged
+    assert plan.status == "converged"
+    nlp = ReferenceNLP(x0)
+    z = plan.us.reshape(-1)
+    g = nlp.constraints(z)
+    assert g.min() > -1e-7, "primal infeasible"
+    assert np.all(np.abs(z) <= 30.0 + 1e-9)
+    grad = nlp.gradient(nlp.cost, z)[0]
+    active = g < 1e-6
+    # min Φ s.t. g ≥ 0: ∇Φ = Σ λ_i ∇g_i over the active set, λ ≥ 0 (NNLS).
+    columns = [nlp.gradient(nlp.constraints, z)[active].T]
+    at_upper, at_lower = z >= 30.0 - 1e-7, z <= -30.0 + 1e-7
+    eye = np.eye(z.size)
+    columns.append(-eye[:, at_upper])  # g = 30 − u
+    columns.append(eye[:, at_lower])  # g = u + 30
+    M = np.hstack(columns)
+    lam, residual = nnls(M, grad) if M.shape[1] else (np.zeros(0), np.linalg.norm(grad))
+    if name == "folding":
+        assert active.any(), "the angle bound should be active"
+    assert np.all(lam >= 0.0)
+    assert residual < 1e-4 * max(1.0, np.linalg.norm(grad)), f"stationarity residual {residual}"
+
+
+def test_converged_horizon_matches_slsqp_in_cost(converged):
+    """SLSQP on the independently written NLP reaches the plan's cost to 1e-5."""
+    _, x0, plan = converged
+    nlp = ReferenceNLP(x0)
+    result = minimize(
+        nlp.cost,
+        np.zeros(10),
+        method="SLSQP",
+        bounds=[(-30.0, 30.0)] * 10,
+        constraints=[{"type": "ineq", "fun": nlp.constraints}],
+        options={"ftol": 1e-12, "maxiter": 500},
+    )
+    assert result.success, result.message
+    assert plan.cost == pytest.approx(nlp.cost(plan.us.reshape(-1)), rel=1e-12)
+    assert abs(plan.cost - result.fun) <= 1e-5 * max(1.0, abs(result.fun))
+
+
+def test_plan_reports_small_kkt_residuals(converged):
+    """The plan's own KKT residuals are below the tolerance it was solved to."""
+    _, _, plan = converged
+    assert plan.kkt.ok(1e-8)
+
+
+def test_rti_step_decreases_nothing_but_returns_a_feasible_torque():
+    """One RTI call returns torques within the box and reports status 'rti' with one iteration."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), mode="rti"))
+    u = nmpc(0.0, SCENARIOS["paper-2"].initial_state)
+    assert np.all(np.abs(u) <= 30.0)
+    info = nmpc.step_info()
+    assert info["status"] == "rti" and info["sqp_iterations"] == 1 and not info["fallback"]
+
+
+def test_closed_loop_respects_every_limit():
+    """Over 1.5 s of paper-1 (the hand folds onto the θ2 = π bound), |τ| ≤ 30 exactly and θ, θ̇ stay inside their limits."""
+    scenario = SCENARIOS["paper-1"]
+    trajectory = simulate(ROBOT, scenario.initial_state, NMPC(ROBOT), 1.5)
+    assert trajectory.success and len(trajectory.failed_steps) == 0
+    assert np.max(np.abs(trajectory.u)) <= 30.0
+    assert not np.any(trajectory.stats["clipped"])
+    assert np.max(np.abs(trajectory.q)) <= np.pi
+    assert np.max(np.abs(trajectory.v)) <= 20.0
+    for key in ("cost", "sqp_iterations", "qp_status", "kkt_stationarity", "kkt_primal", "solve_time", "fallback"):
+        assert key in trajectory.stats
+
+
+def test_failed_qp_gives_the_recorded_fallback_in_closed_loop(monkeypatch):
+    """A QP solver that reports no solution yields the shifted previous plan, recorded as a fallback, and no exception."""
+    nmpc = NMPC(ROBOT)
+    scenario = SCENARIOS["paper-2"]
+    real_solve = nmpc.solver.solve
+    calls = {"n": 0}
+
+    def flaky(qp, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] > 12:  # after a few good control steps, every QP fails
+            return QPResult(qp=qp, found=False, status="max_iter")
+        return real_solve(qp, *args, **kwargs)
+
+    monkeypatch.setattr(nmpc.solver, "solve", flaky)
+    trajectory = simulate(ROBOT, scenario.initial_state, nmpc, 0.4)
+    fallback = trajectory.stats["fallback"]
+    assert fallback.any() and not fallback[0]
+    assert np.all(trajectory.stats["qp_status"][fallback] == "max_iter")
+    assert np.all(trajectory.stats["status"][fallback] == "fallback")
+    first = int(np.flatnonzero(fallback)[0])
+    assert np.max(np.abs(trajectory.u)) <= 30.0
+    # The first fallback applies the previous plan's control one interval later.
+    assert np.all(np.isfinite(trajectory.u[2 * first]))
+
+
+def test_non_finite_qp_raises_solve_failed_from_solve(monkeypatch):
+    """NMPC.solve raises SolveFailed carrying the QP and result when the solver returns NaN."""
+    nmpc = NMPC(ROBOT)
+    monkeypatch.setattr(
+        nmpc.solver, "solve", lambda qp, *a, **k: QPResult(qp=qp, found=False, z=np.full(qp.n, np.nan), status="non_finite")
+    )
+    with pytest.raises(SolveFailed) as info:
+        nmpc.solve(SCENARIOS["paper-1"].initial_state)
+    assert info.value.qp is not None and info.value.result.status == "non_finite"
+
+
+def test_target_and_constraints_can_change_between_steps():
+    """Moving the target between calls changes the cost the next solve minimises."""
+    nmpc = NMPC(ROBOT)
+    x0 = SCENARIOS["paper-2"].initial_state
+    nmpc(0.0, x0)
+    nmpc.set_target((-1.0, 0.0))
+    assert nmpc.problem.costs[0].target.tolist() == [-1.0, 0.0]
+    nmpc(0.02, x0)
+    X = nmpc.plan.X
+    expected = sum((p - [-1.0, 0.0]) @ Q @ (p - [-1.0, 0.0]) for p in X)
+    assert nmpc.plan.cost >= expected
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("horizon", 0), ("dt", 0.0), ("control_interval", 0.015), ("Q", np.diag([1.0, -1.0])), ("mode", "fast"), ("target", (0.0,))],
+)
+def test_bad_settings_raise_params_error_naming_the_field(field, value):
+    """Invalid settings raise ParamsError whose field is the setting's name."""
+    with pytest.raises(ParamsError) as info:
+        NMPCSettings(**{field: value})
+    assert info.value.field == field
+
+
+def test_paper_settings_are_the_papers():
+    """NMPCSettings.paper() is N = 5, T = 10 ms, 20 ms calls, Q = diag(5, 15), R = 0.01·I, S = 0.01·I, target origin."""
+    s = NMPCSettings.paper()
+    assert (s.horizon, s.dt, s.control_interval, s.target, s.shift) == (5, 0.01, 0.02, (0.0, 0.0), 2)
+    nmpc = NMPC(ROBOT, s)
+    np.testing.assert_array_equal(nmpc.problem.costs[0].weight, np.diag([5.0, 15.0]))
+    np.testing.assert_array_equal(nmpc.problem.costs[1].weight, np.diag([0.01, 0.01]))
+    np.testing.assert_array_equal(nmpc.problem.costs[2].weight, 0.01 * np.eye(2))
