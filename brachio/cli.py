@@ -17,8 +17,10 @@ import numpy as np
 from .params import RobotParams
 from .robot import Robot
 from .scenarios import SCENARIOS
+from .controllers.nmpc import PRESETS
 from .simulate import simulate
 from .trajectory import Trajectory
+from .experiments import path_table, reproduce, run_scenario, summarize, summary_markdown
 
 
 def _robot(args: argparse.Namespace) -> Robot:
@@ -26,48 +28,50 @@ def _robot(args: argparse.Namespace) -> Robot:
     return Robot(params)
 
 
-def summarize(trajectory: Trajectory) -> dict:
-    """Scalars that say how a run went (the ``summary.json`` of ``brachio simulate``)."""
-    fallbacks = int(len(trajectory.failed_steps))
-    solve_time = trajectory.stats.get("solve_time", np.zeros(0))
-    return {
-        "final_ee": trajectory.ee[-1].tolist(),
-        "final_ee_speed": float(np.linalg.norm(trajectory.ee_vel[-1])),
-        "max_abs_u": float(np.max(np.abs(trajectory.u))) if trajectory.u.size else 0.0,
-        "max_abs_v": float(np.max(np.abs(trajectory.v))),
-        "max_abs_q": float(np.max(np.abs(trajectory.q))),
-        "fallbacks": fallbacks,
-        "median_step_ms": float(np.median(solve_time) * 1e3) if len(solve_time) else 0.0,
-        "success": trajectory.success,
-        "status": trajectory.status,
-    }
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from brachio.controllers import ZeroTorque
+    """``brachio simulate SCENARIO``: the NMPC in closed loop; trajectory.npz, summary.json."""
+    from brachio.controllers import NMPCSettings
 
     scenario = SCENARIOS[args.scenario]
+    settings = NMPCSettings.preset(args.preset)
     robot = _robot(args)
-    trajectory = simulate(
-        robot,
-        scenario.initial_state,
-        ZeroTorque(robot.nu),
-        scenario.duration,
-        dt=scenario.dt,
-        control_interval=scenario.control_interval,
-        substeps=scenario.substeps,
-    )
+    trajectory = run_scenario(scenario, settings, robot)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     trajectory.save(out / "trajectory.npz")
-    summary = summarize(trajectory)
+    summary = summarize(trajectory, settings.target)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(f"{scenario.name}: {scenario.description}")
-    print("   t [s]    x [m]    y [m]")
-    for k in range(0, len(trajectory.t), 50):
-        print(f"{trajectory.t[k]:8.2f} {trajectory.ee[k, 0]:8.3f} {trajectory.ee[k, 1]:8.3f}")
+    print(f"{scenario.name}: {scenario.description}; preset {args.preset!r}, target {settings.target}")
+    print(path_table(trajectory))
+    print(summary_markdown({scenario.name: summary}), end="")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
-    show(trajectory, args, robot, target=getattr(scenario, "target", None))
+    show(trajectory, args, robot, target=settings.target)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``brachio reproduce --out DIR``: both paper runs, figures 4–10 and a summary table."""
+    result = reproduce(args.out, progress=not args.quiet)
+    print(result["table"], end="")
+    for path in result["figures"]:
+        print(f"wrote {path}")
+    print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
+    from .bench import bench
+
+    result = bench(repeats=args.repeats)
+    print(f"machine: {result['machine']}")
+    for name, label in (("paper", "paper settings (N = 5, SQP)"), ("n50", "N = 50, RTI")):
+        r = result[name]
+        print(f"{label:30s} median {r['median_ms']:7.3f} ms   p99 {r['p99_ms']:7.3f} ms")
+    print(f"{'whole paper run (500 steps)':30s} {result['paper_run_s']:7.3f} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        print(f"wrote {args.json}")
     return 0
 
 
@@ -147,10 +151,19 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("simulate", help="run a scenario in closed loop")
     p.add_argument("scenario", choices=sorted(SCENARIOS))
+    p.add_argument("--preset", default="paper", choices=PRESETS, help="NMPC settings (default: paper)")
     p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
     add_viz_options(p)
     p.set_defaults(func=cmd_simulate)
+    p = sub.add_parser("reproduce", help="the paper's two runs, its figures 4-10 and a summary")
+    p.add_argument("--out", default="out/reproduce", metavar="DIR", help="output folder (default: out/reproduce)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("bench", help="time the controller")
+    p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    p.add_argument("--repeats", type=int, default=3, help="runs per case, fastest kept (default: 3)")
+    p.set_defaults(func=cmd_bench)
     add_view_command(sub)
     return parser
 
@@ -160,7 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as error:  # bad input: one clear line, no traceback
+    except (ValueError, OSError) as error:  # bad input or a missing file: one clear line
         print(f"brachio: error: {error}", file=sys.stderr)
         return 2
 

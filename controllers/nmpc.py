@@ -51,6 +51,7 @@ from .horizon import INTEGRATORS, HorizonData, HorizonProblem, stationarity
 from .qp import QP, ProxQPSolver, QPResult
 
 MODES = ("sqp", "rti")
+PRESETS = ("paper", "reach")
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,6 +142,17 @@ class NMPCSettings:
         """Section 4 of the paper: N = 5, T = 10 ms, 20 ms calls, Q = diag(5, 15),
         R = diag(0.01, 0.01), S = 0.01·I, target the origin; converged SQP."""
         return cls()
+
+    @classmethod
+    def preset(cls, name: str) -> "NMPCSettings":
+        """The settings of a named preset: ``"paper"`` or ``"reach"``.
+
+        Raises:
+            ParamsError: ``name`` is not a preset.
+        """
+        if name not in PRESETS:
+            raise ParamsError("preset", name, f"must be one of {PRESETS}")
+        return getattr(cls, name)()
 
     @classmethod
     def reach(cls) -> "NMPCSettings":
@@ -484,4 +496,4 @@ class NMPC(Controller):
         )
 
 
-__all__ = ["KKT", "MODES", "NMPC", "NMPCSettings", "Plan", "build_problem"]
+__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem"]
