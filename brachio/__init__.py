@@ -1,6 +1,13 @@
 """brachio: model, control and watch underactuated brachiation robots."""
 
-from .exceptions import BrachioError, FrameNotFound, ParamsError, SolveFailed, URDFError
+from .exceptions import (
+    BrachioError,
+    FrameNotFound,
+    ParamsError,
+    SolveFailed,
+    URDFError,
+    ViewerError,
+)
 from .params import LinkParams, Limits, RobotParams
 from .robot import Robot
 from .simulate import simulate
@@ -17,5 +24,6 @@ __all__ = [
     "SolveFailed",
     "Trajectory",
     "URDFError",
+    "ViewerError",
     "simulate",
 ]

@@ -56,6 +56,18 @@ class FrameNotFound(BrachioError, KeyError):
         return self.args[0]
 
 
+class ViewerError(BrachioError):
+    """A Meshcat server could not be started or reached.
+
+    Attributes:
+        reason: What went wrong, with the server's own error output when there is some.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(f"Meshcat viewer unavailable: {reason}")
+
+
 class SolveFailed(BrachioError):
     """An optimal control solve did not produce a usable plan.
 

@@ -49,7 +49,7 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from brachio.exceptions import BrachioError
+from brachio.exceptions import ViewerError
 from brachio.robot import Robot
 from brachio.trajectory import Trajectory
 
@@ -90,18 +90,6 @@ _ROBOT_NODE = "brachiator"
 _SCENE_NODE = "scene"
 _CAMERA_NODE = "/Cameras/default/rotated/<object>"
 _URL_SCHEME = re.compile(r"\b(https?|wss?|tcp)://")
-
-
-class ViewerError(BrachioError):
-    """A Meshcat server could not be started or reached.
-
-    Attributes:
-        reason: What went wrong, with the server's own error output when there is some.
-    """
-
-    def __init__(self, reason: str) -> None:
-        self.reason = reason
-        super().__init__(f"Meshcat viewer unavailable: {reason}")
 
 
 def _import_meshcat() -> Any:
