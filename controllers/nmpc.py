@@ -175,7 +175,7 @@ class NMPCSettings:
             R_terminal=(20.0, 20.0),
             mode="rti",
             integrator="rk4",
-            q_margin=0.01,
+            q_margin=0.002,
             v_margin=0.5,
         )
 

@@ -267,7 +267,7 @@ class ProxQPSolver:
             solver = self._setup(n, n_eq, n_in)
             solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
         else:
-            solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=True)
+            solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=False)
         x_guess = np.zeros(n) if z0 is None else z0
         y_guess = np.zeros(n_eq) if y0 is None else y0
         z_guess = np.zeros(n_in)
