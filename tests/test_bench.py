@@ -1,0 +1,31 @@
+"""Tests of the bench's output format (the timings themselves are measured, never asserted)."""
+
+import json
+
+import numpy as np
+
+import brachio.bench as bench_module
+from brachio.cli import main
+
+
+class _FakeTrajectory:
+    def __init__(self, times):
+        self.stats = {"solve_time": np.asarray(times), "sqp_iterations": np.ones(len(times))}
+
+
+def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
+    """`brachio bench --json` writes paper/n50 medians and p99s in ms and the paper run's wall time in s."""
+    calls = []
+
+    def fake_run(scenario, settings, robot, progress=None):
+        calls.append(settings.horizon)
+        return _FakeTrajectory([0.001, 0.002, 0.003])
+
+    monkeypatch.setattr(bench_module, "run_scenario", fake_run)
+    path = tmp_path / "bench.json"
+    assert main(["bench", "--json", str(path), "--repeats", "1"]) == 0
+    result = json.loads(path.read_text())
+    assert set(result["paper"]) == {"median_ms", "p99_ms"} and set(result["n50"]) == {"median_ms", "p99_ms"}
+    assert result["paper"]["median_ms"] == 2.0
+    assert result["paper_run_s"] >= 0.0
+    assert calls == [5, 50]
