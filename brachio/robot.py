@@ -28,6 +28,7 @@ Pinocchio's pitfalls (``DESIGN.md``) are handled here and nowhere else:
 
 from __future__ import annotations
 
+import functools
 import os
 from os import PathLike
 from pathlib import Path
@@ -47,6 +48,22 @@ _REVOLUTE = {
     "JointModelRZ",
     "JointModelRevoluteUnaligned",
 }
+
+
+# [a]× = Σ_j a_j [e_j]×: a @ _SKEW, reshaped to (3, 3), is the cross-product matrix of a.
+_SKEW = np.array(
+    [
+        [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
+        [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
+        [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+    ]
+).reshape(3, 9)
+
+
+@functools.lru_cache(maxsize=None)
+def _strict_lower(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices of the strict lower triangle of an n×n matrix (cached)."""
+    return np.tril_indices(n, -1)
 
 
 def _symmetrize_upper(matrix: np.ndarray) -> np.ndarray:
@@ -550,29 +567,32 @@ class Robot:
         xs[0] = x0
         pos = np.empty((N, 3))
         vel = np.empty((N, 3))
-        tau = np.zeros(self.nv)
-        act, damping = self.actuated, self.damping
+        # B u for every step at once; the damping torque −D θ̇ is added per step.
+        tau_u = us @ self.B.T
+        damping = self.damping
         aba, fk, place, frame_velocity = pin.aba, pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
+        q, v = xs[0, :nq], xs[0, nq:]
         for k in range(N):
-            x, xn = xs[k], xs[k + 1]
-            q, v = x[:nq], x[nq:]
-            tau[:] = -damping * v
-            tau[act] += us[k]
-            a = aba(model, data, q, v, tau)
-            xn[:nq] = q + dt * v
-            xn[nq:] = v + dt * a
-            fk(model, data, xn[:nq], xn[nq:])
+            a = aba(model, data, q, v, tau_u[k] - damping * v)
+            q1, v1 = xs[k + 1, :nq], xs[k + 1, nq:]
+            np.add(q, dt * v, out=q1)
+            np.add(v, dt * a, out=v1)
+            fk(model, data, q1, v1)
             pos[k] = place(model, data, fid).translation
             vel[k] = frame_velocity(model, data, fid, _LWA).linear
+            q, v = q1, v1
         return xs, pos @ self.plane.T, vel @ self.plane.T
 
     def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
         r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs, batched.
 
         One ``computeABADerivatives`` per step and one
-        ``computeForwardKinematicsDerivatives`` per knot; everything else is done on
-        stacked arrays, once for the whole horizon. The hand's velocity derivatives are
-        taken in LOCAL and rotated, as in :meth:`end_effector_derivatives`.
+        ``computeForwardKinematicsDerivatives`` per knot, whose outputs are copied out
+        of Pinocchio's data; everything else is done on stacked arrays, once for the
+        whole horizon. The hand's velocity derivatives are taken in LOCAL and rotated,
+        as in :meth:`end_effector_derivatives`; its LOCAL velocity is
+        :math:`\partial v/\partial\dot\theta\,\dot\theta` (the frame Jacobian times
+        :math:`\dot\theta`), which saves a ``getFrameVelocity`` per knot.
 
         Returns:
             ``(xs, A, B, X, Xdot, J, dXdot_dq)``: states (N+1, 2nv); step Jacobians
@@ -589,57 +609,51 @@ class Robot:
         dq = np.empty((N, nv, nq))
         dv = np.empty((N, nv, nv))
         minv = np.empty((N, nv, nv))
-        rot = np.empty((N, 3, 3))
-        pos = np.empty((N, 3))
-        vel_local = np.empty((N, 3))
+        placement = np.empty((N, 4, 4))
         dvel_dq = np.empty((N, 6, nq))
         dvel_dv = np.empty((N, 6, nv))
-        tau = np.zeros(nv)
+        tau_u = us @ self.B.T
         zero = np.zeros(nv)
-        act, damping = self.actuated, self.damping
+        damping = self.damping
         aba_derivatives = pin.computeABADerivatives
         fk_derivatives = pin.computeForwardKinematicsDerivatives
-        place, frame_velocity = pin.updateFramePlacement, pin.getFrameVelocity
+        place = pin.updateFramePlacement
         velocity_derivatives, local = pin.getFrameVelocityDerivatives, pin.LOCAL
+        ddq = data.ddq  # a view of Pinocchio's buffer, refreshed by every ABA call
+        q, v = xs[0, :nq], xs[0, nq:]
         for k in range(N):
-            x, xn = xs[k], xs[k + 1]
-            q, v = x[:nq], x[nq:]
-            tau[:] = -damping * v
-            tau[act] += us[k]
-            dq[k], dv[k], minv[k] = aba_derivatives(model, data, q, v, tau)
-            xn[:nq] = q + dt * v
-            xn[nq:] = v + dt * data.ddq
-            fk_derivatives(model, data, xn[:nq], xn[nq:], zero)
-            placement = place(model, data, fid)
-            rot[k] = placement.rotation
-            pos[k] = placement.translation
+            dq[k], dv[k], minv[k] = aba_derivatives(model, data, q, v, tau_u[k] - damping * v)
+            q1, v1 = xs[k + 1, :nq], xs[k + 1, nq:]
+            np.add(q, dt * v, out=q1)
+            np.add(v, dt * ddq, out=v1)
+            fk_derivatives(model, data, q1, v1, zero)
+            placement[k] = place(model, data, fid).homogeneous
             dvel_dq[k], dvel_dv[k] = velocity_derivatives(model, data, fid, local)
-            vel_local[k] = frame_velocity(model, data, fid, local).linear
+            q, v = q1, v1
         # Keep the upper triangle of M⁻¹ (crba-style, DESIGN.md) and mirror it.
-        rows, cols = np.tril_indices(nv, -1)
+        rows, cols = _strict_lower(nv)
         minv[:, rows, cols] = minv[:, cols, rows]
-        A = np.zeros((N, nx, nx))
-        diagonal = np.arange(nx)
-        A[:, diagonal, diagonal] = 1.0
-        A[:, diagonal[:nq], diagonal[nq:]] = dt
-        A[:, nq:, :nq] = dt * dq
-        A[:, nq:, nq:] += dt * (dv - minv * damping)
+        A = np.empty((N, nx, nx))
+        A[:, :nq, :nq] = np.eye(nq)
+        A[:, :nq, nq:] = dt * np.eye(nq)
+        np.multiply(dq, dt, out=A[:, nq:, :nq])
+        block = A[:, nq:, nq:]
+        np.multiply(minv, -damping, out=block)
+        block += dv
+        block *= dt
+        block += np.eye(nv)
         B = np.zeros((N, nx, nu))
-        B[:, nq:] = dt * minv[:, :, act]
-        plane = self.plane
-        velocity = (rot @ vel_local[:, :, None])[:, :, 0]
-        angular = rot @ dvel_dv[:, 3:]
-        linear_dq = rot @ dvel_dq[:, :3]
-        # d(R v)/dq = R dv/dq − [R v]× J_ω, the cross product written out per row.
-        a0, a1, a2 = velocity[:, 0, None], velocity[:, 1, None], velocity[:, 2, None]
-        cross = np.empty((N, 3, nq))
-        cross[:, 0] = a1 * angular[:, 2] - a2 * angular[:, 1]
-        cross[:, 1] = a2 * angular[:, 0] - a0 * angular[:, 2]
-        cross[:, 2] = a0 * angular[:, 1] - a1 * angular[:, 0]
-        X = pos @ plane.T
-        Xdot = velocity @ plane.T
-        J = plane @ (rot @ dvel_dv[:, :3])
-        dXdot_dq = plane @ (linear_dq - cross)
+        B[:, nq:] = dt * minv[:, :, self.actuated]
+        # The planar basis times R, once: P R maps LOCAL vectors to planar (x, y).
+        plane_rot = self.plane @ placement[:, :3, :3]  # (N, 2, 3)
+        # LOCAL linear velocity v = J_v θ̇ of the hand at knots 1..N.
+        vel_local = dvel_dv[:, :3] @ xs[1:, nq:, None]  # (N, 3, 1)
+        # d(R v)/dq = R dv/dq − [R v]× R J_ω = R (dv/dq − [v]× J_ω), with [v]× from _SKEW.
+        skew = (vel_local[:, :, 0] @ _SKEW).reshape(N, 3, 3)
+        X = placement[:, :3, 3] @ self.plane.T
+        Xdot = (plane_rot @ vel_local)[:, :, 0]
+        J = plane_rot @ dvel_dv[:, :3]
+        dXdot_dq = plane_rot @ (dvel_dq[:, :3] - skew @ dvel_dv[:, 3:])
         return xs, A, B, X, Xdot, J, dXdot_dq
 
     # Convenience --------------------------------------------------------------------

@@ -121,6 +121,30 @@ def test_end_effector_derivatives_agree(pair):
         close(J, reference.end_effector_jacobian(q))
 
 
+def test_euler_rollouts_agree_with_the_single_steps(pair):
+    """The batched Euler rollouts give the states, hand path and Jacobians of euler_step_derivatives and end_effector_derivatives."""
+    robot, _ = pair
+    rng = np.random.default_rng(7)
+    dt, N = 0.01, 6
+    for _ in range(5):
+        x0 = np.concatenate([rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-5.0, 5.0, robot.nv)])
+        us = rng.uniform(-10.0, 10.0, (N, robot.nu))
+        xs, A, B, X, Xdot, J, dXdot_dq = robot.euler_rollout_derivatives(x0, us, dt)
+        xs_plain, X_plain, Xdot_plain = robot.euler_rollout(x0, us, dt)
+        x = x0
+        for k in range(N):
+            x, A_k, B_k = robot.euler_step_derivatives(x, us[k], dt)
+            close(xs[k + 1], x, scale=1.0)
+            close(xs_plain[k + 1], x, scale=1.0)
+            close(A[k], A_k)
+            close(B[k], B_k)
+            reference = robot.end_effector_derivatives(x[: robot.nq], x[robot.nq :])
+            for name, batched, single in zip(("X", "Xdot", "J", "dXdot_dq"), (X, Xdot, J, dXdot_dq), reference):
+                close(batched[k], single), name
+            close(X_plain[k], reference[0])
+            close(Xdot_plain[k], reference[1])
+
+
 def test_inverse_dynamics_inverts_forward_dynamics(pair):
     """RNEA with damping returns Bu for the accelerations that ABA gives under u."""
     robot, reference = pair
