@@ -63,7 +63,12 @@ class Constraint(abc.ABC):
 
     @abc.abstractmethod
     def jacobians(self, data: "HorizonData") -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """``(∂c/∂x_j (N, r, nx) or None, ∂c/∂u_{j-1} (N, r, nu) or None)``."""
+        """``(∂c/∂x_j or None, ∂c/∂u_{j-1} or None)`` at the knots j = 1..N.
+
+        ``∂c/∂x_j`` has shape (N, r, k): the derivatives in the first k ≤ nx
+        coordinates of :math:`x_j` (the others are zero). ``∂c/∂u_{j-1}`` has shape
+        (N, r, nu). Either may be one (r, k) or (r, nu) matrix, the same at every knot.
+        """
 
     def violation(self, data: "HorizonData") -> np.ndarray:
         r"""Violation :math:`\max(c - u, l - c, 0)` per row, shape (N, r)."""
@@ -80,11 +85,12 @@ class Constraint(abc.ABC):
         jx, ju = self.jacobians(data)
         N, r = c.shape
         n_z = data.us.size
-        G = np.zeros((N, r, n_z))
         if jx is not None:
-            G += jx @ data.sensitivity
+            G = jx @ data.sensitivity[:, : jx.shape[-1]]
+        else:
+            G = np.zeros((N, r, n_z))
         if ju is not None:
-            nu = ju.shape[2]
+            nu = ju.shape[-1]
             idx = np.arange(N)
             G.reshape(N, r, N, nu)[idx, :, idx, :] += ju
         return G.reshape(N * r, n_z), (self.lower - c).reshape(-1), (self.upper - c).reshape(-1)
@@ -106,6 +112,7 @@ class TorqueLimit(Constraint):
 
     def __init__(self, tau_max, nu: int = 2) -> None:
         self.tau_max = _bound("tau_max", tau_max, nu)
+        self._eye = np.eye(self.tau_max.shape[0])
 
     @property
     def lower(self) -> np.ndarray:
@@ -119,8 +126,7 @@ class TorqueLimit(Constraint):
         return data.us
 
     def jacobians(self, data: "HorizonData"):
-        n = self.tau_max.shape[0]
-        return None, np.broadcast_to(np.eye(n), (data.horizon, n, n))
+        return None, self._eye
 
 
 class _StateBox(Constraint):
@@ -135,6 +141,14 @@ class _StateBox(Constraint):
         self.rows = np.flatnonzero(np.isfinite(lower) | np.isfinite(upper))
         self._lower, self._upper = lower[self.rows].copy(), upper[self.rows].copy()
         self.offset = offset
+        # ∂c/∂x_j selects the bounded coordinates: the same (r, k) matrix at every knot,
+        # over the first k = offset + last row + 1 coordinates of the state.
+        columns = offset + self.rows
+        width = int(columns.max()) + 1 if columns.size else 0
+        self._selection = np.zeros((self.rows.size, width))
+        self._selection[np.arange(self.rows.size), columns] = 1.0
+        contiguous = columns.size and np.all(np.diff(columns) == 1)
+        self._columns = slice(int(columns[0]), int(columns[-1]) + 1) if contiguous else columns
 
     @property
     def lower(self) -> np.ndarray:
@@ -145,12 +159,10 @@ class _StateBox(Constraint):
         return self._upper
 
     def value(self, data: "HorizonData") -> np.ndarray:
-        return data.xs[1:, self.offset + self.rows]
+        return data.xs[1:, self._columns]
 
     def jacobians(self, data: "HorizonData"):
-        jx = np.zeros((self.rows.size, data.nx))
-        jx[np.arange(self.rows.size), self.offset + self.rows] = 1.0
-        return np.broadcast_to(jx, (data.horizon, self.rows.size, data.nx)), None
+        return self._selection, None
 
 
 class JointPositionLimit(_StateBox):

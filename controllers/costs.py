@@ -100,40 +100,56 @@ class CostTerm(abc.ABC):
 
     @abc.abstractmethod
     def jacobians(self, data: "HorizonData") -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        r"""``(∂r/∂x_j (K, m, nx) or None, ∂r/∂u_{j-1} (K, m, nu) or None)``."""
+        r"""``(∂r/∂x_j or None, ∂r/∂u_{j-1} or None)`` for the K knots covered.
+
+        ``∂r/∂x_j`` has shape (K, m, k): the derivatives in the first k ≤ nx
+        coordinates of :math:`x_j` (the others are zero; k = nq for a term of the
+        angles only). ``∂r/∂u_{j-1}`` has shape (K, m, nu). Either may be given as one
+        (m, k) or (m, nu) matrix when it is the same at every knot.
+        """
 
     def value(self, data: "HorizonData") -> float:
         r"""The term's cost :math:`\sum_j r_j^TWr_j` [cost]."""
         e = self.residual(data) @ self._sqrt.T
         return float(np.sum(e * e))
 
-    def qp_objective(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
-        r"""Gauss–Newton pair :math:`(H, c)` of the term in the controls :math:`z`.
+    def gauss_newton(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
+        r"""Scaled residuals and their Jacobian in :math:`z`: :math:`(E, e) = (L\,\partial r/\partial z, L r)`.
 
         Uses the state sensitivities :math:`S_j = \partial x_j/\partial z` of
-        ``data.sensitivity`` (shape (N, nx, N·nu)).
+        ``data.sensitivity`` (shape (N, nx, N·nu)). The horizon stacks these rows for
+        all its terms and forms :math:`H = 2E^TE`, :math:`c = 2E^Te` in one product.
+
+        Returns:
+            ``(E, e)``, shapes (K·m, N·nu) and (K·m,), knot-major.
+        """
+        L = self._sqrt
+        e = self.residual(data) @ L.T  # (K, m)
+        jx, ju = self.jacobians(data)
+        N = data.horizon
+        n_z = data.us.size
+        K = e.shape[0]
+        first = N - K
+        if jx is not None:
+            # Sensitivities of the K knots covered, in the k state coordinates used.
+            E = (L @ jx) @ data.sensitivity[first:, : jx.shape[-1]]
+        else:
+            E = np.zeros((K, self.size, n_z))
+        if ju is not None:
+            # u_{j-1} is column block j-1: the block diagonal of E in (knot, control).
+            nu = ju.shape[-1]
+            idx = np.arange(K)
+            E.reshape(K, self.size, N, nu)[idx, :, first + idx, :] += L @ ju
+        return E.reshape(K * self.size, n_z), e.reshape(-1)
+
+    def qp_objective(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
+        r"""Gauss–Newton pair :math:`(H, c) = (2E^TE, 2E^Te)` of the term in the controls :math:`z`.
 
         Returns:
             ``(H, c)``, shapes (N·nu, N·nu) and (N·nu,).
         """
-        knots = self.knots(data)
-        L = self._sqrt
-        e = self.residual(data) @ L.T  # (K, m)
-        jx, ju = self.jacobians(data)
-        n_z = data.us.size
-        K = e.shape[0]
-        E = np.zeros((K, self.size, n_z))
-        if jx is not None:
-            E += (L @ jx) @ data.sensitivity[knots]
-        if ju is not None:
-            # u_{j-1} is column block j-1: the block diagonal of E in (knot, control).
-            first = data.horizon - K
-            nu = ju.shape[2]
-            blocks = E.reshape(K, self.size, data.horizon, nu)
-            idx = np.arange(K)
-            blocks[idx, :, first + idx, :] += L @ ju
-        E = E.reshape(K * self.size, n_z)
-        return 2.0 * (E.T @ E), 2.0 * (E.T @ e.reshape(-1))
+        E, e = self.gauss_newton(data)
+        return 2.0 * (E.T @ E), 2.0 * (E.T @ e)
 
     def __repr__(self) -> str:
         kind = "terminal" if self.terminal else "running"
@@ -171,10 +187,8 @@ class HandPositionCost(CostTerm):
         return data.X[self.knots(data)] - self._target
 
     def jacobians(self, data: "HorizonData"):
-        J = data.J[self.knots(data)]
-        jx = np.zeros((J.shape[0], 2, data.nx))
-        jx[:, :, : data.nq] = J
-        return jx, None
+        # ∂X/∂θ_j only: the first nq state coordinates.
+        return data.J[self.knots(data)], None
 
 
 class HandVelocityCost(CostTerm):
@@ -204,13 +218,13 @@ class TorqueCost(CostTerm):
     def __init__(self, weight, nu: int = 2) -> None:
         self.size = int(nu)
         super().__init__(weight, terminal=False)
+        self._eye = np.eye(self.size)
 
     def residual(self, data: "HorizonData") -> np.ndarray:
         return data.us
 
     def jacobians(self, data: "HorizonData"):
-        eye = np.broadcast_to(np.eye(self.size), (data.horizon, self.size, self.size))
-        return None, eye
+        return None, self._eye
 
 
 __all__ = ["CostTerm", "HandPositionCost", "HandVelocityCost", "TorqueCost", "weight_matrix"]

@@ -136,28 +136,68 @@ class HorizonProblem:
 
     # Values -------------------------------------------------------------------------
 
-    def rollout(self, x0: np.ndarray, us: np.ndarray) -> HorizonData:
-        """Integrate the prediction model from ``x0`` under ``us`` (N, nu); no derivatives."""
+    def rollout(self, x0: np.ndarray, us: np.ndarray, derivatives: bool = False) -> HorizonData:
+        """Integrate the prediction model from ``x0`` under ``us`` (N, nu).
+
+        With ``derivatives``, also fill the step and hand Jacobians (``A``, ``B``,
+        ``J``, ``dXdot_dq``) on the way, so that :meth:`linearize` need not integrate
+        again: the NMPC's line search asks for them at its first, usually accepted, trial.
+        """
         robot, N, dt = self.robot, self.horizon, self.dt
         us = np.asarray(us, dtype=float).reshape(N, robot.nu)
+        x0 = np.asarray(x0, dtype=float)
+        if derivatives:
+            data = HorizonData(x0=x0.copy(), us=us, xs=None, X=None, Xdot=None)  # type: ignore[arg-type]
+            self._derivatives(data)
+            return data
         if self.integrator == "euler":
-            xs, X, Xdot = robot.euler_rollout(np.asarray(x0, dtype=float), us, dt)
+            xs, X, Xdot = robot.euler_rollout(x0, us, dt)
             return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
         nq = robot.nq
         xs = np.empty((N + 1, nq + robot.nv))
         X = np.empty((N, 2))
         Xdot = np.empty((N, 2))
         xs[0] = x0
-        step = robot.euler_step if self.integrator == "euler" else robot.rk4_step
+        step = robot.rk4_step
         ee_state = robot.end_effector_state
         for k in range(N):
             x = xs[k + 1] = step(xs[k], us[k], dt)
             X[k], Xdot[k] = ee_state(x[:nq], x[nq:])
         return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
 
+    def _derivatives(self, data: HorizonData) -> None:
+        """Fill the rollout of ``data`` and its step and hand Jacobians, from ``data.x0`` and ``data.us``."""
+        robot, N, dt = self.robot, self.horizon, self.dt
+        us = data.us
+        if self.integrator == "euler":
+            # One batched pass (Robot.euler_rollout_derivatives): the hot path.
+            data.xs, data.A, data.B, data.X, data.Xdot, data.J, data.dXdot_dq = robot.euler_rollout_derivatives(
+                data.x0, us, dt
+            )
+            return
+        nq, nu = robot.nq, robot.nu
+        nx = nq + robot.nv
+        xs = np.empty((N + 1, nx))
+        xs[0] = data.x0
+        X = np.empty((N, 2))
+        Xdot = np.empty((N, 2))
+        A = np.empty((N, nx, nx))
+        B = np.empty((N, nx, nu))
+        J = np.empty((N, 2, nq))
+        dXdot_dq = np.empty((N, 2, nq))
+        ee = robot.end_effector_derivatives
+        for k in range(N):
+            x, A[k], B[k] = robot.rk4_step_derivatives(xs[k], us[k], dt)
+            xs[k + 1] = x
+            X[k], Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
+        data.xs, data.X, data.Xdot, data.A, data.B, data.J, data.dXdot_dq = xs, X, Xdot, A, B, J, dXdot_dq
+
     def cost(self, data: HorizonData) -> float:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
-        return float(sum(term.value(data) for term in self.costs))
+        total = 0.0
+        for term in self.costs:
+            total += term.value(data)
+        return total
 
     def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
         """Violations of the non-box rows, in the QP's row order, shape (m,).
@@ -165,9 +205,9 @@ class HorizonProblem:
         Rows flagged in ``free_rows`` (from a linearisation) count as zero.
         """
         parts = [c.violation(data).reshape(-1) for c in self.constraints if not c.box]
-        v = np.concatenate(parts) if parts else np.zeros(0)
+        v = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else np.zeros(0))
         if free_rows is not None and free_rows.shape == v.shape:
-            v = np.where(free_rows, 0.0, v)
+            v[free_rows] = 0.0
         return v
 
     # Linearisation ------------------------------------------------------------------
@@ -176,89 +216,84 @@ class HorizonProblem:
         r"""The QP in the step :math:`\Delta` of the controls at the rollout ``data``.
 
         Fills ``data``'s derivatives (recomputing the rollout on the way, which the
-        step derivatives give for free) and returns
+        step derivatives give for free, unless :meth:`rollout` already filled them)
+        and returns
 
         .. math::
 
             \min_\Delta \tfrac12\Delta^TH\Delta + g^T\Delta \ \ \text{s.t.}\ \
             l - c \le C\Delta \le u - c, \ \ u_{min} - z \le \Delta \le u_{max} - z,
 
-        where :math:`g = \nabla\Phi(z)` exactly and :math:`H` is Gauss–Newton.
+        where :math:`g = \nabla\Phi(z)` exactly and :math:`H` is Gauss–Newton: the
+        scaled residual rows :math:`(E, e)` of every cost term are stacked and
+        :math:`H = 2E^TE`, :math:`g = 2E^Te` formed in one product.
         """
-        robot, N, dt = self.robot, self.horizon, self.dt
-        nq, nu = robot.nq, robot.nu
-        nx = nq + robot.nv
-        us = data.us
-        if self.integrator == "euler":
-            # One batched pass (Robot.euler_rollout_derivatives): the hot path.
-            xs, A, B, data.X, data.Xdot, J, dXdot_dq = robot.euler_rollout_derivatives(data.x0, us, dt)
-            data.xs = xs
-        else:
-            xs = data.xs
-            A = np.empty((N, nx, nx))
-            B = np.empty((N, nx, nu))
-            J = np.empty((N, 2, nq))
-            dXdot_dq = np.empty((N, 2, nq))
-            ee = robot.end_effector_derivatives
-            for k in range(N):
-                x, A[k], B[k] = robot.rk4_step_derivatives(xs[k], us[k], dt)
-                xs[k + 1] = x
-                data.X[k], data.Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
+        N, nu = self.horizon, self.nu
+        if data.A is None or data.J is None:
+            self._derivatives(data)
+        A, B = data.A, data.B
+        nx = A.shape[1]
+        n = N * nu
         # Sensitivities S_j = ∂x_j/∂z, by the recursion of the module docstring; the
-        # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns.
-        S = np.zeros((N, nx, N * nu))
-        S[0, :, :nu] = B[0]
+        # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns. S is
+        # block lower triangular: only its first (k+1)·nu columns are ever computed.
+        S = np.zeros((N, nx, n))
+        knots = np.arange(N)
+        S.reshape(N, nx, N, nu)[knots, :, knots, :] = B
         for k in range(1, N):
-            S[k, :, : k * nu] = A[k] @ S[k - 1, :, : k * nu]
-            S[k, :, k * nu : (k + 1) * nu] = B[k]
-        data.A, data.B, data.J, data.dXdot_dq, data.sensitivity = A, B, J, dXdot_dq, S
+            np.matmul(A[k], S[k - 1, :, : k * nu], out=S[k, :, : k * nu])
+        data.sensitivity = S
         data.linearized = True
 
-        n = N * nu
-        H = np.zeros((n, n))
-        g = np.zeros(n)
+        rows, residuals = [], []
         for term in self.costs:
-            h_term, g_term = term.qp_objective(data)
-            H += h_term
-            g += g_term
-        rows, lows, ups = [], [], []
-        lb = np.full(n, -np.inf)
-        ub = np.full(n, np.inf)
-        z = us.reshape(-1)
+            E_term, e_term = term.gauss_newton(data)
+            rows.append(E_term)
+            residuals.append(e_term)
+        if rows:
+            E = np.concatenate(rows) if len(rows) > 1 else rows[0]
+            e = np.concatenate(residuals) if len(residuals) > 1 else residuals[0]
+            H = E.T @ E
+            H *= 2.0
+            g = 2.0 * (e @ E)
+        else:
+            H, g = np.zeros((n, n)), np.zeros(n)
+        blocks, lows, ups = [], [], []
         for constraint in self.constraints:
             if constraint.box:
-                lo = np.tile(constraint.lower, N)
-                hi = np.tile(constraint.upper, N)
-                lb = np.maximum(lb, lo - z)
-                ub = np.minimum(ub, hi - z)
                 continue
             C_c, l_c, u_c = constraint.qp_inequalities(data)
-            rows.append(C_c)
+            blocks.append(C_c)
             lows.append(l_c)
             ups.append(u_c)
-        if rows:
-            C = np.vstack(rows)
-            l = np.concatenate(lows)
-            u = np.concatenate(ups)
-            free = np.max(np.abs(C), axis=1) <= 1e-14
-            l[free], u[free] = -np.inf, np.inf
+        if blocks:
+            if len(blocks) > 1:
+                C, l, u = np.concatenate(blocks), np.concatenate(lows), np.concatenate(ups)
+            else:
+                C, l, u = blocks[0], lows[0], ups[0]
+            free = np.abs(C).max(axis=1) <= 1e-14
+            l[free] = -np.inf
+            u[free] = np.inf
             data.free_rows = free
         else:
             C, l, u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
             data.free_rows = np.zeros(0, dtype=bool)
+        lo, hi = self.control_bounds()
+        lb = (lo - data.us).reshape(-1)
         # The bounds on the step are the box at the current iterate, which may lie a
         # rounding error outside it: never ask for an infeasible box.
-        ub = np.maximum(ub, lb)
+        ub = np.maximum((hi - data.us).reshape(-1), lb)
         return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
 
     def control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each."""
-        lo = np.full(self.nu, -np.inf)
-        hi = np.full(self.nu, np.inf)
+        lo = hi = None
         for constraint in self.constraints:
             if constraint.box:
-                lo = np.maximum(lo, constraint.lower)
-                hi = np.minimum(hi, constraint.upper)
+                lo = constraint.lower if lo is None else np.maximum(lo, constraint.lower)
+                hi = constraint.upper if hi is None else np.minimum(hi, constraint.upper)
+        if lo is None:
+            return np.full(self.nu, -np.inf), np.full(self.nu, np.inf)
         return lo, hi
 
     def shift_duals(self, w: np.ndarray, shift: int) -> np.ndarray:

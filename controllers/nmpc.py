@@ -22,10 +22,14 @@ multipliers; between control calls the plan and the multipliers are shifted by t
 number of prediction steps in a control interval (2 for the paper: 20 ms / 10 ms) and
 the last control repeated.
 
-KKT residuals of the NLP are measured at the linearisation point with the QP's
-multipliers (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
+KKT residuals of the NLP are measured at a linearisation point with multipliers
+(``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
 stationarity :math:`\|\nabla\Phi + C^Tw + w_b\|_\infty`, primal violation, and
-complementarity :math:`\max|w_i|\,\mathrm{slack}_i`.
+complementarity :math:`\max|w_i|\,\mathrm{slack}_i`. After each step the new iterate
+is linearised and tested first with the last QP's multipliers; only when that fails is
+another QP solved (and the test repeated with its multipliers, at the same point). So
+the reported residuals are always those of the returned plan, and a converged call
+does not spend a last QP on confirming :math:`\Delta \approx 0`.
 
 A QP that fails, or any non-finite number, raises :class:`brachio.SolveFailed` from
 :meth:`NMPC.solve`; a call of the controller in a closed loop meets it with the
@@ -270,6 +274,16 @@ def _complementarity(lower: np.ndarray, upper: np.ndarray, w: np.ndarray) -> flo
     return float(max(up.max(), lo.max()))
 
 
+def _kkt(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
+    """The NLP's KKT residuals at the linearisation point of ``qp`` with the multipliers ``w``, ``w_box``."""
+    box_violation = max(0.0, float(np.max(-qp.ub, initial=0.0)), float(np.max(qp.lb, initial=0.0)))
+    return KKT(
+        stationarity=float(np.max(np.abs(stationarity(qp, w, w_box)), initial=0.0)),
+        primal=max(float(np.max(violation, initial=0.0)), box_violation),
+        complementarity=max(_complementarity(qp.l, qp.u, w), _complementarity(qp.lb, qp.ub, w_box)),
+    )
+
+
 class NMPC(Controller):
     """Nonlinear MPC of eq. (10)–(17) for a brachiation robot.
 
@@ -425,7 +439,8 @@ class NMPC(Controller):
             raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
         lo, hi = problem.control_bounds()
         us = np.zeros((N, nu)) if us is None else np.clip(np.asarray(us, dtype=float).reshape(N, nu), lo, hi)
-        data = problem.rollout(x0, us)
+        # The first linearisation needs the derivatives: integrate with them at once.
+        data = problem.rollout(x0, us, derivatives=True)
         cost = problem.cost(data)
         if not math.isfinite(cost):
             raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
@@ -434,22 +449,29 @@ class NMPC(Controller):
         kkt = KKT()
         result: QPResult | None = None
         rti = settings.mode == "rti"
-        iterations = 0
-        for iterations in range(1, settings.max_iterations + 1):
+        iterations = 0  # QPs solved
+        while True:
             qp = problem.linearize(data)
             if not (np.all(np.isfinite(qp.H)) and np.all(np.isfinite(qp.g)) and np.all(np.isfinite(qp.C))):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
+            violation = problem.violation(data, data.free_rows)
+            if iterations and not rti:
+                # Convergence test before another QP: the NLP's KKT residuals at the
+                # new iterate (its exact gradient and constraint Jacobian, qp.g and qp.C)
+                # with the last QP's multipliers. When they hold, that QP would only
+                # confirm Δ ≈ 0.
+                kkt = _kkt(qp, violation, w, w_box)
+                if kkt.ok(settings.tolerance):
+                    status = "converged"
+                    break
+            if iterations >= settings.max_iterations:
+                break
             result = solver.solve(qp, None, None, w, w_box)
+            iterations += 1
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
             w, w_box = result.w, result.w_box
-            violation = problem.violation(data, data.free_rows)
-            box_violation = max(0.0, float(np.max(-qp.ub, initial=0.0)), float(np.max(qp.lb, initial=0.0)))
-            kkt = KKT(
-                stationarity=float(np.max(np.abs(stationarity(qp, w, w_box)), initial=0.0)),
-                primal=max(float(np.max(violation, initial=0.0)), box_violation),
-                complementarity=max(_complementarity(qp.l, qp.u, w), _complementarity(qp.lb, qp.ub, w_box)),
-            )
+            kkt = _kkt(qp, violation, w, w_box)
             if not rti and kkt.ok(settings.tolerance):
                 status = "converged"
                 break
@@ -460,7 +482,8 @@ class NMPC(Controller):
                 cost = problem.cost(data)
                 status = "rti"
                 break
-            # Line search on the ℓ1 merit function.
+            # Line search on the ℓ1 merit function. The full step, usually accepted,
+            # is integrated with its derivatives, ready for the next linearisation.
             mu = max(mu, 1.1 * float(np.max(np.abs(w), initial=0.0)) + 1e-6)
             v1 = float(np.sum(violation))
             merit = cost + mu * v1
@@ -468,7 +491,7 @@ class NMPC(Controller):
             alpha = 1.0
             while True:
                 trial_us = np.clip(us + alpha * delta, lo, hi)
-                trial = problem.rollout(x0, trial_us)
+                trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
                 trial_merit = trial_cost + mu * float(np.sum(problem.violation(trial, data.free_rows)))
                 if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
