@@ -18,9 +18,9 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
   warm-started from the shifted previous plan.
 
 Warm starts: between SQP iterations the QP starts from Δ = 0 and the previous
-multipliers; between control calls the plan and the multipliers are shifted by the
-number of prediction steps in a control interval (2 for the paper: 20 ms / 10 ms) and
-the last control repeated.
+multipliers; between control calls the plan is shifted by the number of prediction
+steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
+repeated (and, with ``warm_duals``, the multipliers too).
 
 KKT residuals of the NLP are measured at a linearisation point with multipliers
 (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
@@ -80,6 +80,10 @@ class NMPCSettings:
         min_step: Smallest line-search step before giving up.
         q_margin: Tightening of the joint angle bounds in the prediction [rad].
         v_margin: Tightening of the joint speed bounds in the prediction [rad/s].
+        warm_duals: Also shift the previous call's QP multipliers into the first QP's
+            dual guess. Off by default: measured on the paper runs and at N = 50, the
+            shifted multipliers save no ProxSuite iteration at the median and now and
+            then stall a QP until its cold retry (``brachio bench``'s p99).
     """
 
     horizon: int = 5
@@ -100,6 +104,7 @@ class NMPCSettings:
     min_step: float = 1e-4
     q_margin: float = 0.0
     v_margin: float = 0.0
+    warm_duals: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -400,6 +405,8 @@ class NMPC(Controller):
         us[: N - s] = plan.us[s:]
         us[N - s :] = plan.us[-1]
         w = w_box = None
+        if not self._settings.warm_duals:
+            return us, None, None
         if plan.w is not None:
             w = self.problem.shift_duals(plan.w, s)
         if plan.w_box is not None and plan.w_box.shape == (N * nu,):

@@ -198,29 +198,39 @@ class ProxQPSolver:
             of an infeasible QP (status ``"closest_feasible"``) instead of failing:
             linearised state bounds can be infeasible when the state is already at
             them and the torque cannot stop it in time.
+        warm_max_iter: Iteration limit of a warm-started attempt, before the cold
+            retry (warm solves of the NMPC's QPs take 1–30 iterations; a stalled one
+            runs to any limit).
 
     Attributes:
         retry_cold: After a failed warm-started solve, retry once from scratch.
     """
 
     def __init__(
-        self, eps_abs: float = 1e-9, max_iter: int = 1000, infeasibility_solving: bool = True
+        self,
+        eps_abs: float = 1e-9,
+        max_iter: int = 1000,
+        infeasibility_solving: bool = True,
+        warm_max_iter: int = 40,
     ) -> None:
         if not (eps_abs > 0):
             raise ParamsError("eps_abs", eps_abs, "must be > 0")
+        if not (int(warm_max_iter) >= 1):
+            raise ParamsError("warm_max_iter", warm_max_iter, "must be >= 1")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
+        self.warm_max_iter = int(warm_max_iter)
         self.infeasibility_solving = bool(infeasibility_solving)
         self.retry_cold = True
         self._solver: Any = None
         self._dims: tuple[int, int, int] | None = None
 
-    def _setup(self, n: int, n_eq: int, n_in: int) -> Any:
+    def _setup(self, n: int, n_eq: int, n_in: int, max_iter: int) -> Any:
         solver = proxqp.dense.QP(n, n_eq, n_in)
         settings = solver.settings
         settings.eps_abs = self.eps_abs
         settings.eps_rel = 0.0
-        settings.max_iter = self.max_iter
+        settings.max_iter = max_iter
         settings.verbose = False
         settings.primal_infeasibility_solving = self.infeasibility_solving
         # Primal and dual residuals alone let ProxSuite stop with a multiplier on an
@@ -230,8 +240,21 @@ class ProxQPSolver:
         settings.eps_duality_gap_abs = self.eps_abs
         settings.eps_duality_gap_rel = 0.0
         settings.initial_guess = proxqp.InitialGuess.WARM_START
-        self._solver, self._dims = solver, (n, n_eq, n_in)
         return solver
+
+    def _workspace(self, n: int, n_rows: int, box: bool) -> None:
+        """Buffers of ProxSuite's C, l, u and dual guess, kept while the dimensions hold.
+
+        The bounds on z are the last n rows of C: an identity block written once.
+        """
+        n_in = n_rows + (n if box else 0)
+        self._C = np.zeros((n_in, n))
+        if box:
+            self._C[n_rows:] = np.eye(n)
+        self._l = np.empty(n_in)
+        self._u = np.empty(n_in)
+        self._z_guess = np.zeros(n_in)
+        self._x_zero = np.zeros(n)
 
     def solve(
         self,
@@ -243,57 +266,79 @@ class ProxQPSolver:
     ) -> QPResult:
         """Solve ``qp``, warm-started from the given primal and dual guesses (zeros if None).
 
+        A warm-started attempt gets at most ``warm_max_iter`` iterations: a stale guess
+        can stall ProxSuite's proximal iterations for hundreds of them (seen as
+        ``max_iter`` on a QP that a fresh object solves in 20), so past that limit the
+        QP is solved again from scratch with ``max_iter`` (when ``retry_cold``).
+
         Returns:
             The result; ``found`` is False when ProxSuite did not solve the QP or
             returned non-finite numbers. Never raises for a solver failure.
         """
         n, n_eq = qp.n, qp.n_eq
-        C, l, u = qp.C, qp.l, qp.u
         n_rows = qp.n_in
         box = qp.lb is not None or qp.ub is not None
+        n_in = n_rows + (n if box else 0)
+        dims = (n, n_eq, n_in)
+        if self._dims != dims or self._C.shape[0] != n_in or self._box != box:
+            self._workspace(n, n_rows, box)
+            self._box = box
+        C, l, u = self._C, self._l, self._u
+        if n_rows:
+            C[:n_rows] = qp.C
+            np.clip(qp.l, -_INFINITY, _INFINITY, out=l[:n_rows])
+            np.clip(qp.u, -_INFINITY, _INFINITY, out=u[:n_rows])
         if box:
-            lb = np.full(n, -np.inf) if qp.lb is None else qp.lb
-            ub = np.full(n, np.inf) if qp.ub is None else qp.ub
-            eye = np.eye(n)
-            C = eye if C is None or n_rows == 0 else np.vstack([C, eye])
-            l = lb if n_rows == 0 else np.concatenate([l, lb])
-            u = ub if n_rows == 0 else np.concatenate([u, ub])
-        n_in = 0 if C is None else C.shape[0]
-        if n_in:
-            l = np.clip(l, -_INFINITY, _INFINITY)
-            u = np.clip(u, -_INFINITY, _INFINITY)
-        solver = self._solver
-        if self._dims != (n, n_eq, n_in):
-            solver = self._setup(n, n_eq, n_in)
-            solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
-        else:
-            solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=False)
-        x_guess = np.zeros(n) if z0 is None else z0
+            if qp.lb is None:
+                l[n_rows:] = -_INFINITY
+            else:
+                np.clip(qp.lb, -_INFINITY, _INFINITY, out=l[n_rows:])
+            if qp.ub is None:
+                u[n_rows:] = _INFINITY
+            else:
+                np.clip(qp.ub, -_INFINITY, _INFINITY, out=u[n_rows:])
+        if not n_in:
+            C = l = u = None
+        x_guess = self._x_zero if z0 is None else z0
         y_guess = np.zeros(n_eq) if y0 is None else y0
-        z_guess = np.zeros(n_in)
+        z_guess = self._z_guess
+        z_guess[:] = 0.0
         if w0 is not None and n_rows:
             z_guess[:n_rows] = w0
         if w_box0 is not None and box:
             z_guess[n_rows:] = w_box0
+        warm = z0 is not None or y0 is not None or w0 is not None or w_box0 is not None
         try:
+            solver = self._solver
+            if self._dims != dims:
+                solver = self._solver = self._setup(n, n_eq, n_in, self.max_iter)
+                self._dims = dims
+                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
+            else:
+                solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=False)
+            limit = min(self.warm_max_iter, self.max_iter) if warm and self.retry_cold else self.max_iter
+            solver.settings.max_iter = limit
             solver.solve(x_guess, y_guess, z_guess)
             results = solver.results
             status = _STATUS.get(results.info.status, str(results.info.status))
+            iterations = int(results.info.iter)
             if status not in _FOUND and self.retry_cold:
-                # A warm start from stale multipliers can stall the proximal iterations
-                # (seen as max_iter on a QP that a fresh object solves in 20): retry
-                # once from a new solver object and a zero guess before failing.
-                solver = self._setup(n, n_eq, n_in)
+                # Retry once from a new solver object and a zero guess before failing.
+                solver = self._solver = self._setup(n, n_eq, n_in, self.max_iter)
                 solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
-                solver.solve(np.zeros(n), np.zeros(n_eq), np.zeros(n_in))
+                z_guess[:] = 0.0
+                solver.solve(self._x_zero, np.zeros(n_eq), z_guess)
                 results = solver.results
                 status = _STATUS.get(results.info.status, str(results.info.status))
+                iterations += int(results.info.iter)
         except Exception as error:  # noqa: BLE001 - a solver error is a failed result
+            self._dims = None
             return QPResult(qp, False, status=f"error: {error}")
         z = np.array(results.x)
         y = np.array(results.y)
         dual = np.array(results.z)
-        finite = bool(np.all(np.isfinite(z)) and np.all(np.isfinite(dual)))
+        # A NaN or an infinity anywhere makes the sum non-finite.
+        finite = math.isfinite(float(z.sum()) + float(dual.sum()))
         if not finite:
             status = "non_finite"
         return QPResult(
@@ -303,7 +348,7 @@ class ProxQPSolver:
             y=y,
             w=dual[:n_rows],
             w_box=dual[n_rows:] if box else None,
-            iterations=int(results.info.iter),
+            iterations=iterations,
             status=status,
             extras={
                 "run_time": results.info.run_time * 1e-6,
