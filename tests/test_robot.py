@@ -65,50 +65,36 @@ def states(robot, seed=0):
         )
 
 
-def test_mass_matrix(pair):
-    """M(θ) from CRBA is the hand-derived one, full and symmetric."""
-    robot, reference = pair
-    for q, _, _ in states(robot):
-        M = robot.mass_matrix(q)
-        close(M, reference.mass_matrix(q))
-        np.testing.assert_array_equal(M, M.T)
+QUANTITIES = {
+    "mass_matrix": ("q",),  # M(θ), CRBA
+    "coriolis": ("q", "v"),  # V(θ, θ̇)θ̇
+    "gravity": ("q",),  # G(θ)
+    "friction": ("v",),  # F_v θ̇, from the URDF's <dynamics damping>
+    "forward_dynamics": ("q", "v", "u"),  # θ̈ = M⁻¹(Bu − Vθ̇ − G − F_vθ̇), ABA with damping
+    "end_effector": ("q",),  # planar (x, y)
+    "end_effector_velocity": ("q", "v"),
+    "end_effector_jacobian": ("q",),
+    "center_of_mass": ("q",),
+}
 
 
-def test_coriolis(pair):
-    """V(θ, θ̇)θ̇ is the hand-derived Coriolis and centrifugal vector."""
-    robot, reference = pair
-    for q, v, _ in states(robot):
-        close(robot.coriolis(q, v), reference.coriolis(q, v))
-
-
-def test_gravity(pair):
-    """G(θ) is the hand-derived gravity vector."""
-    robot, reference = pair
-    for q, _, _ in states(robot):
-        close(robot.gravity(q), reference.gravity(q))
-
-
-def test_friction(pair):
-    """F_v θ̇ uses the damping of the URDF's <dynamics>."""
-    robot, reference = pair
-    for _, v, _ in states(robot):
-        close(robot.friction(v), reference.friction(v))
-
-
-def test_forward_dynamics(pair):
-    """ABA with joint damping gives the hand-derived θ̈ = M⁻¹(Bu − Vθ̇ − G − F_vθ̇)."""
+@pytest.mark.parametrize("quantity", sorted(QUANTITIES))
+def test_pinocchio_matches_the_hand_derived_model(pair, quantity):
+    """Each quantity of Robot equals the hand-derived one at 200 random states, to 1e-10."""
     robot, reference = pair
     for q, v, u in states(robot):
-        close(robot.forward_dynamics(q, v, u), reference.forward_dynamics(q, v, u))
+        arguments = [{"q": q, "v": v, "u": u}[name] for name in QUANTITIES[quantity]]
+        expected = getattr(reference, quantity)(*arguments)
+        actual = getattr(robot, quantity)(*arguments)
+        close(actual, expected)
 
 
-def test_end_effector_kinematics(pair):
-    """Hand position, velocity and Jacobian are the hand-derived ones, in planar (x, y)."""
-    robot, reference = pair
-    for q, v, _ in states(robot):
-        close(robot.end_effector(q), reference.end_effector(q))
-        close(robot.end_effector_velocity(q, v), reference.end_effector_velocity(q, v))
-        close(robot.end_effector_jacobian(q), reference.end_effector_jacobian(q))
+def test_mass_matrix_is_exactly_symmetric(pair):
+    """M(θ) is returned full and exactly symmetric (crba may fill the upper triangle only)."""
+    robot, _ = pair
+    for q, _, _ in states(robot):
+        M = robot.mass_matrix(q)
+        np.testing.assert_array_equal(M, M.T)
 
 
 def test_end_effector_derivatives_agree(pair):
@@ -151,13 +137,6 @@ def test_inverse_dynamics_inverts_forward_dynamics(pair):
     for q, v, u in list(states(robot))[:50]:
         a = reference.forward_dynamics(q, v, u)
         close(robot.inverse_dynamics(q, v, a), robot.B @ u)
-
-
-def test_center_of_mass(pair):
-    """The robot's centre of mass is the hand-derived one."""
-    robot, reference = pair
-    for q, _, _ in states(robot):
-        close(robot.center_of_mass(q), reference.center_of_mass(q))
 
 
 def test_energy(pair):

@@ -77,6 +77,16 @@ def _limit_lines(ax: Any, bound: float | None, label: str) -> None:
     ax.axhline(-bound, **LIMIT_STYLE)
 
 
+def _finish(ax: Any, xlabel: str, ylabel: str, title: str, legend: bool = True) -> None:
+    """Label the axes with their units, title the figure, add a grid and the legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(loc="best")
+
+
 def plot_joint_angles(
     trajectory: Trajectory,
     ax: Any = None,
@@ -99,11 +109,7 @@ def plot_joint_angles(
     for j in range(q.shape[1]):
         ax.plot(trajectory.t, q[:, j], label=rf"$\theta_{j + 1}$")
     _limit_lines(ax, q_max, r"$\pm q_{max}$")
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("joint angle θ [rad]")
-    ax.set_title(title or "Joint angles")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
+    _finish(ax, "time t [s]", "joint angle θ [rad]", title or "Joint angles")
     return ax
 
 
@@ -142,11 +148,7 @@ def plot_torque(
             continue
         ax.step(trajectory.t[:-1], u[:, column], where="post", label=name)
     _limit_lines(ax, tau_max, r"$\pm\tau_{max}$")
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel(rf"torque $\tau_{joint}$ [N·m]")
-    ax.set_title(title or f"Torque on joint {joint}")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
+    _finish(ax, "time t [s]", rf"torque $\tau_{joint}$ [N·m]", title or f"Torque on joint {joint}")
     return ax
 
 
@@ -185,13 +187,8 @@ def plot_cost(
             continue
         ax.plot(trajectory.control_t, cost, label=name)
         drawn += 1
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("objective Φ [-]")
-    ax.set_title(title or "Objective function")
-    ax.grid(True, alpha=0.3)
-    if drawn:
-        ax.legend(loc="best")
-    else:
+    _finish(ax, "time t [s]", "objective Φ [-]", title or "Objective function", legend=bool(drawn))
+    if not drawn:
         ax.text(0.5, 0.5, "no cost recorded", transform=ax.transAxes, ha="center")
     return ax
 
@@ -226,11 +223,7 @@ def plot_end_effector_path(
             markeredgewidth=2, linestyle="none", label="target",
         )
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(title or "End-effector path")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best")
+    _finish(ax, "x [m]", "y [m]", title or "End-effector path")
     return ax
 
 
