@@ -25,17 +25,20 @@ def _step_stats(solve_time: np.ndarray) -> dict:
     return {"median_ms": float(np.median(solve_time)), "p99_ms": float(np.percentile(solve_time, 99))}
 
 
-def bench(scenario: str = "paper-1", repeats: int = 3) -> dict:
+def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) -> dict:
     """Measure the paper's settings, N = 50 RTI, and a whole 500-iteration paper run.
 
     Args:
         scenario: The scenario run in closed loop.
         repeats: Runs of each case; the fastest run's figures are kept (the others
             absorb start-up and a busy machine's noise).
+        paper_rti: Also time the paper's settings in real-time iteration mode (one QP
+            per call), under the extra key ``"paper_rti"``.
 
     Returns:
-        The bench dictionary of the module docstring, plus ``"machine"`` and the
-        mean SQP iterations per call of the paper's settings.
+        The bench dictionary of the module docstring, plus ``"machine"``, the mean
+        QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
+        when asked, ``"paper_rti"``.
     """
     from brachio.controllers import NMPCSettings
 
@@ -62,13 +65,22 @@ def bench(scenario: str = "paper-1", repeats: int = 3) -> dict:
         stats = _step_stats(trajectory.stats["solve_time"])
         if best_n50 is None or stats["median_ms"] < best_n50["median_ms"]:
             best_n50 = stats
-    return {
+    result = {
         "paper": best_paper,
         "n50": best_n50,
         "paper_run_s": float(best_run),
         "paper_sqp_iterations_mean": iterations,
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
     }
+    if paper_rti:
+        rti = replace(paper, mode="rti")
+        best_rti: dict | None = None
+        for _ in range(repeats):
+            stats = _step_stats(run_scenario(case, rti, robot).stats["solve_time"])
+            if best_rti is None or stats["median_ms"] < best_rti["median_ms"]:
+                best_rti = stats
+        result["paper_rti"] = best_rti
+    return result
 
 
 __all__ = ["bench"]

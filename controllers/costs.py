@@ -89,6 +89,9 @@ class CostTerm(abc.ABC):
         self._weight = weight
         # L with W = LᵀL; the residual scaled by L makes every term a plain sum of squares.
         self._sqrt = np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None] * vectors.T
+        # Rows E of a term of the controls only with a constant ∂r/∂u: built once per
+        # (horizon, L, ∂r/∂u), see gauss_newton.
+        self._constant_rows: tuple | None = None
 
     def knots(self, data: "HorizonData") -> slice:
         """The knots covered, as a slice of the arrays of knots 1..N."""
@@ -130,6 +133,17 @@ class CostTerm(abc.ABC):
         n_z = data.us.size
         K = e.shape[0]
         first = N - K
+        if jx is None and ju is not None and ju.ndim == 2:
+            # A constant block diagonal (e.g. the torque term): the same E at every call.
+            cached = self._constant_rows
+            if cached is None or cached[0] != (N, K) or cached[1] is not ju or cached[2] is not L:
+                E = np.zeros((K, self.size, N, ju.shape[-1]))
+                idx = np.arange(K)
+                E[idx, :, first + idx, :] = L @ ju
+                E = E.reshape(K * self.size, n_z)
+                E.setflags(write=False)
+                cached = self._constant_rows = ((N, K), ju, L, E)
+            return cached[3], e.reshape(-1)
         if jx is not None:
             # Sensitivities of the K knots covered, in the k state coordinates used.
             E = (L @ jx) @ data.sensitivity[first:, : jx.shape[-1]]

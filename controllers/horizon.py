@@ -54,7 +54,7 @@ INTEGRATORS = ("euler", "rk4")
 
 @dataclass
 class HorizonData:
-    """A rollout of the horizon and, once linearised, its derivatives.
+    """A rollout of the horizon and its derivatives (from ``rollout(..., derivatives=True)`` or :meth:`HorizonProblem.linearize`).
 
     Knot arrays cover j = 1..N (index j − 1) unless said otherwise.
 

@@ -51,7 +51,7 @@ from brachio.robot import Robot
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
-from .horizon import INTEGRATORS, HorizonData, HorizonProblem, stationarity
+from .horizon import INTEGRATORS, HorizonData, HorizonProblem
 from .qp import QP, ProxQPSolver, QPResult
 
 MODES = ("sqp", "rti")
@@ -270,23 +270,62 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
     )
 
 
-def _complementarity(lower: np.ndarray, upper: np.ndarray, w: np.ndarray) -> float:
-    """max over rows of w⁺·(upper slack) and w⁻·(lower slack); infinite slacks count as 0."""
-    if w is None or w.size == 0:
-        return 0.0
-    up = np.maximum(w, 0.0) * np.where(np.isfinite(upper), np.abs(upper), 0.0)
-    lo = np.maximum(-w, 0.0) * np.where(np.isfinite(lower), np.abs(lower), 0.0)
-    return float(max(up.max(), lo.max()))
+def _finite_abs(bound: np.ndarray) -> np.ndarray:
+    """|bound| with the infinite entries (absent bounds) as 0."""
+    out = np.abs(bound)
+    out[out == np.inf] = 0.0
+    return out
 
 
-def _kkt(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
-    """The NLP's KKT residuals at the linearisation point of ``qp`` with the multipliers ``w``, ``w_box``."""
-    box_violation = max(0.0, float(np.max(-qp.ub, initial=0.0)), float(np.max(qp.lb, initial=0.0)))
-    return KKT(
-        stationarity=float(np.max(np.abs(stationarity(qp, w, w_box)), initial=0.0)),
-        primal=max(float(np.max(violation, initial=0.0)), box_violation),
-        complementarity=max(_complementarity(qp.l, qp.u, w), _complementarity(qp.lb, qp.ub, w_box)),
-    )
+class _KKTPoint:
+    r"""The NLP's KKT residuals at the linearisation point of a QP, for any multipliers.
+
+    What depends on the point only is done once: the stacked rows
+    :math:`[C; I]^T` (rows of C, then the bounds on z), the finite slacks of each
+    side, and the primal violation; :meth:`kkt` then costs a few products, so that
+    an iterate can be tested with the last multipliers and again with new ones.
+    """
+
+    def __init__(self, qp: QP, violation: np.ndarray) -> None:
+        n, m = qp.n, qp.n_in
+        self.g, self.m = qp.g, m
+        self.box = qp.lb is not None and qp.ub is not None
+        parts_C = [qp.C] if m else []
+        lower = [qp.l] if m else []
+        upper = [qp.u] if m else []
+        box_violation = 0.0
+        if self.box:
+            parts_C.append(np.eye(n))
+            lower.append(qp.lb)
+            upper.append(qp.ub)
+            if n:
+                box_violation = max(0.0, float(-qp.ub.min()), float(qp.lb.max()))
+        self.rows_T = np.concatenate(parts_C).T if parts_C else np.zeros((n, 0))
+        self.upper = _finite_abs(np.concatenate(upper)) if upper else np.zeros(0)
+        self.neg_lower = -_finite_abs(np.concatenate(lower)) if lower else np.zeros(0)
+        self.primal = max(float(violation.max()) if violation.size else 0.0, box_violation)
+
+    def kkt(self, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
+        """Residuals with the multipliers ``w`` (rows of C) and ``w_box`` (bounds); None counts as zeros."""
+        m = self.m
+        if w is not None and w_box is not None and self.box and w.shape == (m,):
+            W = np.concatenate((w, w_box))
+        else:
+            W = np.zeros(self.rows_T.shape[1])
+            if w is not None and m:
+                W[:m] = w
+            if w_box is not None and self.box:
+                W[m:] = w_box
+        r = self.rows_T @ W
+        r += self.g
+        # max over rows of w⁺·(upper slack) and w⁻·(lower slack), slacks ≥ 0 (infinite
+        # ones count as 0): one of w·s_u and −w·s_l is the nonnegative one.
+        complementarity = max(0.0, float(np.maximum(W * self.upper, W * self.neg_lower).max())) if W.size else 0.0
+        return KKT(
+            stationarity=float(np.abs(r).max()) if r.size else 0.0,
+            primal=self.primal,
+            complementarity=complementarity,
+        )
 
 
 class NMPC(Controller):
@@ -457,17 +496,24 @@ class NMPC(Controller):
         result: QPResult | None = None
         rti = settings.mode == "rti"
         iterations = 0  # QPs solved
+        carried = None  # (free rows, violation) of the accepted line-search trial
         while True:
             qp = problem.linearize(data)
-            if not (np.all(np.isfinite(qp.H)) and np.all(np.isfinite(qp.g)) and np.all(np.isfinite(qp.C))):
+            # A NaN or an infinity anywhere makes the sum non-finite.
+            if not math.isfinite(float(qp.H.sum()) + float(qp.g.sum()) + float(qp.C.sum())):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
-            violation = problem.violation(data, data.free_rows)
+            if carried is not None and np.array_equal(carried[0], data.free_rows):
+                violation = carried[1]  # the accepted trial's, with the same free rows
+            else:
+                violation = problem.violation(data, data.free_rows)
+            carried = None
+            point = _KKTPoint(qp, violation)
             if iterations and not rti:
                 # Convergence test before another QP: the NLP's KKT residuals at the
                 # new iterate (its exact gradient and constraint Jacobian, qp.g and qp.C)
                 # with the last QP's multipliers. When they hold, that QP would only
                 # confirm Δ ≈ 0.
-                kkt = _kkt(qp, violation, w, w_box)
+                kkt = point.kkt(w, w_box)
                 if kkt.ok(settings.tolerance):
                     status = "converged"
                     break
@@ -478,7 +524,7 @@ class NMPC(Controller):
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
             w, w_box = result.w, result.w_box
-            kkt = _kkt(qp, violation, w, w_box)
+            kkt = point.kkt(w, w_box)
             if not rti and kkt.ok(settings.tolerance):
                 status = "converged"
                 break
@@ -500,7 +546,8 @@ class NMPC(Controller):
                 trial_us = np.clip(us + alpha * delta, lo, hi)
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
-                trial_merit = trial_cost + mu * float(np.sum(problem.violation(trial, data.free_rows)))
+                trial_violation = problem.violation(trial, data.free_rows)
+                trial_merit = trial_cost + mu * float(np.sum(trial_violation))
                 if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
                     break
                 alpha *= 0.5
@@ -508,6 +555,7 @@ class NMPC(Controller):
                     break
             if not math.isfinite(trial_cost):
                 raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
+            carried = (data.free_rows, trial_violation)
             us, data, cost = trial_us, trial, trial_cost
             if alpha < settings.min_step:
                 status = "stalled"

@@ -29,3 +29,18 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     assert result["paper"]["median_ms"] == 2.0
     assert result["paper_run_s"] >= 0.0
     assert calls == [5, 50]
+
+
+def test_paper_rti_is_an_extra_key_on_request(monkeypatch):
+    """bench(paper_rti=True) adds the paper's settings in RTI mode under "paper_rti", beside the required keys."""
+    modes = []
+
+    def fake_run(scenario, settings, robot, progress=None):
+        modes.append((settings.horizon, settings.mode))
+        return _FakeTrajectory([0.001, 0.002, 0.003])
+
+    monkeypatch.setattr(bench_module, "run_scenario", fake_run)
+    result = bench_module.bench(repeats=1, paper_rti=True)
+    assert {"paper", "n50", "paper_run_s", "paper_rti"} <= set(result)
+    assert set(result["paper_rti"]) == {"median_ms", "p99_ms"}
+    assert modes == [(5, "sqp"), (50, "rti"), (5, "rti")]
