@@ -206,3 +206,19 @@ def test_paper_settings_are_the_papers():
     np.testing.assert_array_equal(nmpc.problem.costs[0].weight, np.diag([5.0, 15.0]))
     np.testing.assert_array_equal(nmpc.problem.costs[1].weight, np.diag([0.01, 0.01]))
     np.testing.assert_array_equal(nmpc.problem.costs[2].weight, 0.01 * np.eye(2))
+
+
+def test_reported_kkt_residuals_are_those_of_the_returned_plan():
+    """The plan's stationarity is ∇Φ + Cᵀw + w_b re-linearised at the returned torques with the returned multipliers."""
+    x0 = SCENARIOS["paper-2"].initial_state
+    nmpc = NMPC(ROBOT)
+    nmpc(0.0, x0)
+    x1 = ROBOT.euler_step(ROBOT.euler_step(x0, nmpc.plan.u0, 0.01), nmpc.plan.u0, 0.01)
+    nmpc(0.02, x1)
+    plan = nmpc.plan
+    assert plan.status == "converged"
+    problem = nmpc.problem
+    qp = problem.linearize(problem.rollout(x1, plan.us))
+    residual = qp.g + qp.C.T @ plan.w + plan.w_box
+    assert np.max(np.abs(residual)) == pytest.approx(plan.kkt.stationarity, rel=1e-9, abs=1e-12)
+    assert plan.kkt.ok(NMPCSettings.paper().tolerance)

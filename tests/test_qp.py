@@ -127,3 +127,20 @@ def test_save_and_load_round_trip(tmp_path):
     back = QP.load(tmp_path / "qp.npz")
     for name in ("H", "g", "C", "l", "u", "lb", "ub"):
         np.testing.assert_array_equal(getattr(back, name), getattr(qp, name))
+
+
+def test_stalled_warm_start_is_retried_cold_within_the_warm_limit():
+    """A warm attempt that exceeds warm_max_iter is solved again from scratch, and the QP is still solved."""
+    qp = _random_qp(5)
+    solver = ProxQPSolver(warm_max_iter=1)
+    cold = ProxQPSolver().solve(qp)
+    bad_duals = np.full(qp.n_in, 50.0)
+    result = solver.solve(qp, np.full(qp.n, 3.0), None, bad_duals, np.full(qp.n, -50.0))
+    assert result.found and result.status == "solved"
+    np.testing.assert_allclose(result.z, cold.z, atol=1e-7)
+
+
+def test_warm_limit_must_be_positive():
+    """warm_max_iter below 1 raises ParamsError naming it."""
+    with pytest.raises(ParamsError, match="warm_max_iter"):
+        ProxQPSolver(warm_max_iter=0)
