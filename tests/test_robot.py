@@ -125,8 +125,8 @@ def test_euler_rollouts_agree_with_the_single_steps(pair):
             close(A[k], A_k)
             close(B[k], B_k)
             reference = robot.end_effector_derivatives(x[: robot.nq], x[robot.nq :])
-            for name, batched, single in zip(("X", "Xdot", "J", "dXdot_dq"), (X, Xdot, J, dXdot_dq), reference):
-                close(batched[k], single), name
+            for batched, single in zip((X, Xdot, J, dXdot_dq), reference):
+                close(batched[k], single)
             close(X_plain[k], reference[0])
             close(Xdot_plain[k], reference[1])
 
