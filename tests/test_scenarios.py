@@ -35,7 +35,7 @@ def test_reach_preset_brings_the_hand_to_the_grip_from_paper_2():
 
 
 def test_reach_preset_works_for_another_robot_and_start(tmp_path):
-    """A heavier body and longer swing arm read from TOML, started elsewhere, also reach the grip."""
+    """A heavier, shorter body read from TOML, started elsewhere, also brings the hand to the grip."""
     path = tmp_path / "robot.toml"
     source = RobotParams.paper().to_toml_string().replace("mass = 2.0", "mass = 2.5").replace("length = 1.5", "length = 1.3")
     path.write_text(source)
