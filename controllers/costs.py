@@ -114,7 +114,7 @@ class CostTerm(abc.ABC):
     def value(self, data: "HorizonData") -> float:
         r"""The term's cost :math:`\sum_j r_j^TWr_j` [cost]."""
         e = self.residual(data) @ self._sqrt.T
-        return float(np.sum(e * e))
+        return float(np.vdot(e, e))
 
     def gauss_newton(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
         r"""Scaled residuals and their Jacobian in :math:`z`: :math:`(E, e) = (L\,\partial r/\partial z, L r)`.

@@ -437,7 +437,7 @@ class NMPC(Controller):
         """The previous plan and multipliers shifted by one control interval."""
         N, nu = self._settings.horizon, self._robot.nu
         plan = self.plan
-        if plan is None or plan.us.shape != (N, nu) or not np.all(np.isfinite(plan.us)):
+        if plan is None or plan.us.shape != (N, nu) or not math.isfinite(float(plan.us.sum())):
             return np.zeros((N, nu)), None, None
         s = min(self._settings.shift, N)
         us = np.empty_like(plan.us)
@@ -481,7 +481,7 @@ class NMPC(Controller):
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
             raise ParamsError("x0", x0.tolist(), f"must have {self._robot.nq + self._robot.nv} entries")
-        if not np.all(np.isfinite(x0)):
+        if not math.isfinite(float(x0.sum())):
             raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
         lo, hi = problem.control_bounds()
         us = np.zeros((N, nu)) if us is None else np.clip(np.asarray(us, dtype=float).reshape(N, nu), lo, hi)
@@ -537,8 +537,8 @@ class NMPC(Controller):
                 break
             # Line search on the ℓ1 merit function. The full step, usually accepted,
             # is integrated with its derivatives, ready for the next linearisation.
-            mu = max(mu, 1.1 * float(np.max(np.abs(w), initial=0.0)) + 1e-6)
-            v1 = float(np.sum(violation))
+            mu = max(mu, 1.1 * (float(np.abs(w).max()) if w is not None and w.size else 0.0) + 1e-6)
+            v1 = float(violation.sum())
             merit = cost + mu * v1
             slope = float(qp.g @ result.z) - mu * v1
             alpha = 1.0
@@ -547,7 +547,7 @@ class NMPC(Controller):
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
                 trial_violation = problem.violation(trial, data.free_rows)
-                trial_merit = trial_cost + mu * float(np.sum(trial_violation))
+                trial_merit = trial_cost + mu * float(trial_violation.sum())
                 if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
                     break
                 alpha *= 0.5
