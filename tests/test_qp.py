@@ -144,3 +144,24 @@ def test_warm_limit_must_be_positive():
     """warm_max_iter below 1 raises ParamsError naming it."""
     with pytest.raises(ParamsError, match="warm_max_iter"):
         ProxQPSolver(warm_max_iter=0)
+
+
+def test_redundant_rows_are_left_out_with_zero_multipliers():
+    """Rows that no z within the bounds can bring to their limits get multiplier 0, and the solution is that of the whole QP."""
+    qp = _random_qp(6, n=6, m=8)
+    far = QP(
+        H=qp.H,
+        g=qp.g,
+        C=np.vstack([qp.C, np.ones((3, qp.n))]),
+        l=np.concatenate([qp.l, [-100.0, -np.inf, -100.0]]),
+        u=np.concatenate([qp.u, [100.0, np.inf, np.inf]]),
+        lb=qp.lb,
+        ub=qp.ub,
+    )
+    whole = ProxQPSolver(eps_abs=1e-10, drop_redundant_rows=False).solve(far)
+    presolved = ProxQPSolver(eps_abs=1e-10, presolve_min_rows=1).solve(far)
+    assert presolved.found and presolved.w.shape == (11,)
+    np.testing.assert_array_equal(presolved.w[8:], 0.0)
+    np.testing.assert_allclose(presolved.z, whole.z, atol=1e-8)
+    np.testing.assert_allclose(presolved.w, whole.w, atol=1e-7)
+    assert presolved.is_optimal(1e-8)
