@@ -21,17 +21,31 @@ from .scenarios import SCENARIOS
 
 
 def _step_stats(solve_time: np.ndarray) -> dict:
+    """Median and 99th percentile [ms] of step times given in [s]."""
     solve_time = np.asarray(solve_time, dtype=float) * 1e3
     return {"median_ms": float(np.median(solve_time)), "p99_ms": float(np.percentile(solve_time, 99))}
+
+
+def _time_case(case, settings, robot: Robot, repeats: int) -> tuple[dict, list[float], list]:
+    """Run ``case`` ``repeats`` times: pooled step statistics, wall times [s], trajectories."""
+    walls, trajectories = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        trajectories.append(run_scenario(case, settings, robot))
+        walls.append(time.perf_counter() - start)
+    steps = np.concatenate([t.stats["solve_time"] for t in trajectories])
+    return _step_stats(steps), walls, trajectories
 
 
 def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) -> dict:
     """Measure the paper's settings, N = 50 RTI, and a whole 500-iteration paper run.
 
+    Step times are pooled over the ``repeats`` runs of a case before the median and the
+    99th percentile are taken; the paper run's wall time is the median of its runs.
+
     Args:
         scenario: The scenario run in closed loop.
-        repeats: Runs of each case; the fastest run's figures are kept (the others
-            absorb start-up and a busy machine's noise).
+        repeats: Runs of each case.
         paper_rti: Also time the paper's settings in real-time iteration mode (one QP
             per call), under the extra key ``"paper_rti"``.
 
@@ -45,41 +59,17 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) 
     robot = Robot()
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()
-    n50 = replace(paper, horizon=50, mode="rti")
-    best_run = np.inf
-    best_paper: dict | None = None
-    iterations = 0.0
-    for _ in range(repeats):
-        start = time.perf_counter()
-        trajectory = run_scenario(case, paper, robot)
-        wall = time.perf_counter() - start
-        stats = _step_stats(trajectory.stats["solve_time"])
-        if best_paper is None or stats["median_ms"] < best_paper["median_ms"]:
-            best_paper = stats
-            iterations = float(np.mean(trajectory.stats["sqp_iterations"]))
-        best_run = min(best_run, wall)
-    best_n50: dict | None = None
-    short = replace(case, iterations=200)
-    for _ in range(repeats):
-        trajectory = run_scenario(short, n50, robot)
-        stats = _step_stats(trajectory.stats["solve_time"])
-        if best_n50 is None or stats["median_ms"] < best_n50["median_ms"]:
-            best_n50 = stats
+    paper_stats, walls, runs = _time_case(case, paper, robot, repeats)
+    n50_stats, _, _ = _time_case(replace(case, iterations=200), replace(paper, horizon=50, mode="rti"), robot, repeats)
     result = {
-        "paper": best_paper,
-        "n50": best_n50,
-        "paper_run_s": float(best_run),
-        "paper_sqp_iterations_mean": iterations,
+        "paper": paper_stats,
+        "n50": n50_stats,
+        "paper_run_s": float(np.median(walls)),
+        "paper_sqp_iterations_mean": float(np.mean([np.mean(t.stats["sqp_iterations"]) for t in runs])),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
     }
     if paper_rti:
-        rti = replace(paper, mode="rti")
-        best_rti: dict | None = None
-        for _ in range(repeats):
-            stats = _step_stats(run_scenario(case, rti, robot).stats["solve_time"])
-            if best_rti is None or stats["median_ms"] < best_rti["median_ms"]:
-                best_rti = stats
-        result["paper_rti"] = best_rti
+        result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
     return result
 
 

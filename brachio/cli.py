@@ -63,9 +63,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
     from .bench import bench
 
-    result = bench(repeats=args.repeats)
+    result = bench(repeats=args.repeats, paper_rti=True)
     print(f"machine: {result['machine']}")
-    for name, label in (("paper", "paper settings (N = 5, SQP)"), ("n50", "N = 50, RTI")):
+    cases = (("paper", "paper settings (N = 5, SQP)"), ("paper_rti", "paper settings, RTI"), ("n50", "N = 50, RTI"))
+    for name, label in cases:
         r = result[name]
         print(f"{label:30s} median {r['median_ms']:7.3f} ms   p99 {r['p99_ms']:7.3f} ms")
     print(f"{'whole paper run (500 steps)':30s} {result['paper_run_s']:7.3f} s")
@@ -162,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("bench", help="time the controller")
     p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    p.add_argument("--repeats", type=int, default=3, help="runs per case, fastest kept (default: 3)")
+    p.add_argument("--repeats", type=int, default=3, help="runs per case, step times pooled (default: 3)")
     p.set_defaults(func=cmd_bench)
     add_view_command(sub)
     return parser

@@ -28,7 +28,8 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     assert set(result["paper"]) == {"median_ms", "p99_ms"} and set(result["n50"]) == {"median_ms", "p99_ms"}
     assert result["paper"]["median_ms"] == 2.0
     assert result["paper_run_s"] >= 0.0
-    assert calls == [5, 50]
+    assert calls == [5, 50, 5]  # paper (SQP), N = 50 (RTI), paper (RTI)
+    assert set(result["paper_rti"]) == {"median_ms", "p99_ms"}
 
 
 def test_paper_rti_is_an_extra_key_on_request(monkeypatch):
