@@ -170,8 +170,10 @@ class NMPCSettings:
         A 0.6 s horizon (N = 30 of 20 ms) sees the whole swing that the paper's 50 ms
         cannot; a terminal weight on the hand's position and velocity asks for arrival
         at rest; RK4 prediction keeps the long horizon's model close to the plant;
-        RTI (one QP per call) keeps the cost per call near that of the paper's
-        settings; small margins keep the RK4 plant inside the joint limits.
+        RTI (one QP per call) bounds the work of a call, to one QP of 60 variables;
+        margins keep the finer RK4 plant inside the joint limits between
+        knots (a 0.5 rad/s speed margin let it reach 20.1 rad/s in 6 of 20 random starts of
+        ``benchmarks/reach_sweep.py``; 1.5 rad/s keeps it below 19.3).
         """
         return cls(
             horizon=30,
@@ -185,7 +187,7 @@ class NMPCSettings:
             mode="rti",
             integrator="rk4",
             q_margin=0.002,
-            v_margin=0.5,
+            v_margin=1.5,
         )
 
 
