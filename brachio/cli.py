@@ -12,13 +12,11 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
 
 from .params import RobotParams
 from .robot import Robot
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS
-from .simulate import simulate
 from .trajectory import Trajectory
 from .experiments import path_table, reproduce, run_scenario, summarize, summary_markdown
 

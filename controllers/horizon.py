@@ -38,7 +38,7 @@ This module builds QPs; it never calls a solver.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 

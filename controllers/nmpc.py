@@ -38,9 +38,12 @@ fallback: the previous plan shifted, clipped to the torque limits, recorded as s
 
 from __future__ import annotations
 
+import json
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
+from os import PathLike
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
@@ -51,7 +54,7 @@ from brachio.robot import Robot
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
-from .horizon import INTEGRATORS, HorizonData, HorizonProblem
+from .horizon import INTEGRATORS, HorizonProblem
 from .qp import QP, ProxQPSolver, QPResult
 
 MODES = ("sqp", "rti")
@@ -242,6 +245,31 @@ class Plan:
     def u0(self) -> np.ndarray:
         """The control to apply now, eq. (17)."""
         return self.us[0]
+
+    _ARRAYS = ("xs", "us", "X", "w", "w_box")
+
+    def save(self, path: str | PathLike) -> Path:
+        """Write the plan to a ``.npz`` file (no pickles), e.g. to replay a failed step."""
+        path = Path(path)
+        arrays = {name: getattr(self, name) for name in self._ARRAYS if getattr(self, name) is not None}
+        header = {
+            "cost": self.cost,
+            "kkt": asdict(self.kkt),
+            "status": self.status,
+            "iterations": self.iterations,
+            "qp_status": self.qp_status,
+        }
+        with open(path, "wb") as file:
+            np.savez(file, header=np.array(json.dumps(header)), **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | PathLike) -> "Plan":
+        """Read a plan written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+            arrays = {name: data[name] for name in cls._ARRAYS if name in data.files}
+        return cls(**arrays, **{**header, "kkt": KKT(**header["kkt"])})
 
 
 def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:

@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import minimize, nnls
 
 from brachio import ParamsError, Robot, SolveFailed, simulate
-from brachio.controllers import NMPC, NMPCSettings
+from brachio.controllers import NMPC, NMPCSettings, Plan
 from brachio.controllers.qp import QPResult
 from brachio.scenarios import SCENARIOS
 
@@ -222,3 +222,13 @@ def test_reported_kkt_residuals_are_those_of_the_returned_plan():
     residual = qp.g + qp.C.T @ plan.w + plan.w_box
     assert np.max(np.abs(residual)) == pytest.approx(plan.kkt.stationarity, rel=1e-9, abs=1e-12)
     assert plan.kkt.ok(NMPCSettings.paper().tolerance)
+
+
+def test_plan_save_load_round_trip(converged, tmp_path):
+    """A plan written to .npz reads back with the same arrays, cost, KKT residuals and status."""
+    _, _, plan = converged
+    loaded = Plan.load(plan.save(tmp_path / "plan.npz"))
+    for name in ("xs", "us", "X"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(plan, name))
+    assert loaded.cost == plan.cost and loaded.kkt == plan.kkt
+    assert (loaded.status, loaded.iterations, loaded.qp_status) == (plan.status, plan.iterations, plan.qp_status)
