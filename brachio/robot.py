@@ -82,6 +82,7 @@ class Robot:
         model: Pinocchio model; its ``damping`` holds :math:`b` in [N·m·s/rad].
         data: Pinocchio data, scratch space for every call.
         urdf: URDF text the model was built from.
+        package_dirs: Folders searched for the URDF's ``package://`` meshes.
         params: The :class:`RobotParams` of a brachiator, or None for a loaded URDF.
         nq: Number of joint coordinates, equal to ``nv``.
         nv: Number of joint velocities.
@@ -139,6 +140,7 @@ class Robot:
         support: str | None = None,
         passive: Sequence[int] = (0,),
         gravity: float | None = None,
+        package_dirs: Sequence[str | PathLike] | None = None,
     ) -> "Robot":
         r"""Load a planar robot of revolute joints from a URDF file or string.
 
@@ -151,6 +153,9 @@ class Robot:
             passive: Indices in ``v`` of the unactuated joints (default: the first).
             gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
                 default (9.81) when omitted.
+            package_dirs: Folders in which ``package://NAME/...`` mesh paths are
+                looked up (as ``NAME/...``); by default, the folders that contain the
+                URDF file, up to the root.
 
         Returns:
             The robot, with limits read from the URDF (a zero range or zero effort
@@ -182,6 +187,10 @@ class Robot:
         robot._setup(model, text, end_effector=end_effector, support=support, passive=passive)
         robot.params = None
         robot.urdf_path = path
+        if package_dirs is not None:
+            robot.package_dirs = [os.fspath(d) for d in package_dirs]
+        elif path is not None:
+            robot.package_dirs = [os.fspath(d) for d in path.resolve().parents]
         lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         no_range = ~(upper > lower)
         lower[no_range], upper[no_range] = -np.inf, np.inf
@@ -235,6 +244,7 @@ class Robot:
         self.data = data
         self.urdf = text
         self.urdf_path = None
+        self.package_dirs: list[str] = []
         self.nq, self.nv = model.nq, model.nv
         passive = [int(i) for i in passive]
         for i in passive:
@@ -655,6 +665,24 @@ class Robot:
         J = plane_rot @ dvel_dv[:, :3]
         dXdot_dq = plane_rot @ (dvel_dq[:, :3] - skew @ dvel_dv[:, 3:])
         return xs, A, B, X, Xdot, J, dXdot_dq
+
+    # Geometry -----------------------------------------------------------------------
+
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry on this model (for viewers).
+
+        Raises:
+            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
+        """
+        try:
+            return pin.buildGeomFromUrdfString(
+                self.model, self.urdf, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
+            )
+        except ValueError as error:  # Pinocchio's word for a mesh it cannot find
+            raise URDFError(
+                f"{error} (looked in package_dirs = {self.package_dirs}; pass "
+                "Robot.from_urdf(..., package_dirs=[...]))"
+            ) from None
 
     # Convenience --------------------------------------------------------------------
 

@@ -287,6 +287,15 @@ def test_malformed_urdf_is_refused():
         Robot.from_urdf("/nonexistent/robot.urdf", end_effector="a")
 
 
+def test_meshes_are_found_beside_the_urdf_or_named_when_missing():
+    """The double pendulum's package:// meshes resolve from its file; a wrong package_dirs is named."""
+    path = double_pendulum_urdf_path()
+    assert Robot.from_urdf(path, end_effector="link2").visual_model().ngeoms == 3
+    robot = Robot.from_urdf(path, end_effector="link2", package_dirs=["/nonexistent"])
+    with pytest.raises(URDFError, match=r"base_link\.stl.*/nonexistent"):
+        robot.visual_model()
+
+
 def test_unknown_frame_lists_the_frames():
     """Asking for a frame that is not there names it and lists those that are."""
     with pytest.raises(FrameNotFound) as caught:

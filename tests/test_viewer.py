@@ -15,7 +15,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
+from matplotlib.colors import rgb_to_hsv
+from reference_models import DOUBLE_PENDULUM_TIP_3D, double_pendulum_urdf_path
 
 import brachio
 from brachio import cli
@@ -90,8 +93,6 @@ def _pixels(viewer: Viewer, points: np.ndarray) -> np.ndarray:
 
 def _colour_mask(image: np.ndarray, rgba) -> np.ndarray:
     """Pixels whose hue is that of ``rgba`` (within 0.03 of a turn), saturated and not dark."""
-    from matplotlib.colors import rgb_to_hsv
-
     hsv = rgb_to_hsv(image)
     want = rgb_to_hsv(np.array(rgba[:3]))
     dh = np.abs(hsv[..., 0] - want[0])
@@ -153,6 +154,33 @@ def test_exported_html_shows_the_links_where_they_project(tmp_path, swing, robot
     hand = _pixels(framing, swing.ee[-1])[0].round().astype(int)
     orange = _colour_mask(image, HAND_COLOR)
     assert orange[hand[1] - 6 : hand[1] + 7, hand[0] - 6 : hand[0] + 7].any(), "no swing hand at its place"
+
+
+def test_a_urdf_robot_with_meshes_is_drawn_in_its_own_plane(tmp_path):
+    """example-robot-data's double pendulum (plane y–z, STL meshes) is drawn side-on, its bar where it projects."""
+    pendulum = brachio.Robot.from_urdf(
+        double_pendulum_urdf_path(), end_effector="link2", end_effector_offset=DOUBLE_PENDULUM_TIP_3D
+    )
+    swing = brachio.simulate(pendulum, np.array([2.5, 0.3, 0.0, 0.0]), ZeroTorque(1), 0.5)
+    path = export_html(swing, tmp_path / "pendulum.html", pendulum)
+    image = _screenshot(path.as_uri(), tmp_path, "pendulum", budget_ms=4000)
+    framing = Viewer(pendulum, live=False)
+    framing.frame_trajectory(swing)
+    np.testing.assert_allclose(framing._in_plane()[:3, :3] @ [1.0, 0.0, 0.0], pendulum.plane[0])
+    # The bar of link 2 (grey STL) lies between joint 2 and the tip, at the last frame.
+    q = swing.q[-1]
+    joint2 = pendulum.model.joints[2].id
+    pin.forwardKinematics(pendulum.model, pendulum.data, q)
+    a = pendulum.plane @ pendulum.data.oMi[joint2].translation
+    b = pendulum.end_effector(q)
+    hsv = rgb_to_hsv(image)
+    grey = (hsv[..., 1] < 0.2) & (hsv[..., 2] > 0.45) & (hsv[..., 2] < 0.9)
+    hits = 0
+    for s in np.linspace(0.3, 0.7, 9):
+        col, row = _pixels(framing, a + s * (b - a))[0].round().astype(int)
+        hits += bool(grey[max(row - 4, 0) : row + 5, max(col - 4, 0) : col + 5].any())
+    assert hits >= 8, f"the pendulum's bar found at {hits}/9 points of its segment"
+    assert grey.sum() < 0.1 * grey.size, "grey everywhere: not a picture of the pendulum"
 
 
 def test_live_server_pictures_differ_where_the_swing_arm_moved(tmp_path, robot):

@@ -59,16 +59,16 @@ LINE_COLOR = 0x555555
 """Colour of the line (the power line the robot hangs from)."""
 
 LINE_RADIUS = 0.015
-"""Radius of the line's cylinder [m]."""
+"""Radius of the line's cylinder [m], for the brachiator (scaled with a robot's reach)."""
 
 LINE_LENGTH = 20.0
-"""Length of the line's cylinder along x [m], centred on the grip."""
+"""Length of the line's cylinder along x [m], centred on the grip (scaled likewise)."""
 
 TARGET_COLOR = 0x9467BD
 """Colour of the target grasp point's marker: purple."""
 
 TARGET_RADIUS = 0.07
-"""Half-size of the target marker, a cross in the plane [m]."""
+"""Half-size of the target marker, a cross in the plane [m] (scaled likewise)."""
 
 PATH_COLOR = 0x333333
 """Colour of the swing hand's path."""
@@ -341,11 +341,13 @@ class Viewer:
 
         Raises:
             ViewerError: The server could not be started or did not answer.
+            URDFError: A mesh of the robot's URDF cannot be found.
         """
         meshcat = _import_meshcat()
         from pinocchio.visualize import MeshcatVisualizer
 
         self.robot = Robot() if robot is None else robot
+        visual_model = self.robot.visual_model()  # before any server: a missing mesh starts none
         self.target = None if target is None else (float(target[0]), float(target[1]))
         self.live = live
         self._process: subprocess.Popen | None = None
@@ -369,9 +371,6 @@ class Viewer:
         self.meshcat = meshcat.Visualizer(window=window)
 
         model = self.robot.model
-        visual_model = pin.buildGeomFromUrdfString(
-            model, self.robot.urdf, pin.GeometryType.VISUAL
-        )
         self.visualizer = MeshcatVisualizer(model, None, visual_model)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # meshcat 0.3 has get_image; no need to say
@@ -395,28 +394,52 @@ class Viewer:
         scene = self.meshcat[_SCENE_NODE]
         line = scene["line"]
         line.set_object(
-            mg.Cylinder(LINE_LENGTH, LINE_RADIUS),
+            mg.Cylinder(LINE_LENGTH * self._scale, LINE_RADIUS * self._scale),
             mg.MeshLambertMaterial(color=LINE_COLOR),
         )
-        # meshcat's cylinders lie along y: turn this one along x.
-        line.set_transform(tf.rotation_matrix(math.pi / 2.0, [0.0, 0.0, 1.0]))
+        # meshcat's cylinders lie along y: turn this one along x, then into the plane.
+        in_plane = self._in_plane()
+        line.set_transform(in_plane @ tf.rotation_matrix(math.pi / 2.0, [0.0, 0.0, 1.0]))
         if self.target is not None:
             # A purple cross in the plane: its arms stick out from under a hand that
             # sits on the target, and being in the plane it shows no parallax.
             centre = tf.translation_matrix(self._world(np.array(self.target)))
+            size = TARGET_RADIUS * self._scale
             for i, angle in enumerate((math.pi / 4.0, -math.pi / 4.0)):
                 arm = scene["target"][f"arm{i}"]
                 arm.set_object(
-                    mg.Box([4.0 * TARGET_RADIUS, 0.3 * TARGET_RADIUS, 0.3 * TARGET_RADIUS]),
+                    mg.Box([4.0 * size, 0.3 * size, 0.3 * size]),
                     mg.MeshLambertMaterial(color=TARGET_COLOR),
                 )
-                arm.set_transform(centre @ tf.rotation_matrix(angle, [0.0, 1.0, 0.0]))
+                arm.set_transform(centre @ tf.rotation_matrix(angle, -self._normal) @ in_plane)
+
+    @property
+    def _scale(self) -> float:
+        """Size of the scene's marks relative to the brachiator's (reach 2.5 m): 1 for it."""
+        return self._reach() / 2.5
 
     def _reach(self) -> float:
         """Radius [m] of the disc around the grip that the robot can occupy."""
         points = self._planar_extent(np.zeros(self.robot.model.nq))
-        # At q = 0 every link points along +x from its joint: the farthest point.
-        return float(np.max(np.abs(points[:, 0])))
+        # At q = 0 every link of the brachiator points along +x from its joint (for
+        # another robot, straight out too): its farthest point from the origin.
+        return float(np.max(np.linalg.norm(points, axis=1)))
+
+    @property
+    def _normal(self) -> np.ndarray:
+        """Unit normal n = e1 × e2 of the plane of motion (the joint axis)."""
+        e1, e2 = self.robot.plane
+        return np.cross(e1, e2)
+
+    def _in_plane(self) -> np.ndarray:
+        """4×4 rotation taking world x, y, z to e1, −n, e2: the x–z plane onto the robot's.
+
+        The identity for the brachiator, whose plane is the world x–z plane.
+        """
+        e1, e2 = self.robot.plane
+        turn = np.eye(4)
+        turn[:3, :3] = np.column_stack([e1, -self._normal, e2])
+        return turn
 
     def _world(self, points: np.ndarray) -> np.ndarray:
         """World points [m] of planar points (x, y) [m], shape (..., 3)."""
@@ -453,8 +476,10 @@ class Viewer:
         half_width, half_height = (high - low) / 2.0
         tangent = math.tan(math.radians(FOV) / 2.0)
         self.distance = float(max(half_height, half_width / ASPECT) / tangent)
-        shift = np.eye(4)
-        shift[:3, 3] = -self._world(self.centre)
+        # Turn the robot's plane into meshcat's x–z plane (e1 → x, e2 → z, n → −y) and
+        # bring the centre to the origin; for the brachiator the turn is the identity.
+        shift = self._in_plane().T
+        shift[:3, 3] = -shift[:3, :3] @ self._world(self.centre)
         self.meshcat.set_transform(shift)
         # The camera sits in meshcat's y-up "rotated" frame: local (0, 0, d) is world
         # (0, -d, 0), on the −y side of the plane, looking at the origin.
