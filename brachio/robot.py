@@ -477,17 +477,16 @@ class Robot:
             ``(xdot, Fx, Fu)`` of shapes (2nv,), (2nv, 2nv), (2nv, nu).
         """
         nq = self.nq
-        q, v = x[:nq], x[nq:]
-        tau = self.B @ u - self.damping * v
-        ddq_dq, ddq_dv, minv = pin.computeABADerivatives(self.model, self.data, q, v, tau)
-        minv = _symmetrize_upper(minv)
+        v = x[nq:]
+        ddq_dq, ddq_dv, ddq_du = self.dynamics_derivatives(x[:nq], v, u)
         nx = nq + self.nv
         Fx = np.zeros((nx, nx))
         Fx[:nq, nq:] = np.eye(nq)
         Fx[nq:, :nq] = ddq_dq
-        Fx[nq:, nq:] = ddq_dv - minv * self.damping
+        Fx[nq:, nq:] = ddq_dv
         Fu = np.zeros((nx, self.nu))
-        Fu[nq:] = minv[:, self.actuated]
+        Fu[nq:] = ddq_du
+        # computeABADerivatives also left θ̈ itself in data.ddq.
         return np.concatenate([v, self.data.ddq]), Fx, Fu
 
     def euler_step_derivatives(
