@@ -28,7 +28,6 @@ Pinocchio's pitfalls (``DESIGN.md``) are handled here and nowhere else:
 
 from __future__ import annotations
 
-import functools
 import os
 from os import PathLike
 from pathlib import Path
@@ -37,6 +36,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from . import urdf as urdf_module
 from .exceptions import FrameNotFound, URDFError
 from .params import RobotParams
@@ -48,22 +48,6 @@ _REVOLUTE = {
     "JointModelRZ",
     "JointModelRevoluteUnaligned",
 }
-
-
-# [a]× = Σ_j a_j [e_j]×: a @ _SKEW, reshaped to (3, 3), is the cross-product matrix of a.
-_SKEW = np.array(
-    [
-        [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
-        [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
-        [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
-    ]
-).reshape(3, 9)
-
-
-@functools.lru_cache(maxsize=None)
-def _strict_lower(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Row and column indices of the strict lower triangle of an n×n matrix (cached)."""
-    return np.tril_indices(n, -1)
 
 
 def _symmetrize_upper(matrix: np.ndarray) -> np.ndarray:
@@ -558,7 +542,9 @@ class Robot:
         r"""Euler rollout of eq. (19) under ``us`` and the hand's path, with lean per-step work.
 
         Same numbers as repeated :meth:`euler_step` and :meth:`end_effector_state`, for
-        the NMPC's line search, which runs it many times per control call.
+        the NMPC's line search, which runs it many times per control call: per step one
+        ABA, one forward kinematics pass for the hand, and one compiled call
+        (:mod:`brachio.kernels`) for the integration and the hand's planar coordinates.
 
         Args:
             x0: Initial state [rad, rad/s], shape (2nv,).
@@ -570,38 +556,40 @@ class Robot:
             velocities at knots 1..N [m], [m/s], (N, 2) each.
         """
         model, data, fid = self.model, self.data, self._ee_id
-        nq = self.nq
         N = us.shape[0]
-        xs = np.empty((N + 1, nq + self.nv))
-        xs[0] = x0
-        pos = np.empty((N, 3))
-        vel = np.empty((N, 3))
-        # B u for every step at once; the damping torque −D θ̇ is added per step.
-        tau_u = us @ self.B.T
-        damping = self.damping
+        xs, q, v, tau, tau_u = self._rollout_buffers(x0, us)
+        X = np.empty((N, 2))
+        Xdot = np.empty((N, 2))
         aba, fk, place, frame_velocity = pin.aba, pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
-        q, v = xs[0, :nq], xs[0, nq:]
+        advance, hand, plane, damping = kernels.euler_advance, kernels.hand_position_velocity, self.plane, self.damping
         for k in range(N):
-            a = aba(model, data, q, v, tau_u[k] - damping * v)
-            q1, v1 = xs[k + 1, :nq], xs[k + 1, nq:]
-            np.add(q, dt * v, out=q1)
-            np.add(v, dt * a, out=v1)
-            fk(model, data, q1, v1)
-            pos[k] = place(model, data, fid).translation
-            vel[k] = frame_velocity(model, data, fid, _LWA).linear
-            q, v = q1, v1
-        return xs, pos @ self.plane.T, vel @ self.plane.T
+            advance(k, dt, aba(model, data, q, v, tau), damping, tau_u, xs, q, v, tau)
+            # ABA's own kinematics are not all of the forward kinematics (its oMi, seen
+            # wrong on the double pendulum): the hand gets a pass of its own.
+            fk(model, data, q, v)
+            hand(k + 1, place(model, data, fid).homogeneous, frame_velocity(model, data, fid, _LWA).linear, plane, X, Xdot)
+        return xs, X, Xdot
+
+    def _rollout_buffers(self, x0: np.ndarray, us: np.ndarray):
+        """States (N+1, 2nv) with x0, work copies of (θ, θ̇), the first joint torque, and Bu (N, nv)."""
+        nq = self.nq
+        xs = np.empty((us.shape[0] + 1, nq + self.nv))
+        xs[0] = x0
+        q, v = xs[0, :nq].copy(), xs[0, nq:].copy()
+        tau_u = us @ self.B.T
+        tau = tau_u[0] - self.damping * v
+        return xs, q, v, tau, tau_u
 
     def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
-        r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs, batched.
+        r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs.
 
-        One ``computeABADerivatives`` per step and one
-        ``computeForwardKinematicsDerivatives`` per knot, whose outputs are copied out
-        of Pinocchio's data; everything else is done on stacked arrays, once for the
-        whole horizon. The hand's velocity derivatives are taken in LOCAL and rotated,
-        as in :meth:`end_effector_derivatives`; its LOCAL velocity is
-        :math:`\partial v/\partial\dot\theta\,\dot\theta` (the frame Jacobian times
-        :math:`\dot\theta`), which saves a ``getFrameVelocity`` per knot.
+        One ``computeABADerivatives`` per step, whose kinematics at :math:`x_k` also
+        serve the hand's velocity derivatives at knot k (the same numbers as
+        ``computeForwardKinematicsDerivatives``, which only the last knot needs). The
+        rest of a knot's work, integrating and assembling :math:`A_k`, :math:`B_k` and
+        the hand's Jacobians from Pinocchio's outputs, is compiled
+        (:mod:`brachio.kernels`). The hand's velocity derivatives are taken in LOCAL
+        and rotated, as in :meth:`end_effector_derivatives`.
 
         Returns:
             ``(xs, A, B, X, Xdot, J, dXdot_dq)``: states (N+1, 2nv); step Jacobians
@@ -610,59 +598,31 @@ class Robot:
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
         """
         model, data, fid = self.model, self.data, self._ee_id
-        nq, nv, nu = self.nq, self.nv, self.nu
-        nx = nq + nv
+        nq, nu = self.nq, self.nu
+        nx = 2 * nq
         N = us.shape[0]
-        xs = np.empty((N + 1, nx))
-        xs[0] = x0
-        dq = np.empty((N, nv, nq))
-        dv = np.empty((N, nv, nv))
-        minv = np.empty((N, nv, nv))
-        placement = np.empty((N, 4, 4))
-        dvel_dq = np.empty((N, 6, nq))
-        dvel_dv = np.empty((N, 6, nv))
-        tau_u = us @ self.B.T
-        zero = np.zeros(nv)
-        damping = self.damping
-        aba_derivatives = pin.computeABADerivatives
-        fk_derivatives = pin.computeForwardKinematicsDerivatives
-        place = pin.updateFramePlacement
-        velocity_derivatives, local = pin.getFrameVelocityDerivatives, pin.LOCAL
-        ddq = data.ddq  # a view of Pinocchio's buffer, refreshed by every ABA call
-        q, v = xs[0, :nq], xs[0, nq:]
-        for k in range(N):
-            dq[k], dv[k], minv[k] = aba_derivatives(model, data, q, v, tau_u[k] - damping * v)
-            q1, v1 = xs[k + 1, :nq], xs[k + 1, nq:]
-            np.add(q, dt * v, out=q1)
-            np.add(v, dt * ddq, out=v1)
-            fk_derivatives(model, data, q1, v1, zero)
-            placement[k] = place(model, data, fid).homogeneous
-            dvel_dq[k], dvel_dv[k] = velocity_derivatives(model, data, fid, local)
-            q, v = q1, v1
-        # Keep the upper triangle of M⁻¹ (crba-style, DESIGN.md) and mirror it.
-        rows, cols = _strict_lower(nv)
-        minv[:, rows, cols] = minv[:, cols, rows]
+        xs, q, v, tau, tau_u = self._rollout_buffers(x0, us)
         A = np.empty((N, nx, nx))
-        A[:, :nq, :nq] = np.eye(nq)
-        A[:, :nq, nq:] = dt * np.eye(nq)
-        np.multiply(dq, dt, out=A[:, nq:, :nq])
-        block = A[:, nq:, nq:]
-        np.multiply(minv, -damping, out=block)
-        block += dv
-        block *= dt
-        block += np.eye(nv)
-        B = np.zeros((N, nx, nu))
-        B[:, nq:] = dt * minv[:, :, self.actuated]
-        # The planar basis times R, once: P R maps LOCAL vectors to planar (x, y).
-        plane_rot = self.plane @ placement[:, :3, :3]  # (N, 2, 3)
-        # LOCAL linear velocity v = J_v θ̇ of the hand at knots 1..N.
-        vel_local = dvel_dv[:, :3] @ xs[1:, nq:, None]  # (N, 3, 1)
-        # d(R v)/dq = R dv/dq − [R v]× R J_ω = R (dv/dq − [v]× J_ω), with [v]× from _SKEW.
-        skew = (vel_local[:, :, 0] @ _SKEW).reshape(N, 3, 3)
-        X = placement[:, :3, 3] @ self.plane.T
-        Xdot = (plane_rot @ vel_local)[:, :, 0]
-        J = plane_rot @ dvel_dv[:, :3]
-        dXdot_dq = plane_rot @ (dvel_dq[:, :3] - skew @ dvel_dv[:, 3:])
+        B = np.empty((N, nx, nu))
+        X = np.empty((N, 2))
+        Xdot = np.empty((N, 2))
+        J = np.empty((N, 2, nq))
+        dXdot_dq = np.empty((N, 2, nq))
+        aba_derivatives, place = pin.computeABADerivatives, pin.updateFramePlacement
+        velocity_derivatives, local = pin.getFrameVelocityDerivatives, pin.LOCAL
+        advance, jacobians, hand = kernels.euler_advance, kernels.euler_step_jacobians, kernels.hand_derivatives
+        plane, damping, actuated = self.plane, self.damping, self.actuated
+        ddq = data.ddq  # views of Pinocchio's buffers, refreshed by every call
+        for k in range(N):
+            ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
+            if k:
+                dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
+                hand(k, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
+            jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
+            advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
+        dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
+        hand(N, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
         return xs, A, B, X, Xdot, J, dXdot_dq
 
     # Geometry -----------------------------------------------------------------------

@@ -1,0 +1,150 @@
+r"""Compiled per-knot kernels of the Euler rollouts (numba), between Pinocchio's calls.
+
+A rollout of eq. (19) alternates a Pinocchio call (ABA, or its analytic derivatives)
+with a few products on 3-vectors and 6×6 matrices. Done with NumPy, each of those is
+a call of about 1 µs whatever its size, and a knot needed about a dozen; here the whole
+per-knot work is one compiled call (about 1 µs with its arguments), so that the
+rollout costs little more than Pinocchio itself. Pinocchio still computes every
+dynamic quantity: these kernels only integrate, copy and multiply its outputs.
+
+Profiled on the paper's N = 5: the NumPy rollout with derivatives took 85 µs, of which
+Pinocchio's calls were 18 µs (``brachio bench`` for the end-to-end effect).
+
+The functions are compiled on first use and cached on disk (numba's ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def euler_advance(k, dt, ddq, damping, tau_u, xs, q, v, tau):  # pragma: no cover - compiled
+    r"""Euler step of eq. (19) from ``(q, v)`` with acceleration ``ddq``; prepare the next torque.
+
+    Writes :math:`x_{k+1} = (q + T\dot\theta,\ \dot\theta + T\ddot\theta)` into ``xs[k+1]``
+    and into the work vectors ``q``, ``v``, and, when a step follows, the joint torque
+    :math:`\tau = Bu_{k+1} - D\dot\theta_{k+1}` into ``tau`` (``tau_u`` holds :math:`Bu`).
+    """
+    nq = q.shape[0]
+    for i in range(nq):
+        q[i] += dt * v[i]
+        v[i] += dt * ddq[i]
+        xs[k + 1, i] = q[i]
+        xs[k + 1, nq + i] = v[i]
+    if k + 1 < tau_u.shape[0]:
+        for i in range(nq):
+            tau[i] = tau_u[k + 1, i] - damping[i] * v[i]
+
+
+@_jit
+def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B):  # pragma: no cover
+    r"""Jacobians of the Euler step at knot k from Pinocchio's ABA derivatives.
+
+    .. math::
+
+        A_k = \begin{bmatrix} I & TI \\ T\,\partial\ddot\theta/\partial\theta &
+        I + T(\partial\ddot\theta/\partial\dot\theta - M^{-1}D) \end{bmatrix}, \qquad
+        B_k = \begin{bmatrix} 0 \\ T\,M^{-1}_{:,a} \end{bmatrix},
+
+    with the damping torque :math:`-D\dot\theta` and the actuated columns a. Only the
+    upper triangle of Pinocchio's :math:`M^{-1}` is read (the lower one is not filled,
+    ``DESIGN.md``).
+    """
+    nq = ddq_dq.shape[0]
+    nx = 2 * nq
+    for i in range(nx):
+        for j in range(nx):
+            A[k, i, j] = 0.0
+    for i in range(nq):
+        A[k, i, i] = 1.0
+        A[k, i, nq + i] = dt
+        for j in range(nq):
+            m_ij = minv[i, j] if i <= j else minv[j, i]
+            A[k, nq + i, j] = dt * ddq_dq[i, j]
+            A[k, nq + i, nq + j] = dt * (ddq_dv[i, j] - m_ij * damping[j])
+        A[k, nq + i, nq + i] += 1.0
+    for c in range(actuated.shape[0]):
+        a = actuated[c]
+        for i in range(nq):
+            B[k, i, c] = 0.0
+            B[k, nq + i, c] = dt * (minv[i, a] if i <= a else minv[a, i])
+
+
+@_jit
+def hand_position_velocity(j, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
+    """Planar hand position and velocity of knot j (row j − 1) from its placement (4×4) and LWA linear velocity."""
+    for r in range(2):
+        p = 0.0
+        w = 0.0
+        for c in range(3):
+            p += plane[r, c] * placement[c, 3]
+            w += plane[r, c] * velocity[c]
+        X[j - 1, r] = p
+        Xdot[j - 1, r] = w
+
+
+@_jit
+def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq):  # pragma: no cover
+    r"""The hand's planar position, velocity and their derivatives at knot j (row j − 1).
+
+    From the frame's placement :math:`(R, p)` and the LOCAL velocity derivatives of
+    Pinocchio (linear rows first): the LOCAL velocity :math:`\nu = J_v\dot\theta`, and
+    with the planar basis P,
+
+    .. math::
+
+        X = Pp, \quad \dot X = PR\nu, \quad \partial X/\partial\theta = PRJ_v, \quad
+        \partial\dot X/\partial\theta = PR(\partial\nu/\partial\theta - [\nu]_\times J_\omega),
+
+    the LOCAL derivatives rotated (``DESIGN.md``: LOCAL_WORLD_ALIGNED's miss the
+    frame's rotation).
+    """
+    nq = v.shape[0]
+    nu = np.zeros(3)
+    for r in range(3):
+        s = 0.0
+        for c in range(nq):
+            s += dvel_dv[r, c] * v[c]
+        nu[r] = s
+    PR = np.zeros((2, 3))
+    for r in range(2):
+        for c in range(3):
+            s = 0.0
+            for m in range(3):
+                s += plane[r, m] * placement[m, c]
+            PR[r, c] = s
+    i = j - 1
+    for r in range(2):
+        p = 0.0
+        w = 0.0
+        for c in range(3):
+            p += plane[r, c] * placement[c, 3]
+            w += PR[r, c] * nu[c]
+        X[i, r] = p
+        Xdot[i, r] = w
+        for c in range(nq):
+            jac = 0.0
+            dd = 0.0
+            for m in range(3):
+                jac += PR[r, m] * dvel_dv[m, c]
+            # ([ν]× J_ω)_mc = (ν × J_ω[:, c])_m
+            w0 = dvel_dv[3, c]
+            w1 = dvel_dv[4, c]
+            w2 = dvel_dv[5, c]
+            cross0 = nu[1] * w2 - nu[2] * w1
+            cross1 = nu[2] * w0 - nu[0] * w2
+            cross2 = nu[0] * w1 - nu[1] * w0
+            dd = (
+                PR[r, 0] * (dvel_dq[0, c] - cross0)
+                + PR[r, 1] * (dvel_dq[1, c] - cross1)
+                + PR[r, 2] * (dvel_dq[2, c] - cross2)
+            )
+            J[i, r, c] = jac
+            dXdot_dq[i, r, c] = dd
+
+
+__all__ = ["euler_advance", "euler_step_jacobians", "hand_derivatives", "hand_position_velocity"]
