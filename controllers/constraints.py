@@ -70,6 +70,11 @@ class Constraint(abc.ABC):
         (N, r, nu). Either may be one (r, k) or (r, nu) matrix, the same at every knot.
         """
 
+    def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(state columns, lower, upper)`` of a bound on state coordinates, for the
+        compiled path (:mod:`controllers.kernels`), or None (the default) for other rows."""
+        return None
+
     def violation(self, data: "HorizonData") -> np.ndarray:
         r"""Violation :math:`\max(c - u, l - c, 0)` per row, shape (N, r)."""
         c = self.value(data)
@@ -149,6 +154,10 @@ class _StateBox(Constraint):
         self._selection[np.arange(self.rows.size), columns] = 1.0
         contiguous = columns.size and np.all(np.diff(columns) == 1)
         self._columns = slice(int(columns[0]), int(columns[-1]) + 1) if contiguous else columns
+        self._compiled = (columns.astype(np.int64), self._lower, self._upper)
+
+    def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._compiled
 
     @property
     def lower(self) -> np.ndarray:

@@ -33,6 +33,8 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from . import kernels
+
 if TYPE_CHECKING:  # pragma: no cover
     from .horizon import HorizonData
 
@@ -73,8 +75,13 @@ class CostTerm(abc.ABC):
     size: int = 2
 
     def __init__(self, weight, terminal: bool = False) -> None:
-        self.terminal = bool(terminal)
+        self._terminal = bool(terminal)
         self.weight = weight
+
+    @property
+    def terminal(self) -> bool:
+        """True for a term on the last knot only (fixed at construction)."""
+        return self._terminal
 
     @property
     def weight(self) -> np.ndarray:
@@ -89,9 +96,26 @@ class CostTerm(abc.ABC):
         self._weight = weight
         # L with W = LᵀL; the residual scaled by L makes every term a plain sum of squares.
         self._sqrt = np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None] * vectors.T
+        for array in (self._weight, self._sqrt):
+            array.setflags(write=False)  # replaced, never changed in place: the caches below hold
+        self._compiled: tuple | None = None
         # Rows E of a term of the controls only with a constant ∂r/∂u: built once per
         # (horizon, L, ∂r/∂u), see gauss_newton.
         self._constant_rows: tuple | None = None
+
+    kind: int | None = None  # the term's kind in controllers.kernels, None for no compiled form
+
+    def compiled(self) -> tuple | None:
+        """``(kind, terminal, L, target)`` for the compiled path (:mod:`controllers.kernels`), or None.
+
+        The same tuple object while the term is unchanged: setting the weight or the
+        target makes a new one, which is how :class:`HorizonProblem` knows to repack.
+        """
+        if self.kind is None:
+            return None
+        if self._compiled is None:
+            self._compiled = (self.kind, self.terminal, self._sqrt, getattr(self, "_target", None))
+        return self._compiled
 
     def knots(self, data: "HorizonData") -> slice:
         """The knots covered, as a slice of the arrays of knots 1..N."""
@@ -180,6 +204,7 @@ class HandPositionCost(CostTerm):
     """
 
     name = "Q"
+    kind = kernels.POSITION
 
     def __init__(self, weight, target=(0.0, 0.0), terminal: bool = False) -> None:
         super().__init__(weight, terminal)
@@ -195,7 +220,9 @@ class HandPositionCost(CostTerm):
         target = np.asarray(value, dtype=float).reshape(-1)
         if target.shape != (2,) or not np.all(np.isfinite(target)):
             raise ParamsError("target", np.asarray(value).tolist(), "must be two finite numbers (x, y) [m]")
+        target.setflags(write=False)
         self._target = target
+        self._compiled = None
 
     def residual(self, data: "HorizonData") -> np.ndarray:
         return data.X[self.knots(data)] - self._target
@@ -209,6 +236,7 @@ class HandVelocityCost(CostTerm):
     r"""Hand velocity :math:`\dot X(\theta_j, \dot\theta_j)`, the R term of eq. (20) [cost/(m/s)²]."""
 
     name = "R"
+    kind = kernels.VELOCITY
 
     def residual(self, data: "HorizonData") -> np.ndarray:
         return data.Xdot[self.knots(data)]
@@ -228,6 +256,7 @@ class TorqueCost(CostTerm):
     """
 
     name = "S"
+    kind = kernels.TORQUE
 
     def __init__(self, weight, nu: int = 2) -> None:
         self.size = int(nu)

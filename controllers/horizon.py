@@ -45,6 +45,7 @@ import numpy as np
 from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
+from . import kernels
 from .constraints import Constraint
 from .costs import CostTerm
 from .qp import QP
@@ -101,6 +102,65 @@ class HorizonData:
         return self.xs.shape[1] // 2
 
 
+@dataclass(frozen=True)
+class _Packed:
+    """The terms of a problem as the arrays of :mod:`controllers.kernels` (see there)."""
+
+    key: tuple
+    kind: np.ndarray
+    first: np.ndarray
+    size: np.ndarray
+    L: np.ndarray
+    target: np.ndarray
+    n_cost_rows: int
+    cols: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    starts: np.ndarray
+    n_rows: int
+
+
+def _pack(key: tuple, horizon: int, nu: int, costs: list, rows: list) -> _Packed:
+    """Pack compiled cost tuples ``(kind, terminal, L, target)`` and row tuples ``(cols, lower, upper)``."""
+    T = len(costs)
+    m = max([2, nu] + [c[2].shape[0] for c in costs])
+    kind = np.array([c[0] for c in costs], dtype=np.int64)
+    first = np.array([horizon - 1 if c[1] else 0 for c in costs], dtype=np.int64)
+    size = np.array([c[2].shape[0] for c in costs], dtype=np.int64)
+    L = np.zeros((T, m, m))
+    target = np.zeros((T, 2))
+    for t, (_, _, sqrt, goal) in enumerate(costs):
+        L[t, : sqrt.shape[0], : sqrt.shape[1]] = sqrt
+        if goal is not None:
+            target[t] = goal
+    widths = [r[0].size for r in rows]
+    return _Packed(
+        key=key,
+        kind=kind,
+        first=first,
+        size=size,
+        L=L,
+        target=target,
+        n_cost_rows=int(sum((horizon - f) * z for f, z in zip(first, size))),
+        cols=np.concatenate([r[0] for r in rows]).astype(np.int64) if rows else np.zeros(0, dtype=np.int64),
+        lower=np.concatenate([r[1] for r in rows]) if rows else np.zeros(0),
+        upper=np.concatenate([r[2] for r in rows]) if rows else np.zeros(0),
+        starts=np.concatenate([[0], np.cumsum(widths)]).astype(np.int64),
+        n_rows=horizon * int(sum(widths)),
+    )
+
+
+def _same(key: tuple, other: tuple) -> bool:
+    """Keys of :meth:`HorizonProblem.compiled` agree: same sizes, and the very same term tuples."""
+    return (
+        key[:2] == other[:2]
+        and len(key[2]) == len(other[2])
+        and len(key[3]) == len(other[3])
+        and all(a is b for a, b in zip(key[2], other[2]))
+        and all(a is b for a, b in zip(key[3], other[3]))
+    )
+
+
 @dataclass
 class HorizonProblem:
     """Costs, constraints and prediction model of one horizon, all changeable in place.
@@ -133,6 +193,23 @@ class HorizonProblem:
     def nu(self) -> int:
         """Number of controls per knot."""
         return self.robot.nu
+
+    def compiled(self) -> _Packed | None:
+        """The terms packed for :mod:`controllers.kernels`, or None when one has no compiled form.
+
+        Repacked only when the lists, a term, or the horizon change (a term's
+        :meth:`~CostTerm.compiled` tuple is a new object after any change to it).
+        """
+        costs = tuple(term.compiled() for term in self.costs)
+        rows = tuple(c.compiled() for c in self.constraints if not c.box)
+        key = (self.horizon, self.nu, costs, rows)
+        packed = self.__dict__.get("_packed")
+        if packed is not None and _same(packed.key, key):
+            return packed
+        if any(c is None for c in costs) or any(r is None for r in rows):
+            return None
+        packed = self.__dict__["_packed"] = _pack(key, self.horizon, self.nu, list(costs), list(rows))
+        return packed
 
     # Values -------------------------------------------------------------------------
 
@@ -194,6 +271,9 @@ class HorizonProblem:
 
     def cost(self, data: HorizonData) -> float:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
+        packed = self.compiled()
+        if packed is not None:
+            return kernels.cost_value(packed.kind, packed.first, packed.size, packed.L, packed.target, data.X, data.Xdot, data.us)
         total = 0.0
         for term in self.costs:
             total += term.value(data)
@@ -204,6 +284,12 @@ class HorizonProblem:
 
         Rows flagged in ``free_rows`` (from a linearisation) count as zero.
         """
+        packed = self.compiled()
+        if packed is not None:
+            v = np.empty(packed.n_rows)
+            free = free_rows if free_rows is not None else np.zeros(0, dtype=bool)
+            kernels.constraint_violation(packed.cols, packed.lower, packed.upper, packed.starts, data.xs, free, v)
+            return v
         parts = [c.violation(data).reshape(-1) for c in self.constraints if not c.box]
         v = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else np.zeros(0))
         if free_rows is not None and free_rows.shape == v.shape:
@@ -237,27 +323,55 @@ class HorizonProblem:
         # Sensitivities S_j = ∂x_j/∂z, by the recursion of the module docstring; the
         # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns. S is
         # block lower triangular: only its first (k+1)·nu columns are ever computed.
-        S = np.zeros((N, nx, n))
-        knots = np.arange(N)
-        S.reshape(N, nx, N, nu)[knots, :, knots, :] = B
-        for k in range(1, N):
-            np.matmul(A[k], S[k - 1, :, : k * nu], out=S[k, :, : k * nu])
+        S = np.empty((N, nx, n))
+        kernels.sensitivities(A, B, S)
         data.sensitivity = S
         data.linearized = True
-
-        rows, residuals = [], []
-        for term in self.costs:
-            E_term, e_term = term.gauss_newton(data)
-            rows.append(E_term)
-            residuals.append(e_term)
-        if rows:
-            E = np.concatenate(rows) if len(rows) > 1 else rows[0]
-            e = np.concatenate(residuals) if len(residuals) > 1 else residuals[0]
+        packed = self.compiled()
+        if packed is not None:
+            # Every term compiled: one kernel for the cost rows, one for the constraint rows.
+            E = np.empty((packed.n_cost_rows, n))
+            e = np.empty(packed.n_cost_rows)
+            kernels.cost_rows(
+                packed.kind, packed.first, packed.size, packed.L, packed.target,
+                S, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, E, e,
+            )  # fmt: skip
+            C = np.empty((packed.n_rows, n))
+            l = np.empty(packed.n_rows)
+            u = np.empty(packed.n_rows)
+            free = np.empty(packed.n_rows, dtype=np.bool_)
+            kernels.constraint_rows(packed.cols, packed.lower, packed.upper, packed.starts, S, data.xs, C, l, u, free)
+            data.free_rows = free
+        else:
+            E, e = self._cost_rows(data)
+            C, l, u, data.free_rows = self._constraint_rows(data)
+        if E.shape[0]:
             H = E.T @ E
             H *= 2.0
             g = 2.0 * (e @ E)
         else:
             H, g = np.zeros((n, n)), np.zeros(n)
+        lo, hi = self.control_bounds()
+        lb = (lo - data.us).reshape(-1)
+        # The bounds on the step are the box at the current iterate, which may lie a
+        # rounding error outside it: never ask for an infeasible box.
+        ub = np.maximum((hi - data.us).reshape(-1), lb)
+        return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
+
+    def _cost_rows(self, data: HorizonData) -> tuple[np.ndarray, np.ndarray]:
+        """Stacked Gauss–Newton rows (E, e) of the terms, each by its own NumPy method."""
+        n = data.us.size
+        rows, residuals = [], []
+        for term in self.costs:
+            E_term, e_term = term.gauss_newton(data)
+            rows.append(E_term)
+            residuals.append(e_term)
+        if not rows:
+            return np.zeros((0, n)), np.zeros(0)
+        return np.concatenate(rows), np.concatenate(residuals)
+
+    def _constraint_rows(self, data: HorizonData):
+        """Stacked QP rows (C, l, u) of the non-box constraints and their free rows, by NumPy."""
         blocks, lows, ups = [], [], []
         for constraint in self.constraints:
             if constraint.box:
@@ -266,24 +380,14 @@ class HorizonProblem:
             blocks.append(C_c)
             lows.append(l_c)
             ups.append(u_c)
-        if blocks:
-            if len(blocks) > 1:
-                C, l, u = np.concatenate(blocks), np.concatenate(lows), np.concatenate(ups)
-            else:
-                C, l, u = blocks[0], lows[0], ups[0]
-            free = np.abs(C).max(axis=1) <= 1e-14
-            l[free] = -np.inf
-            u[free] = np.inf
-            data.free_rows = free
-        else:
-            C, l, u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
-            data.free_rows = np.zeros(0, dtype=bool)
-        lo, hi = self.control_bounds()
-        lb = (lo - data.us).reshape(-1)
-        # The bounds on the step are the box at the current iterate, which may lie a
-        # rounding error outside it: never ask for an infeasible box.
-        ub = np.maximum((hi - data.us).reshape(-1), lb)
-        return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
+        if not blocks:
+            n = data.us.size
+            return np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
+        C, l, u = np.concatenate(blocks), np.concatenate(lows), np.concatenate(ups)
+        free = np.abs(C).max(axis=1) <= kernels.FREE_ROW
+        l[free] = -np.inf
+        u[free] = np.inf
+        return C, l, u, free
 
     def control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each."""

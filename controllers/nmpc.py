@@ -51,6 +51,7 @@ import numpy as np
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.robot import Robot
 
+from . import kernels
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
@@ -300,62 +301,32 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
     )
 
 
-def _finite_abs(bound: np.ndarray) -> np.ndarray:
-    """|bound| with the infinite entries (absent bounds) as 0."""
-    out = np.abs(bound)
-    out[out == np.inf] = 0.0
-    return out
+_EMPTY = np.zeros(0)
 
 
-class _KKTPoint:
-    r"""The NLP's KKT residuals at the linearisation point of a QP, for any multipliers.
+def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
+    r"""The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``.
 
-    What depends on the point only is done once: the stacked rows
-    :math:`[C; I]^T` (rows of C, then the bounds on z), the finite slacks of each
-    side, and the primal violation; :meth:`kkt` then costs a few products, so that
-    an iterate can be tested with the last multipliers and again with new ones.
+    ``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there, so
+    stationarity is :math:`\|\nabla\Phi + C^Tw + w_b\|_\infty`; the primal residual is
+    the largest of ``violation`` (the rows' violations) and the torque box's; the
+    complementarity is :math:`\max_i |w_i|` times the slack of the bound its sign
+    selects (infinite bounds count as 0). None for a multiplier counts as zeros.
+    (:func:`controllers.kernels.kkt_residuals`: one compiled call, so that an iterate
+    can be tested with the last multipliers and again with new ones.)
     """
-
-    def __init__(self, qp: QP, violation: np.ndarray) -> None:
-        n, m = qp.n, qp.n_in
-        self.g, self.m = qp.g, m
-        self.box = qp.lb is not None and qp.ub is not None
-        parts_C = [qp.C] if m else []
-        lower = [qp.l] if m else []
-        upper = [qp.u] if m else []
-        box_violation = 0.0
-        if self.box:
-            parts_C.append(np.eye(n))
-            lower.append(qp.lb)
-            upper.append(qp.ub)
-            if n:
-                box_violation = max(0.0, float(-qp.ub.min()), float(qp.lb.max()))
-        self.rows_T = np.concatenate(parts_C).T if parts_C else np.zeros((n, 0))
-        self.upper = _finite_abs(np.concatenate(upper)) if upper else np.zeros(0)
-        self.neg_lower = -_finite_abs(np.concatenate(lower)) if lower else np.zeros(0)
-        self.primal = max(float(violation.max()) if violation.size else 0.0, box_violation)
-
-    def kkt(self, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
-        """Residuals with the multipliers ``w`` (rows of C) and ``w_box`` (bounds); None counts as zeros."""
-        m = self.m
-        if w is not None and w_box is not None and self.box and w.shape == (m,):
-            W = np.concatenate((w, w_box))
-        else:
-            W = np.zeros(self.rows_T.shape[1])
-            if w is not None and m:
-                W[:m] = w
-            if w_box is not None and self.box:
-                W[m:] = w_box
-        r = self.rows_T @ W
-        r += self.g
-        # max over rows of w⁺·(upper slack) and w⁻·(lower slack), slacks ≥ 0 (infinite
-        # ones count as 0): one of w·s_u and −w·s_l is the nonnegative one.
-        complementarity = max(0.0, float(np.maximum(W * self.upper, W * self.neg_lower).max())) if W.size else 0.0
-        return KKT(
-            stationarity=float(np.abs(r).max()) if r.size else 0.0,
-            primal=self.primal,
-            complementarity=complementarity,
-        )
+    lb = _EMPTY if qp.lb is None else qp.lb
+    ub = _EMPTY if qp.ub is None else qp.ub
+    C = qp.C if qp.C is not None else np.zeros((0, qp.n))
+    l = qp.l if qp.l is not None else _EMPTY
+    u = qp.u if qp.u is not None else _EMPTY
+    stationarity, complementarity = kernels.kkt_residuals(
+        qp.g, C, l, u, lb, ub, _EMPTY if w is None else w, _EMPTY if w_box is None else w_box
+    )
+    primal = float(violation.max()) if violation.size else 0.0
+    if lb.size and ub.size:
+        primal = max(primal, float(-ub.min()), float(lb.max()))
+    return KKT(stationarity=stationarity, primal=max(primal, 0.0), complementarity=complementarity)
 
 
 class NMPC(Controller):
@@ -537,13 +508,12 @@ class NMPC(Controller):
             else:
                 violation = problem.violation(data, data.free_rows)
             carried = None
-            point = _KKTPoint(qp, violation)
             if iterations and not rti:
                 # Convergence test before another QP: the NLP's KKT residuals at the
                 # new iterate (its exact gradient and constraint Jacobian, qp.g and qp.C)
                 # with the last QP's multipliers. When they hold, that QP would only
                 # confirm Δ ≈ 0.
-                kkt = point.kkt(w, w_box)
+                kkt = kkt_at(qp, violation, w, w_box)
                 if kkt.ok(settings.tolerance):
                     status = "converged"
                     break
@@ -554,7 +524,7 @@ class NMPC(Controller):
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
             w, w_box = result.w, result.w_box
-            kkt = point.kkt(w, w_box)
+            kkt = kkt_at(qp, violation, w, w_box)
             if not rti and kkt.ok(settings.tolerance):
                 status = "converged"
                 break
@@ -604,4 +574,4 @@ class NMPC(Controller):
         )
 
 
-__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem"]
+__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at"]

@@ -106,6 +106,48 @@ def test_linearize_matches_the_rollout_states():
     np.testing.assert_allclose(data.xs, xs, atol=1e-14)
 
 
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_compiled_path_agrees_with_the_terms_own_numpy_methods(integrator):
+    """The kernels' QP, cost and violations equal those built term by term in NumPy, to 1e-12."""
+    problem = _problem(integrator, horizon=6)
+    assert problem.compiled() is not None
+    reference = _problem(integrator, horizon=6)
+    reference.compiled = lambda: None  # every term by its own methods
+    x0, us = _point(3, problem.horizon)
+    us[2] = 40.0  # outside the torque box: violated rows too
+    data, data_ref = problem.rollout(x0, us), reference.rollout(x0, us)
+    qp, qp_ref = problem.linearize(data), reference.linearize(data_ref)
+    for name in ("H", "g", "C", "l", "u", "lb", "ub"):
+        a, b = getattr(qp, name), getattr(qp_ref, name)
+        scale = max(1.0, float(np.abs(b[np.isfinite(b)]).max()))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=f"QP field {name}")
+    np.testing.assert_array_equal(data.free_rows, data_ref.free_rows)
+    assert problem.cost(data) == pytest.approx(reference.cost(data_ref), rel=1e-12)
+    np.testing.assert_allclose(
+        problem.violation(data, data.free_rows), reference.violation(data_ref, data_ref.free_rows), atol=1e-12
+    )
+
+
+def test_changing_a_term_repacks_the_compiled_problem():
+    """A new target or weight reaches the kernels at the next call; a term without a compiled form turns them off."""
+    problem = _problem()
+    x0, us = _point(4, problem.horizon)
+    data = problem.rollout(x0, us)
+    before = problem.cost(data)
+    problem.costs[0].target = (0.3, -0.1)
+    problem.costs[2].weight = 5.0
+    expected = sum(term.value(data) for term in problem.costs)
+    assert problem.cost(data) == pytest.approx(expected, rel=1e-12)
+    assert problem.cost(data) != pytest.approx(before)
+
+    class Custom(type(problem.costs[1])):
+        kind = None
+
+    problem.costs.append(Custom(1.0))
+    assert problem.compiled() is None
+    assert problem.cost(data) == pytest.approx(expected + problem.costs[-1].value(data), rel=1e-12)
+
+
 def test_shift_duals_moves_knots_forward():
     """Shifting the row multipliers by s knots moves each constraint's block up by s rows of knots."""
     problem = _problem()
