@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from brachio.cli import main
 from brachio.trajectory import Trajectory
@@ -20,7 +21,7 @@ def test_simulate_writes_trajectory_and_summary(tmp_path, capsys):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert SUMMARY_KEYS <= set(summary)
     trajectory = Trajectory.load(tmp_path / "trajectory.npz")
-    assert summary["final_ee_error"] == np.linalg.norm(trajectory.ee[-1])
+    assert summary["final_ee_error"] == pytest.approx(np.linalg.norm(trajectory.ee[-1]), rel=1e-12)
     assert summary["max_abs_u"] <= 30.0
     out = capsys.readouterr().out
     assert "x [m]" in out and "final hand error" in out
