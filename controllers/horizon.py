@@ -37,6 +37,7 @@ This module builds QPs; it never calls a solver.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -156,8 +157,8 @@ def _same(key: tuple, other: tuple) -> bool:
         key[:2] == other[:2]
         and len(key[2]) == len(other[2])
         and len(key[3]) == len(other[3])
-        and all(a is b for a, b in zip(key[2], other[2]))
-        and all(a is b for a, b in zip(key[3], other[3]))
+        and all(map(operator.is_, key[2], other[2]))
+        and all(map(operator.is_, key[3], other[3]))
     )
 
 
@@ -200,8 +201,8 @@ class HorizonProblem:
         Repacked only when the lists, a term, or the horizon change (a term's
         :meth:`~CostTerm.compiled` tuple is a new object after any change to it).
         """
-        costs = tuple(term.compiled() for term in self.costs)
-        rows = tuple(c.compiled() for c in self.constraints if not c.box)
+        costs = tuple([term.compiled() for term in self.costs])
+        rows = tuple([c.compiled() for c in self.constraints if not c.box])
         key = (self.horizon, self.nu, costs, rows)
         packed = self.__dict__.get("_packed")
         if packed is not None and _same(packed.key, key):
@@ -273,7 +274,10 @@ class HorizonProblem:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
         packed = self.compiled()
         if packed is not None:
-            return kernels.cost_value(packed.kind, packed.first, packed.size, packed.L, packed.target, data.X, data.Xdot, data.us)
+            e = np.empty(packed.n_cost_rows)
+            return kernels.cost_residuals(
+                packed.kind, packed.first, packed.size, packed.L, packed.target, data.X, data.Xdot, data.us, e
+            )
         total = 0.0
         for term in self.costs:
             total += term.value(data)

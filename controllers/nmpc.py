@@ -17,10 +17,12 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
 - ``mode = "rti"``: the real-time iteration, one QP and a full step per control call,
   warm-started from the shifted previous plan.
 
-Warm starts: between SQP iterations the QP starts from Δ = 0 and the previous
-multipliers; between control calls the plan is shifted by the number of prediction
+Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
-repeated (and, with ``warm_duals``, the multipliers too).
+repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP). The
+QPs themselves start cold, from ProxSuite's equality-constrained initial guess
+(:class:`~brachio.controllers.qp.ProxQPSolver`): measured, that solves most of the
+paper's QPs in one iteration.
 
 KKT residuals of the NLP are measured at a linearisation point with multipliers
 (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
@@ -468,7 +470,8 @@ class NMPC(Controller):
         Args:
             x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
             us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
-            w, w_box: Initial guesses of the multipliers (rows of C, bounds).
+            w, w_box: Initial guesses of the multipliers (rows of C, bounds) for the
+                first QP; None (the default) solves it cold.
 
         Returns:
             The :class:`Plan`.
@@ -519,7 +522,13 @@ class NMPC(Controller):
                     break
             if iterations >= settings.max_iterations:
                 break
-            result = solver.solve(qp, None, None, w, w_box)
+            # Only the first QP of a call takes the given dual guess: between SQP
+            # iterations the cold start (ProxSuite's box and its own initial guess) took
+            # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
+            if iterations == 0 and (w is not None or w_box is not None):
+                result = solver.solve(qp, None, None, w, w_box)
+            else:
+                result = solver.solve(qp)
             iterations += 1
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)

@@ -28,6 +28,8 @@ from proxsuite import proxqp
 
 from brachio.exceptions import ParamsError
 
+from .kernels import all_finite, clip_into
+
 # ProxSuite takes finite numbers; an absent bound is sent as this one.
 _INFINITY = 1e20
 
@@ -180,6 +182,14 @@ _STATUS = {
     proxqp.PROXQP_NOT_RUN: "not_run",
 }
 _FOUND = {"solved", "closest_feasible"}
+_SOLVED = proxqp.PROXQP_SOLVED
+
+
+def _status(status: Any) -> str:
+    """Our name of a ProxSuite status (the common case first: hashing its enum is slow)."""
+    if status == _SOLVED:
+        return "solved"
+    return _STATUS.get(status, str(status))
 
 
 def _needed_rows(qp: QP) -> np.ndarray | None:
@@ -218,14 +228,23 @@ def _scatter(values: np.ndarray, index: np.ndarray, size: int) -> np.ndarray:
 class ProxQPSolver:
     r"""Dense ProxQP, one solver object reused from call to call.
 
-    The bounds ``lb ≤ z ≤ ub`` are passed to ProxSuite as extra rows of C rather than as
-    its box constraints: with box constraints ProxSuite refuses (or crashes on) an
-    explicit dual warm start (``DESIGN.md``), and a shifted dual guess is what makes
-    warm starts across control steps pay off. The object is rebuilt only when the
-    problem's dimensions change.
+    Two ways to pass the bounds ``lb ≤ z ≤ ub``, chosen per call:
+
+    - **cold** (no guess given): as ProxSuite's own box constraints, from its
+      equality-constrained initial guess (the unconstrained minimiser). Measured on the
+      paper's closed-loop QPs, most are solved in 1 iteration this way, against 5–8
+      from a zero warm start;
+    - **warm** (a primal or dual guess given): as extra rows of C, because with box
+      constraints ProxSuite refuses a full dual guess and can crash on a partial one
+      (``DESIGN.md``). A warm attempt gets at most ``warm_max_iter`` iterations before a
+      cold retry.
+
+    The ProxSuite object is rebuilt only when the problem's dimensions or the way of
+    passing the bounds change.
 
     Args:
-        eps_abs: Absolute tolerance of the primal and dual residuals.
+        eps_abs: Absolute tolerance of the primal and dual residuals (and of the
+            duality gap, which ProxSuite checks too).
         max_iter: Iteration limit.
         infeasibility_solving: Ask ProxSuite for the closest primal-feasible solution
             of an infeasible QP (status ``"closest_feasible"``) instead of failing:
@@ -234,7 +253,9 @@ class ProxQPSolver:
         warm_max_iter: Iteration limit of a warm-started attempt, before the cold
             retry (warm solves of the NMPC's QPs take 1–30 iterations; a stalled one
             runs to any limit).
-
+        mu_in: ProxSuite's initial proximal parameter of the inequalities
+            (``default_mu_in``, ProxSuite's default 0.1). Measured on the NMPC's QPs at
+            N = 50: 1e-4 takes 11 iterations at the median where 0.1 takes 17.
         drop_redundant_rows: Leave out of ProxSuite's problem the rows of C that no z
             within the bounds ``lb ≤ z ≤ ub`` can bring near their limits (an exact
             presolve, see :func:`_needed_rows`); their multipliers are reported as 0.
@@ -253,6 +274,7 @@ class ProxQPSolver:
         max_iter: int = 1000,
         infeasibility_solving: bool = True,
         warm_max_iter: int = 40,
+        mu_in: float = 1e-4,
         drop_redundant_rows: bool = True,
         presolve_min_rows: int = 100,
     ) -> None:
@@ -260,23 +282,27 @@ class ProxQPSolver:
             raise ParamsError("eps_abs", eps_abs, "must be > 0")
         if not (int(warm_max_iter) >= 1):
             raise ParamsError("warm_max_iter", warm_max_iter, "must be >= 1")
+        if not (mu_in > 0 and math.isfinite(mu_in)):
+            raise ParamsError("mu_in", mu_in, "must be > 0")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         self.warm_max_iter = int(warm_max_iter)
+        self.mu_in = float(mu_in)
         self.infeasibility_solving = bool(infeasibility_solving)
         self.retry_cold = True
         self.drop_redundant_rows = bool(drop_redundant_rows)
         self.presolve_min_rows = int(presolve_min_rows)
         self._solver: Any = None
-        self._dims: tuple[int, int, int] | None = None
+        self._layout: tuple | None = None
 
-    def _setup(self, n: int, n_eq: int, n_in: int, max_iter: int) -> Any:
-        solver = proxqp.dense.QP(n, n_eq, n_in)
+    def _setup(self, n: int, n_eq: int, n_in: int, native_box: bool) -> Any:
+        solver = proxqp.dense.QP(n, n_eq, n_in, True) if native_box else proxqp.dense.QP(n, n_eq, n_in)
         settings = solver.settings
         settings.eps_abs = self.eps_abs
         settings.eps_rel = 0.0
-        settings.max_iter = max_iter
+        settings.max_iter = self.max_iter
         settings.verbose = False
+        settings.default_mu_in = self.mu_in
         settings.primal_infeasibility_solving = self.infeasibility_solving
         # Primal and dual residuals alone let ProxSuite stop with a multiplier on an
         # inactive row (z off its bound by 1e-4 on a 2-variable QP, reported "solved"):
@@ -284,22 +310,23 @@ class ProxQPSolver:
         settings.check_duality_gap = True
         settings.eps_duality_gap_abs = self.eps_abs
         settings.eps_duality_gap_rel = 0.0
-        settings.initial_guess = proxqp.InitialGuess.WARM_START
         return solver
 
-    def _workspace(self, n: int, n_rows: int, box: bool) -> None:
-        """Buffers of ProxSuite's C, l, u and dual guess, kept while the dimensions hold.
+    def _buffers(self, n: int, slots: int, bound_rows: bool) -> None:
+        """ProxSuite's C, l, u (and dual guess), kept while the layout holds.
 
-        The bounds on z are the last n rows of C: an identity block written once.
+        With the bounds as rows, they are the last n rows of C: an identity block
+        written once.
         """
-        n_in = n_rows + (n if box else 0)
+        n_in = slots + (n if bound_rows else 0)
         self._C = np.zeros((n_in, n))
-        if box:
-            self._C[n_rows:] = np.eye(n)
+        if bound_rows:
+            self._C[slots:] = np.eye(n)
         self._l = np.empty(n_in)
         self._u = np.empty(n_in)
         self._z_guess = np.zeros(n_in)
-        self._x_zero = np.zeros(n)
+        self._lb = np.empty(n)
+        self._ub = np.empty(n)
 
     def solve(
         self,
@@ -309,7 +336,7 @@ class ProxQPSolver:
         w0: np.ndarray | None = None,
         w_box0: np.ndarray | None = None,
     ) -> QPResult:
-        """Solve ``qp``, warm-started from the given primal and dual guesses (zeros if None).
+        """Solve ``qp`` cold, or warm-started from the given primal and dual guesses (zeros where None).
 
         A warm-started attempt gets at most ``warm_max_iter`` iterations: a stale guess
         can stall ProxSuite's proximal iterations for hundreds of them (seen as
@@ -322,7 +349,10 @@ class ProxQPSolver:
         """
         n, n_eq = qp.n, qp.n_eq
         n_rows = qp.n_in
-        box = qp.lb is not None or qp.ub is not None
+        bounded = qp.lb is not None or qp.ub is not None
+        warm = z0 is not None or y0 is not None or w0 is not None or w_box0 is not None
+        native_box = bounded and not warm
+        bound_rows = bounded and warm
         rows_C, rows_l, rows_u = qp.C, qp.l, qp.u
         keep = None
         if (
@@ -339,90 +369,98 @@ class ProxQPSolver:
         # no bounds) while that stays within 2m + 4, so that ProxSuite updates its
         # object instead of building a new one whenever the count of kept rows moves.
         slots = m
-        if keep is not None and self._dims is not None and self._dims[:2] == (n, n_eq) and self._box == box:
-            current = self._dims[2] - (n if box else 0)
-            if m <= current <= 2 * m + 4:
-                slots = current
-        n_in = slots + (n if box else 0)
-        dims = (n, n_eq, n_in)
-        if self._dims != dims or self._C.shape[0] != n_in or self._box != box:
-            self._workspace(n, slots, box)
-            self._box = box
+        layout = self._layout
+        if keep is not None and layout is not None and layout[:2] == (n, n_eq) and layout[3:] == (native_box, bound_rows):
+            if m <= layout[2] <= 2 * m + 4:
+                slots = layout[2]
+        new_layout = (n, n_eq, slots, native_box, bound_rows)
+        if layout != new_layout:
+            self._buffers(n, slots, bound_rows)
         C, l, u = self._C, self._l, self._u
         if m:
             C[:m] = rows_C
-            np.clip(rows_l, -_INFINITY, _INFINITY, out=l[:m])
-            np.clip(rows_u, -_INFINITY, _INFINITY, out=u[:m])
+            clip_into(rows_l, l[:m], _INFINITY)
+            clip_into(rows_u, u[:m], _INFINITY)
         if slots > m:
             C[m:slots] = 0.0
             l[m:slots] = -_INFINITY
             u[m:slots] = _INFINITY
-        n_rows_full = n_rows
-        if box:
+        lb, ub = self._lb, self._ub
+        if bounded:
             if qp.lb is None:
-                l[slots:] = -_INFINITY
+                lb[:] = -_INFINITY
             else:
-                np.clip(qp.lb, -_INFINITY, _INFINITY, out=l[slots:])
+                clip_into(qp.lb, lb, _INFINITY)
             if qp.ub is None:
-                u[slots:] = _INFINITY
+                ub[:] = _INFINITY
             else:
-                np.clip(qp.ub, -_INFINITY, _INFINITY, out=u[slots:])
+                clip_into(qp.ub, ub, _INFINITY)
+            if bound_rows:
+                l[slots:] = lb
+                u[slots:] = ub
+        n_in = C.shape[0]
         if not n_in:
             C = l = u = None
-        x_guess = self._x_zero if z0 is None else z0
-        y_guess = np.zeros(n_eq) if y0 is None else y0
-        z_guess = self._z_guess
-        z_guess[:] = 0.0
-        if w0 is not None and m:
-            z_guess[:m] = w0 if keep is None else w0[keep]
-        if w_box0 is not None and box:
-            z_guess[slots:] = w_box0
-        warm = z0 is not None or y0 is not None or w0 is not None or w_box0 is not None
+        box_args = (lb, ub) if native_box else ()
         try:
             solver = self._solver
-            if self._dims != dims:
-                solver = self._solver = self._setup(n, n_eq, n_in, self.max_iter)
-                self._dims = dims
-                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
+            if layout != new_layout:
+                solver = self._solver = self._setup(n, n_eq, n_in, native_box)
+                self._layout = new_layout
+                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u, *box_args)
             else:
-                solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, update_preconditioner=False)
-            limit = min(self.warm_max_iter, self.max_iter) if warm and self.retry_cold else self.max_iter
-            solver.settings.max_iter = limit
-            solver.solve(x_guess, y_guess, z_guess)
-            results = solver.results
-            status = _STATUS.get(results.info.status, str(results.info.status))
-            iterations = int(results.info.iter)
-            if status not in _FOUND and self.retry_cold:
-                # Retry once from a new solver object and a zero guess before failing.
-                solver = self._solver = self._setup(n, n_eq, n_in, self.max_iter)
-                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u)
+                solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, *box_args, update_preconditioner=False)
+            settings = solver.settings
+            if warm:
+                z_guess = self._z_guess
                 z_guess[:] = 0.0
-                solver.solve(self._x_zero, np.zeros(n_eq), z_guess)
+                if w0 is not None and m:
+                    z_guess[:m] = w0 if keep is None else w0[keep]
+                if w_box0 is not None:
+                    z_guess[slots:] = w_box0
+                settings.initial_guess = proxqp.InitialGuess.WARM_START
+                settings.max_iter = min(self.warm_max_iter, self.max_iter) if self.retry_cold else self.max_iter
+                solver.solve(
+                    np.zeros(n) if z0 is None else z0, np.zeros(n_eq) if y0 is None else y0, z_guess
+                )
+            else:
+                settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                settings.max_iter = self.max_iter
+                solver.solve()
+            results = solver.results
+            info = results.info
+            status = _status(info.status)
+            iterations = int(info.iter)
+            if status not in _FOUND and self.retry_cold:
+                # Retry once from a new solver object and the cold initial guess.
+                solver = self._solver = self._setup(n, n_eq, n_in, native_box)
+                solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u, *box_args)
+                solver.solve()
                 results = solver.results
-                status = _STATUS.get(results.info.status, str(results.info.status))
-                iterations += int(results.info.iter)
+                info = results.info
+                status = _status(info.status)
+                iterations += int(info.iter)
         except Exception as error:  # noqa: BLE001 - a solver error is a failed result
-            self._dims = None
+            self._layout = None
             return QPResult(qp, False, status=f"error: {error}")
-        z = np.array(results.x)
-        y = np.array(results.y)
+        z = np.array(results.x)  # copies: ProxSuite reuses its buffers at the next solve
         dual = np.array(results.z)
-        # A NaN or an infinity anywhere makes the sum non-finite.
-        finite = math.isfinite(float(z.sum()) + float(dual.sum()))
+        finite = all_finite(z, dual)
         if not finite:
             status = "non_finite"
+        if native_box:  # ProxSuite's z: the rows' multipliers, then the box's
+            w_box = dual[n_in:]
+            dual = dual[:n_in]
+        else:
+            w_box = dual[slots:] if bound_rows else None
         return QPResult(
             qp=qp,
             found=status in _FOUND and finite,
             z=z,
-            y=y,
-            w=dual[:m] if keep is None else _scatter(dual[:m], keep, n_rows_full),
-            w_box=dual[slots:] if box else None,
+            y=np.array(results.y),
+            w=dual[:m] if keep is None else _scatter(dual[:m], keep, n_rows),
+            w_box=w_box if bounded else None,
             iterations=iterations,
             status=status,
-            extras={
-                "run_time": results.info.run_time * 1e-6,
-                "pri_res": results.info.pri_res,
-                "dua_res": results.info.dua_res,
-            },
+            extras={"pri_res": info.pri_res, "dua_res": info.dua_res},
         )
