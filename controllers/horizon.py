@@ -315,8 +315,11 @@ class HorizonProblem:
             l - c \le C\Delta \le u - c, \ \ u_{min} - z \le \Delta \le u_{max} - z,
 
         where :math:`g = \nabla\Phi(z)` exactly and :math:`H` is Gauss–Newton: the
-        scaled residual rows :math:`(E, e)` of every cost term are stacked and
-        :math:`H = 2E^TE`, :math:`g = 2E^Te` formed in one product.
+        scaled residual rows :math:`(E, e)` of every cost term give :math:`H = 2E^TE`,
+        :math:`g = 2E^Te`. With every term compiled, H and g come from the per-knot
+        Gauss–Newton terms by backward condensing
+        (:func:`controllers.kernels.condensed_objective`), without forming E;
+        otherwise E is stacked from the terms' own rows.
         """
         N, nu = self.horizon, self.nu
         if data.A is None or data.J is None:
@@ -333,12 +336,12 @@ class HorizonProblem:
         data.linearized = True
         packed = self.compiled()
         if packed is not None:
-            # Every term compiled: one kernel for the cost rows, one for the constraint rows.
-            E = np.empty((packed.n_cost_rows, n))
-            e = np.empty(packed.n_cost_rows)
-            kernels.cost_rows(
+            # Every term compiled: H and g by backward condensing, and the constraint rows.
+            H = np.empty((n, n))
+            g = np.empty(n)
+            kernels.condensed_objective(
                 packed.kind, packed.first, packed.size, packed.L, packed.target,
-                S, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, E, e,
+                A, B, S, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, H, g,
             )  # fmt: skip
             C = np.empty((packed.n_rows, n))
             l = np.empty(packed.n_rows)
@@ -349,12 +352,9 @@ class HorizonProblem:
         else:
             E, e = self._cost_rows(data)
             C, l, u, data.free_rows = self._constraint_rows(data)
-        if E.shape[0]:
             H = E.T @ E
             H *= 2.0
             g = 2.0 * (e @ E)
-        else:
-            H, g = np.zeros((n, n)), np.zeros(n)
         lo, hi = self.control_bounds()
         lb = (lo - data.us).reshape(-1)
         # The bounds on the step are the box at the current iterate, which may lie a

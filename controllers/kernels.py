@@ -95,45 +95,114 @@ def cost_residuals(kind, first, size, L, target, X, Xdot, us, e):  # pragma: no 
 
 
 @_jit
-def cost_rows(kind, first, size, L, target, S, X, Xdot, J, dXdot_dq, us, E, e):  # pragma: no cover
-    r"""Gauss–Newton rows :math:`E = L\,\partial r/\partial z`, :math:`e = Lr` of every term, into E, e.
+def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, H, g):  # pragma: no cover
+    r"""Gauss–Newton :math:`H = 2E^TE` and :math:`g = 2E^Te` of every term, by backward condensing.
 
-    A term of the state at knot row j has :math:`\partial r/\partial z = J_x S_j`; the
-    torque term has L in the column block of :math:`u_j`. Rows are term-major, then
-    knot-major, then the residual's rows, as :meth:`CostTerm.gauss_newton` stacks them.
+    Without forming E: per knot j, the terms of the state give
+    :math:`G_j = 2\sum_t (L_tJ_{x,t})^T(L_tJ_{x,t})` and
+    :math:`h_j = 2\sum_t (L_tJ_{x,t})^TL_tr_t`; with
+    :math:`P_N = G_N`, :math:`P_k = G_k + A_k^TP_{k+1}A_k`,
+    :math:`\lambda_N = h_N`, :math:`\lambda_k = h_k + A_k^T\lambda_{k+1}`,
+
+    .. math::
+
+        H_{ab} = (\partial x_{b+1}/\partial u_a)^T P_{b+1} B_b \ (a \le b), \qquad
+        g_b = B_b^T\lambda_{b+1},
+
+    plus :math:`2L^TL` on the diagonal blocks and :math:`2L^TLu_j` in g for the
+    torque term. :math:`O(N^2 n_x n_u^2)` work instead of the :math:`O(N^3)` product
+    :math:`E^TE` (measured at N = 50: 0.3 ms for that product alone).
     """
-    cost_residuals(kind, first, size, L, target, X, Xdot, us, e)
-    N, nx, n = S.shape
+    N, nx, nu = B.shape
     nq = nx // 2
-    nu = us.shape[1]
-    row = 0
+    G = np.zeros((N, nx, nx))
+    h = np.zeros((N, nx))
+    jx = np.zeros((2, nx))
+    row = np.zeros(nx)
+    for i in range(H.shape[0]):
+        g[i] = 0.0
+        for k in range(H.shape[1]):
+            H[i, k] = 0.0
     for t in range(kind.shape[0]):
         m = size[t]
         for j in range(first[t], N):
-            for a in range(m):
-                out = E[row + a]
-                for z in range(n):
-                    out[z] = 0.0
-                if kind[t] == TORQUE:
+            if kind[t] == TORQUE:
+                for a in range(m):
                     for b in range(m):
-                        out[j * nu + b] = L[t, a, b]
-                    continue
-                width = (j + 1) * nu
+                        w = 0.0
+                        for c in range(m):
+                            w += L[t, c, a] * L[t, c, b]
+                        H[j * nu + a, j * nu + b] += 2.0 * w
+                        g[j * nu + a] += 2.0 * w * us[j, b]
+                continue
+            for b in range(2):
+                for col in range(nq):
+                    if kind[t] == POSITION:
+                        jx[b, col] = J[j, b, col]
+                        jx[b, nq + col] = 0.0
+                    else:
+                        jx[b, col] = dXdot_dq[j, b, col]
+                        jx[b, nq + col] = J[j, b, col]
+            for a in range(m):
+                e = 0.0
+                for b in range(2):
+                    r = X[j, b] - target[t, b] if kind[t] == POSITION else Xdot[j, b]
+                    e += L[t, a, b] * r
                 for col in range(nx):
+                    row[col] = L[t, a, 0] * jx[0, col] + L[t, a, 1] * jx[1, col]
+                for c1 in range(nx):
+                    if row[c1] == 0.0:
+                        continue
+                    h[j, c1] += 2.0 * row[c1] * e
+                    for c2 in range(nx):
+                        G[j, c1, c2] += 2.0 * row[c1] * row[c2]
+    P = G[N - 1].copy()
+    lam = h[N - 1].copy()
+    T = np.zeros((nx, nu))
+    AP = np.zeros((nx, nx))
+    new_lam = np.zeros(nx)
+    for b in range(N - 1, -1, -1):
+        # P, lam are P_{b+1}, λ_{b+1}; T = P_{b+1} B_b.
+        for i in range(nx):
+            for k in range(nu):
+                w = 0.0
+                for p in range(nx):
+                    w += P[i, p] * B[b, p, k]
+                T[i, k] = w
+        for k in range(nu):
+            w = 0.0
+            for i in range(nx):
+                w += B[b, i, k] * lam[i]
+            g[b * nu + k] += w
+        width = (b + 1) * nu
+        for c in range(width):
+            for k in range(nu):
+                w = 0.0
+                for i in range(nx):
+                    w += S[b, i, c] * T[i, k]
+                H[c, b * nu + k] += w
+                if c < b * nu:
+                    H[b * nu + k, c] += w
+        if b:
+            # P_b = G_b + A_b^T P_{b+1} A_b, λ_b = h_b + A_b^T λ_{b+1} (knot b is row b − 1).
+            for i in range(nx):
+                for k in range(nx):
                     w = 0.0
-                    for b in range(2):
-                        if kind[t] == POSITION:
-                            d = J[j, b, col] if col < nq else 0.0
-                        elif col < nq:
-                            d = dXdot_dq[j, b, col]
-                        else:
-                            d = J[j, b, col - nq]
-                        w += L[t, a, b] * d
-                    if w != 0.0:
-                        sensitivity = S[j, col]
-                        for z in range(width):
-                            out[z] += w * sensitivity[z]
-            row += m
+                    for m in range(nx):
+                        w += A[b, m, i] * P[m, k]
+                    AP[i, k] = w
+            for i in range(nx):
+                w = h[b - 1, i]
+                for p in range(nx):
+                    w += A[b, p, i] * lam[p]
+                new_lam[i] = w
+            for i in range(nx):
+                lam[i] = new_lam[i]
+                for k in range(nx):
+                    w = G[b - 1, i, k]
+                    for p in range(nx):
+                        w += AP[i, p] * A[b, p, k]
+                    P[i, k] = w
 
 
 @_jit
@@ -246,12 +315,12 @@ __all__ = [
     "FREE_ROW",
     "all_finite",
     "clip_into",
+    "condensed_objective",
     "POSITION",
     "TORQUE",
     "VELOCITY",
     "constraint_rows",
     "constraint_violation",
-    "cost_rows",
     "cost_residuals",
     "kkt_residuals",
     "sensitivities",
