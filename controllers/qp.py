@@ -183,6 +183,7 @@ _STATUS = {
 }
 _FOUND = {"solved", "closest_feasible"}
 _SOLVED = proxqp.PROXQP_SOLVED
+_PROXSUITE_MU_IN = 0.1  # ProxSuite's default_mu_in
 
 
 def _status(status: Any) -> str:
@@ -295,14 +296,14 @@ class ProxQPSolver:
         self._solver: Any = None
         self._layout: tuple | None = None
 
-    def _setup(self, n: int, n_eq: int, n_in: int, native_box: bool) -> Any:
+    def _setup(self, n: int, n_eq: int, n_in: int, native_box: bool, mu_in: float | None = None) -> Any:
         solver = proxqp.dense.QP(n, n_eq, n_in, True) if native_box else proxqp.dense.QP(n, n_eq, n_in)
         settings = solver.settings
         settings.eps_abs = self.eps_abs
         settings.eps_rel = 0.0
         settings.max_iter = self.max_iter
         settings.verbose = False
-        settings.default_mu_in = self.mu_in
+        settings.default_mu_in = self.mu_in if mu_in is None else mu_in
         settings.primal_infeasibility_solving = self.infeasibility_solving
         # Primal and dual residuals alone let ProxSuite stop with a multiplier on an
         # inactive row (z off its bound by 1e-4 on a 2-variable QP, reported "solved"):
@@ -432,8 +433,12 @@ class ProxQPSolver:
             status = _status(info.status)
             iterations = int(info.iter)
             if status not in _FOUND and self.retry_cold:
-                # Retry once from a new solver object and the cold initial guess.
-                solver = self._solver = self._setup(n, n_eq, n_in, native_box)
+                # Retry once from a new solver object, the cold initial guess and
+                # ProxSuite's own mu_in (seen: 2 of 5000 reach-preset QPs stalled with
+                # 1e-4 in a reused object and were solved this way); the next call
+                # builds a fresh object with mu_in again.
+                solver = self._solver = self._setup(n, n_eq, n_in, native_box, mu_in=_PROXSUITE_MU_IN)
+                self._layout = None
                 solver.init(qp.H, qp.g, qp.A, qp.b, C, l, u, *box_args)
                 solver.solve()
                 results = solver.results
