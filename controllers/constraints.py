@@ -145,6 +145,8 @@ class _StateBox(Constraint):
         # Rows with no bound at all are left out of the QP.
         self.rows = np.flatnonzero(np.isfinite(lower) | np.isfinite(upper))
         self._lower, self._upper = lower[self.rows].copy(), upper[self.rows].copy()
+        for bound in (self._lower, self._upper):
+            bound.setflags(write=False)  # fixed: the compiled path keeps a packed copy
         self.offset = offset
         # ∂c/∂x_j selects the bounded coordinates: the same (r, k) matrix at every knot,
         # over the first k = offset + last row + 1 coordinates of the state.

@@ -73,6 +73,9 @@ class CostTerm(abc.ABC):
 
     name: str = "cost"
     size: int = 2
+    # Bumped by every change of any term's weight or target: a cheap "has anything
+    # changed" for the packed copies of HorizonProblem.compiled.
+    changes: int = 0
 
     def __init__(self, weight, terminal: bool = False) -> None:
         self._terminal = bool(terminal)
@@ -99,6 +102,7 @@ class CostTerm(abc.ABC):
         for array in (self._weight, self._sqrt):
             array.setflags(write=False)  # replaced, never changed in place: the caches below hold
         self._compiled: tuple | None = None
+        CostTerm.changes += 1
         # Rows E of a term of the controls only with a constant ∂r/∂u: built once per
         # (horizon, L, ∂r/∂u), see gauss_newton.
         self._constant_rows: tuple | None = None
@@ -223,6 +227,7 @@ class HandPositionCost(CostTerm):
         target.setflags(write=False)
         self._target = target
         self._compiled = None
+        CostTerm.changes += 1
 
     def residual(self, data: "HorizonData") -> np.ndarray:
         return data.X[self.knots(data)] - self._target

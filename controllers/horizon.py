@@ -37,7 +37,6 @@ This module builds QPs; it never calls a solver.
 
 from __future__ import annotations
 
-import operator
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -107,7 +106,6 @@ class HorizonData:
 class _Packed:
     """The terms of a problem as the arrays of :mod:`controllers.kernels` (see there)."""
 
-    key: tuple
     kind: np.ndarray
     first: np.ndarray
     size: np.ndarray
@@ -121,7 +119,7 @@ class _Packed:
     n_rows: int
 
 
-def _pack(key: tuple, horizon: int, nu: int, costs: list, rows: list) -> _Packed:
+def _pack(horizon: int, nu: int, costs: list, rows: list) -> _Packed:
     """Pack compiled cost tuples ``(kind, terminal, L, target)`` and row tuples ``(cols, lower, upper)``."""
     T = len(costs)
     m = max([2, nu] + [c[2].shape[0] for c in costs])
@@ -136,7 +134,6 @@ def _pack(key: tuple, horizon: int, nu: int, costs: list, rows: list) -> _Packed
             target[t] = goal
     widths = [r[0].size for r in rows]
     return _Packed(
-        key=key,
         kind=kind,
         first=first,
         size=size,
@@ -148,17 +145,6 @@ def _pack(key: tuple, horizon: int, nu: int, costs: list, rows: list) -> _Packed
         upper=np.concatenate([r[2] for r in rows]) if rows else np.zeros(0),
         starts=np.concatenate([[0], np.cumsum(widths)]).astype(np.int64),
         n_rows=horizon * int(sum(widths)),
-    )
-
-
-def _same(key: tuple, other: tuple) -> bool:
-    """Keys of :meth:`HorizonProblem.compiled` agree: same sizes, and the very same term tuples."""
-    return (
-        key[:2] == other[:2]
-        and len(key[2]) == len(other[2])
-        and len(key[3]) == len(other[3])
-        and all(map(operator.is_, key[2], other[2]))
-        and all(map(operator.is_, key[3], other[3]))
     )
 
 
@@ -198,15 +184,22 @@ class HorizonProblem:
     def compiled(self) -> _Packed | None:
         """The terms packed for :mod:`controllers.kernels`, or None when one has no compiled form.
 
-        Repacked only when the lists, a term, or the horizon change (a term's
-        :meth:`~CostTerm.compiled` tuple is a new object after any change to it).
+        Repacked only when the lists of terms, the horizon, or any term's weight or
+        target (:attr:`CostTerm.changes`) change; the check is a few comparisons, as
+        it runs at every rollout's cost and linearisation.
         """
-        costs = tuple([term.compiled() for term in self.costs])
-        rows = tuple([c.compiled() for c in self.constraints if not c.box])
-        key = (self.horizon, self.nu, costs, rows)
-        packed = self.__dict__.get("_packed")
-        if packed is not None and _same(packed.key, key):
-            return packed
+        key = (CostTerm.changes, self.horizon, self.nu)
+        cached = self.__dict__.get("_packed")
+        if cached is not None and cached[0] == key and cached[1] == self.costs and cached[2] == self.constraints:
+            return cached[3]
+        costs = [term.compiled() for term in self.costs]
+        rows = [c.compiled() for c in self.constraints if not c.box]
+        packed = None
+        if not any(c is None for c in costs) and not any(r is None for r in rows):
+            packed = _pack(self.horizon, self.nu, costs, rows)
+        # Shallow copies of the lists: an appended or removed term shows as a difference.
+        self.__dict__["_packed"] = (key, list(self.costs), list(self.constraints), packed)
+        return packed
         if any(c is None for c in costs) or any(r is None for r in rows):
             return None
         packed = self.__dict__["_packed"] = _pack(key, self.horizon, self.nu, list(costs), list(rows))

@@ -254,15 +254,17 @@ def constraint_violation(cols, lower, upper, starts, xs, free, out):  # pragma: 
 
 
 @_jit
-def kkt_residuals(g, C, l, u, lb, ub, w, w_box):  # pragma: no cover - compiled
-    r"""Stationarity :math:`\|g + C^Tw + w_b\|_\infty` and complementarity :math:`\max|w_i|\,s_i`.
+def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover - compiled
+    r"""The NLP's KKT residuals at a QP's linearisation point, with the multipliers w, w_box.
 
-    The slack :math:`s_i` of a row is that of the side its multiplier's sign selects
-    (upper for :math:`w_i > 0`); infinite bounds count as slack 0. ``w`` or ``w_box``
-    of size 0 count as zeros.
+    Stationarity :math:`\|g + C^Tw + w_b\|_\infty`; the primal residual, the largest of
+    ``violation`` (the rows') and of the bounds' :math:`\max(l_b, -u_b, 0)` at Δ = 0;
+    complementarity :math:`\max_i |w_i|\,s_i`, with :math:`s_i` the slack of the side
+    the multiplier's sign selects (upper for :math:`w_i > 0`; infinite bounds count as
+    slack 0). ``w``, ``w_box``, ``lb`` or ``ub`` of size 0 count as absent.
 
     Returns:
-        ``(stationarity, complementarity)``.
+        ``(stationarity, primal, complementarity)``.
     """
     n = g.shape[0]
     m = C.shape[0]
@@ -289,7 +291,13 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box):  # pragma: no cover - compiled
     stat = 0.0
     for z in range(n):
         stat = max(stat, abs(r[z]))
-    return stat, comp
+    primal = 0.0
+    for i in range(violation.shape[0]):
+        primal = max(primal, violation[i])
+    if lb.shape[0] == n and ub.shape[0] == n:
+        for z in range(n):
+            primal = max(primal, lb[z], -ub[z])
+    return stat, primal, comp
 
 
 @_jit
@@ -301,12 +309,12 @@ def clip_into(source, out, limit):  # pragma: no cover - compiled
 
 @_jit
 def all_finite(a, b):  # pragma: no cover - compiled
-    """True when every entry of a and b is finite (no NaN, no ±inf)."""
-    for i in range(a.shape[0]):
-        if not np.isfinite(a[i]):
+    """True when every entry of a and b (arrays of any shape) is finite (no NaN, no ±inf)."""
+    for x in a.flat:
+        if not np.isfinite(x):
             return False
-    for i in range(b.shape[0]):
-        if not np.isfinite(b[i]):
+    for x in b.flat:
+        if not np.isfinite(x):
             return False
     return True
 

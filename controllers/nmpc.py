@@ -317,18 +317,15 @@ def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarra
     (:func:`controllers.kernels.kkt_residuals`: one compiled call, so that an iterate
     can be tested with the last multipliers and again with new ones.)
     """
-    lb = _EMPTY if qp.lb is None else qp.lb
-    ub = _EMPTY if qp.ub is None else qp.ub
+    lb = _EMPTY if qp.lb is None or qp.ub is None else qp.lb
+    ub = _EMPTY if qp.lb is None or qp.ub is None else qp.ub
     C = qp.C if qp.C is not None else np.zeros((0, qp.n))
     l = qp.l if qp.l is not None else _EMPTY
     u = qp.u if qp.u is not None else _EMPTY
-    stationarity, complementarity = kernels.kkt_residuals(
-        qp.g, C, l, u, lb, ub, _EMPTY if w is None else w, _EMPTY if w_box is None else w_box
+    stationarity, primal, complementarity = kernels.kkt_residuals(
+        qp.g, C, l, u, lb, ub, _EMPTY if w is None else w, _EMPTY if w_box is None or not lb.size else w_box, violation
     )
-    primal = float(violation.max()) if violation.size else 0.0
-    if lb.size and ub.size:
-        primal = max(primal, float(-ub.min()), float(lb.max()))
-    return KKT(stationarity=stationarity, primal=max(primal, 0.0), complementarity=complementarity)
+    return KKT(stationarity=stationarity, primal=primal, complementarity=complementarity)
 
 
 class NMPC(Controller):
@@ -500,17 +497,11 @@ class NMPC(Controller):
         result: QPResult | None = None
         rti = settings.mode == "rti"
         iterations = 0  # QPs solved
-        carried = None  # (free rows, violation) of the accepted line-search trial
         while True:
             qp = problem.linearize(data)
-            # A NaN or an infinity anywhere makes the sum non-finite.
-            if not math.isfinite(float(qp.H.sum()) + float(qp.g.sum()) + float(qp.C.sum())):
+            if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, qp.C)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
-            if carried is not None and np.array_equal(carried[0], data.free_rows):
-                violation = carried[1]  # the accepted trial's, with the same free rows
-            else:
-                violation = problem.violation(data, data.free_rows)
-            carried = None
+            violation = problem.violation(data, data.free_rows)
             if iterations and not rti:
                 # Convergence test before another QP: the NLP's KKT residuals at the
                 # new iterate (its exact gradient and constraint Jacobian, qp.g and qp.C)
@@ -539,7 +530,7 @@ class NMPC(Controller):
                 break
             delta = result.z.reshape(N, nu)
             if rti:
-                us = np.clip(us + delta, lo, hi)
+                us = np.minimum(np.maximum(us + delta, lo), hi)
                 data = problem.rollout(x0, us)
                 cost = problem.cost(data)
                 status = "rti"
@@ -552,7 +543,7 @@ class NMPC(Controller):
             slope = float(qp.g @ result.z) - mu * v1
             alpha = 1.0
             while True:
-                trial_us = np.clip(us + alpha * delta, lo, hi)
+                trial_us = np.minimum(np.maximum(us + alpha * delta, lo), hi)  # np.clip costs 2 µs more
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
                 trial_violation = problem.violation(trial, data.free_rows)
@@ -564,7 +555,6 @@ class NMPC(Controller):
                     break
             if not math.isfinite(trial_cost):
                 raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
-            carried = (data.free_rows, trial_violation)
             us, data, cost = trial_us, trial, trial_cost
             if alpha < settings.min_step:
                 status = "stalled"
