@@ -117,18 +117,15 @@ def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot
             for m in range(3):
                 s += plane[r, m] * placement[m, c]
             PR[r, c] = s
+    velocity = np.zeros(3)  # R ν, the LOCAL_WORLD_ALIGNED linear velocity
+    for r in range(3):
+        for c in range(3):
+            velocity[r] += placement[r, c] * nu[c]
+    hand_position_velocity(j, placement, velocity, plane, X, Xdot)
     i = j - 1
     for r in range(2):
-        p = 0.0
-        w = 0.0
-        for c in range(3):
-            p += plane[r, c] * placement[c, 3]
-            w += PR[r, c] * nu[c]
-        X[i, r] = p
-        Xdot[i, r] = w
         for c in range(nq):
             jac = 0.0
-            dd = 0.0
             for m in range(3):
                 jac += PR[r, m] * dvel_dv[m, c]
             # ([ν]× J_ω)_mc = (ν × J_ω[:, c])_m
