@@ -144,4 +144,93 @@ def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot
             dXdot_dq[i, r, c] = dd
 
 
-__all__ = ["euler_advance", "euler_step_jacobians", "hand_derivatives", "hand_position_velocity"]
+@_jit
+def rk4_stage(s, dt, ddq, damping, tau_u, x, y, k_sum, tau, out):  # pragma: no cover - compiled
+    r"""Stage s (0..3) of a classical RK4 step, after Pinocchio's ABA at the stage point ``y``.
+
+    With :math:`k_s = (\dot\theta_y, \ddot\theta)`: accumulates :math:`w_sk_s` into
+    ``k_sum`` (w = 1, 2, 2, 1), then either sets ``y`` to the next stage point
+    :math:`x + c\,k_s` (c = T/2, T/2, T) and ``tau`` to its joint torque
+    :math:`\tau_u - D\dot\theta_y` (``tau_u``: Bu plus any external torque), or, after
+    the last stage, writes :math:`x + \tfrac{T}{6}\sum_s w_sk_s` into ``out``.
+    """
+    nq = ddq.shape[0]
+    w = 1.0 if s == 0 or s == 3 else 2.0
+    for i in range(nq):
+        k_sum[i] += w * y[nq + i]
+        k_sum[nq + i] += w * ddq[i]
+    if s == 3:
+        for i in range(2 * nq):
+            out[i] = x[i] + dt / 6.0 * k_sum[i]
+        return
+    c = dt if s == 2 else 0.5 * dt
+    for i in range(nq):
+        v_stage = y[nq + i]
+        y[i] = x[i] + c * v_stage
+        y[nq + i] = x[nq + i] + c * ddq[i]
+        tau[i] = tau_u[i] - damping[i] * y[nq + i]
+
+
+@_jit
+def rk4_stage_derivatives(
+    s, dt, ddq, ddq_dq, ddq_dv, minv, damping, actuated, tau_u, x, y, dy_dx, dy_du, k_sum, A_sum, B_sum, tau,
+    out, A_out, B_out,
+):  # pragma: no cover - compiled
+    r"""Stage s of an RK4 step and its Jacobians by the chain rule, after Pinocchio's ABA derivatives at ``y``.
+
+    With :math:`F = \begin{bmatrix}0 & I\\ \partial\ddot\theta/\partial\theta &
+    \partial\ddot\theta/\partial\dot\theta - M^{-1}D\end{bmatrix}` and
+    :math:`G = [0;\ M^{-1}_{:,a}]` at the stage point,
+    :math:`K_x = F\,\partial y/\partial x`, :math:`K_u = F\,\partial y/\partial u + G`
+    are accumulated with the weights 1, 2, 2, 1 beside :math:`k_s` (as in :func:`rk4_stage`);
+    the next stage has :math:`\partial y/\partial x = I + cK_x`,
+    :math:`\partial y/\partial u = cK_u`. After the last stage ``out``, ``A_out``,
+    ``B_out`` get :math:`x^+`, :math:`A = I + \tfrac{T}{6}\sum w_sK_{x,s}`,
+    :math:`B = \tfrac{T}{6}\sum w_sK_{u,s}`. Only the upper triangle of Pinocchio's
+    :math:`M^{-1}` is read.
+    """  # fmt: skip
+    nq = ddq.shape[0]
+    nx = 2 * nq
+    nu = actuated.shape[0]
+    w = 1.0 if s == 0 or s == 3 else 2.0
+    Kx = np.empty((nx, nx))
+    Ku = np.empty((nx, nu))
+    for c in range(nx):
+        for i in range(nq):
+            Kx[i, c] = dy_dx[nq + i, c]
+            acc = 0.0
+            for j in range(nq):
+                m_ij = minv[i, j] if i <= j else minv[j, i]
+                acc += ddq_dq[i, j] * dy_dx[j, c] + (ddq_dv[i, j] - m_ij * damping[j]) * dy_dx[nq + j, c]
+            Kx[nq + i, c] = acc
+    for c in range(nu):
+        a = actuated[c]
+        for i in range(nq):
+            Ku[i, c] = dy_du[nq + i, c]
+            acc = minv[i, a] if i <= a else minv[a, i]
+            for j in range(nq):
+                m_ij = minv[i, j] if i <= j else minv[j, i]
+                acc += ddq_dq[i, j] * dy_du[j, c] + (ddq_dv[i, j] - m_ij * damping[j]) * dy_du[nq + j, c]
+            Ku[nq + i, c] = acc
+    for i in range(nx):
+        for c in range(nx):
+            A_sum[i, c] += w * Kx[i, c]
+        for c in range(nu):
+            B_sum[i, c] += w * Ku[i, c]
+    rk4_stage(s, dt, ddq, damping, tau_u, x, y, k_sum, tau, out)
+    if s == 3:
+        for i in range(nx):
+            for c in range(nx):
+                A_out[i, c] = dt / 6.0 * A_sum[i, c] + (1.0 if i == c else 0.0)
+            for c in range(nu):
+                B_out[i, c] = dt / 6.0 * B_sum[i, c]
+        return
+    h = dt if s == 2 else 0.5 * dt
+    for i in range(nx):
+        for c in range(nx):
+            dy_dx[i, c] = h * Kx[i, c] + (1.0 if i == c else 0.0)
+        for c in range(nu):
+            dy_du[i, c] = h * Ku[i, c]
+
+
+__all__ = ["euler_advance", "euler_step_jacobians", "hand_derivatives", "hand_position_velocity", "rk4_stage", "rk4_stage_derivatives"]

@@ -360,12 +360,41 @@ class Robot:
         r"""One classical Runge–Kutta step of :math:`\dot x = f(x) + g(x)u`, over ``dt`` [s].
 
         ``u`` (and the optional external joint torque ``tau_ext``) is held over the step.
+        Four ABA calls; the stages' arithmetic is compiled (:func:`brachio.kernels.rk4_stage`).
         """
-        k1 = self.state_derivative(x, u, tau_ext)
-        k2 = self.state_derivative(x + 0.5 * dt * k1, u, tau_ext)
-        k3 = self.state_derivative(x + 0.5 * dt * k2, u, tau_ext)
-        k4 = self.state_derivative(x + dt * k3, u, tau_ext)
-        return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out = np.empty(self.nq + self.nv)
+        self._rk4(np.asarray(x, dtype=float), self._joint_torque(u, tau_ext), dt, out)
+        return out
+
+    def _joint_torque(self, u: np.ndarray, tau_ext: np.ndarray | None = None) -> np.ndarray:
+        """:math:`Bu` (+ ``tau_ext``) [N·m], shape (nv,)."""
+        tau_u = self.B @ u
+        return tau_u if tau_ext is None else tau_u + tau_ext
+
+    def _rk4(self, x: np.ndarray, tau_u: np.ndarray, dt: float, out: np.ndarray, A=None, B=None) -> None:
+        """An RK4 step from ``x`` under the joint torque ``tau_u`` into ``out``; with ``A``, ``B``, its Jacobians too."""
+        model, data, nq = self.model, self.data, self.nq
+        damping = self.damping
+        y = x.copy()
+        q, v = y[:nq], y[nq:]  # views: the kernels move the stage point in place
+        tau = tau_u - damping * v
+        k_sum = np.zeros(x.shape[0])
+        if A is None:
+            aba, stage = pin.aba, kernels.rk4_stage
+            for s in range(4):
+                stage(s, dt, aba(model, data, q, v, tau), damping, tau_u, x, y, k_sum, tau, out)
+            return
+        nx = x.shape[0]
+        dy_dx, dy_du = np.eye(nx), np.zeros((nx, self.nu))
+        A_sum, B_sum = np.zeros((nx, nx)), np.zeros((nx, self.nu))
+        aba_derivatives, stage_derivatives = pin.computeABADerivatives, kernels.rk4_stage_derivatives
+        ddq, actuated = data.ddq, self.actuated
+        for s in range(4):
+            ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
+            stage_derivatives(
+                s, dt, ddq, ddq_dq, ddq_dv, minv, damping, actuated, tau_u, x, y, dy_dx, dy_du, k_sum, A_sum,
+                B_sum, tau, out, A, B,
+            )  # fmt: skip
 
     # Energy -------------------------------------------------------------------------
 
@@ -507,26 +536,53 @@ class Robot:
         :math:`k_3 = \dot x(x + \tfrac{T}{2}k_2)`, :math:`k_4 = \dot x(x + Tk_3)`, each
         stage's Jacobians follow from the previous stage's:
         :math:`\partial k_2/\partial x = F_x^{(2)}(I + \tfrac{T}{2}\partial k_1/\partial x)`, ...
+        (Pinocchio's ABA derivatives at each stage; the products compiled,
+        :func:`brachio.kernels.rk4_stage_derivatives`).
 
         Returns:
             ``(x_next, A, B)`` of shapes (2nv,), (2nv, 2nv), (2nv, nu).
         """
-        nx = x.shape[0]
-        eye = np.eye(nx)
-        k1, F1, G1 = self.continuous_derivatives(x, u)
-        k2, F2, G2 = self.continuous_derivatives(x + 0.5 * dt * k1, u)
-        K2x = F2 @ (eye + 0.5 * dt * F1)
-        K2u = F2 @ (0.5 * dt * G1) + G2
-        k3, F3, G3 = self.continuous_derivatives(x + 0.5 * dt * k2, u)
-        K3x = F3 @ (eye + 0.5 * dt * K2x)
-        K3u = F3 @ (0.5 * dt * K2u) + G3
-        k4, F4, G4 = self.continuous_derivatives(x + dt * k3, u)
-        K4x = F4 @ (eye + dt * K3x)
-        K4u = F4 @ (dt * K3u) + G4
-        w = dt / 6.0
-        A = eye + w * (F1 + 2.0 * K2x + 2.0 * K3x + K4x)
-        B = w * (G1 + 2.0 * K2u + 2.0 * K3u + K4u)
-        return x + w * (k1 + 2.0 * k2 + 2.0 * k3 + k4), A, B
+        nx = self.nq + self.nv
+        out, A, B = np.empty(nx), np.empty((nx, nx)), np.empty((nx, self.nu))
+        self._rk4(np.asarray(x, dtype=float), self._joint_torque(u), dt, out, A, B)
+        return out, A, B
+
+    def rk4_rollout(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
+        model, data, fid, nq = self.model, self.data, self._ee_id, self.nq
+        N = us.shape[0]
+        xs = np.empty((N + 1, nq + self.nv))
+        xs[0] = x0
+        X, Xdot = np.empty((N, 2)), np.empty((N, 2))
+        tau_u = us @ self.B.T
+        place, frame_velocity, hand = pin.updateFramePlacement, pin.getFrameVelocity, kernels.hand_position_velocity
+        for k in range(N):
+            x = xs[k + 1]
+            self._rk4(xs[k], tau_u[k], dt, x)
+            pin.forwardKinematics(model, data, x[:nq], x[nq:])
+            hand(k + 1, place(model, data, fid).homogeneous, frame_velocity(model, data, fid, _LWA).linear, self.plane, X, Xdot)
+        return xs, X, Xdot
+
+    def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
+        """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
+        model, data, fid, nq, nu = self.model, self.data, self._ee_id, self.nq, self.nu
+        nx = nq + self.nv
+        N = us.shape[0]
+        xs = np.empty((N + 1, nx))
+        xs[0] = x0
+        A, B = np.empty((N, nx, nx)), np.empty((N, nx, nu))
+        X, Xdot, J, dXdot_dq = np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2, nq)), np.empty((N, 2, nq))
+        tau_u = us @ self.B.T
+        zero = np.zeros(self.nv)
+        place, velocity_derivatives, hand = pin.updateFramePlacement, pin.getFrameVelocityDerivatives, kernels.hand_derivatives
+        for k in range(N):
+            x = xs[k + 1]
+            self._rk4(xs[k], tau_u[k], dt, x, A[k], B[k])
+            q, v = x[:nq], x[nq:]
+            pin.computeForwardKinematicsDerivatives(model, data, q, v, zero)
+            dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, pin.LOCAL)
+            hand(k + 1, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, self.plane, X, Xdot, J, dXdot_dq)
+        return xs, A, B, X, Xdot, J, dXdot_dq
 
     def end_effector_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Planar position (x, y) [m] and velocity [m/s] of the end effector, one FK pass."""

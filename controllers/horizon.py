@@ -221,47 +221,15 @@ class HorizonProblem:
             data = HorizonData(x0=x0.copy(), us=us, xs=None, X=None, Xdot=None)  # type: ignore[arg-type]
             self._derivatives(data)
             return data
-        if self.integrator == "euler":
-            xs, X, Xdot = robot.euler_rollout(x0, us, dt)
-            return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
-        nq = robot.nq
-        xs = np.empty((N + 1, nq + robot.nv))
-        X = np.empty((N, 2))
-        Xdot = np.empty((N, 2))
-        xs[0] = x0
-        step = robot.rk4_step
-        ee_state = robot.end_effector_state
-        for k in range(N):
-            x = xs[k + 1] = step(xs[k], us[k], dt)
-            X[k], Xdot[k] = ee_state(x[:nq], x[nq:])
+        rollout = robot.euler_rollout if self.integrator == "euler" else robot.rk4_rollout
+        xs, X, Xdot = rollout(x0, us, dt)
         return HorizonData(x0=xs[0].copy(), us=us, xs=xs, X=X, Xdot=Xdot)
 
     def _derivatives(self, data: HorizonData) -> None:
         """Fill the rollout of ``data`` and its step and hand Jacobians, from ``data.x0`` and ``data.us``."""
-        robot, N, dt = self.robot, self.horizon, self.dt
-        us = data.us
-        if self.integrator == "euler":
-            # One batched pass (Robot.euler_rollout_derivatives): the hot path.
-            data.xs, data.A, data.B, data.X, data.Xdot, data.J, data.dXdot_dq = robot.euler_rollout_derivatives(
-                data.x0, us, dt
-            )
-            return
-        nq, nu = robot.nq, robot.nu
-        nx = nq + robot.nv
-        xs = np.empty((N + 1, nx))
-        xs[0] = data.x0
-        X = np.empty((N, 2))
-        Xdot = np.empty((N, 2))
-        A = np.empty((N, nx, nx))
-        B = np.empty((N, nx, nu))
-        J = np.empty((N, 2, nq))
-        dXdot_dq = np.empty((N, 2, nq))
-        ee = robot.end_effector_derivatives
-        for k in range(N):
-            x, A[k], B[k] = robot.rk4_step_derivatives(xs[k], us[k], dt)
-            xs[k + 1] = x
-            X[k], Xdot[k], J[k], dXdot_dq[k] = ee(x[:nq], x[nq:])
-        data.xs, data.X, data.Xdot, data.A, data.B, data.J, data.dXdot_dq = xs, X, Xdot, A, B, J, dXdot_dq
+        robot = self.robot
+        rollout = robot.euler_rollout_derivatives if self.integrator == "euler" else robot.rk4_rollout_derivatives
+        data.xs, data.A, data.B, data.X, data.Xdot, data.J, data.dXdot_dq = rollout(data.x0, data.us, self.dt)
 
     def cost(self, data: HorizonData) -> float:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""

@@ -131,6 +131,74 @@ def test_euler_rollouts_agree_with_the_single_steps(pair):
             close(Xdot_plain[k], reference[1])
 
 
+def test_rk4_rollouts_agree_with_the_single_steps(pair):
+    """The RK4 rollouts give the states and Jacobians of rk4_step_derivatives and the hand of end_effector_derivatives."""
+    robot, _ = pair
+    rng = np.random.default_rng(8)
+    dt, N = 0.02, 5
+    x0 = np.concatenate([rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-5.0, 5.0, robot.nv)])
+    us = rng.uniform(-10.0, 10.0, (N, robot.nu))
+    xs, A, B, X, Xdot, J, dXdot_dq = robot.rk4_rollout_derivatives(x0, us, dt)
+    xs_plain, X_plain, Xdot_plain = robot.rk4_rollout(x0, us, dt)
+    x = x0
+    for k in range(N):
+        x_next, A_k, B_k = robot.rk4_step_derivatives(x, us[k], dt)
+        close(x_next, robot.rk4_step(x, us[k], dt), scale=1.0)
+        x = x_next
+        close(xs[k + 1], x, scale=1.0)
+        close(xs_plain[k + 1], x, scale=1.0)
+        close(A[k], A_k)
+        close(B[k], B_k)
+        reference = robot.end_effector_derivatives(x[: robot.nq], x[robot.nq :])
+        for batched, single in zip((X, Xdot, J, dXdot_dq), reference):
+            close(batched[k], single)
+        close(X_plain[k], reference[0])
+        close(Xdot_plain[k], reference[1])
+
+
+def test_rk4_step_is_the_textbook_scheme_on_the_hand_derived_dynamics(pair):
+    """rk4_step equals k1..k4 of the oracle's accelerations, with an external torque too."""
+    robot, reference = pair
+    rng = np.random.default_rng(9)
+    nq, dt = robot.nq, 0.01
+    for _ in range(10):
+        x = np.concatenate([rng.uniform(-np.pi, np.pi, nq), rng.uniform(-3.0, 3.0, robot.nv)])
+        u = rng.uniform(-10.0, 10.0, robot.nu)
+        tau_ext = rng.normal(0.0, 2.0, robot.nv)
+
+        def f(y):
+            q, v = y[:nq], y[nq:]
+            M = reference.mass_matrix(q)
+            rhs = robot.B @ u + tau_ext - reference.nonlinear_effects(q, v) - reference.friction(v)
+            return np.concatenate([v, np.linalg.solve(M, rhs)])
+
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        close(robot.rk4_step(x, u, dt, tau_ext), x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), scale=1.0)
+
+
+def test_rk4_step_derivatives_match_finite_differences(pair):
+    """A and B of rk4_step_derivatives equal central differences of rk4_step to 1e-6."""
+    robot, _ = pair
+    rng = np.random.default_rng(10)
+    dt, eps = 0.02, 1e-6
+    x = np.concatenate([rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-3.0, 3.0, robot.nv)])
+    u = rng.uniform(-10.0, 10.0, robot.nu)
+    _, A, B = robot.rk4_step_derivatives(x, u, dt)
+    for i in range(x.size):
+        dx = np.zeros_like(x)
+        dx[i] = eps
+        column = (robot.rk4_step(x + dx, u, dt) - robot.rk4_step(x - dx, u, dt)) / (2 * eps)
+        np.testing.assert_allclose(A[:, i], column, atol=1e-6, err_msg=f"A[:, {i}]")
+    for i in range(u.size):
+        du = np.zeros_like(u)
+        du[i] = eps
+        column = (robot.rk4_step(x, u + du, dt) - robot.rk4_step(x, u - du, dt)) / (2 * eps)
+        np.testing.assert_allclose(B[:, i], column, atol=1e-6, err_msg=f"B[:, {i}]")
+
+
 def test_inverse_dynamics_inverts_forward_dynamics(pair):
     """RNEA with damping returns Bu for the accelerations that ABA gives under u."""
     robot, reference = pair
