@@ -59,13 +59,18 @@ STARTS = {
 }
 
 
-@pytest.fixture(scope="module", params=sorted(STARTS))
+@pytest.fixture(scope="module", params=[(start, path) for start in sorted(STARTS) for path in ("compiled", "numpy")])
 def converged(request):
-    """A horizon solved to a tight KKT tolerance from zero torques."""
-    x0 = STARTS[request.param]
+    """A horizon solved to a tight KKT tolerance from zero torques, by the compiled
+    condensing or by the terms' own NumPy methods (the path of any user-defined term)."""
+    start, path = request.param
+    x0 = STARTS[start]
     settings = replace(NMPCSettings.paper(), tolerance=1e-8, max_iterations=100)
-    plan = NMPC(ROBOT, settings).solve(x0)
-    return request.param, x0, plan
+    nmpc = NMPC(ROBOT, settings)
+    if path == "numpy":
+        nmpc.problem.compiled = lambda: None
+    plan = nmpc.solve(x0)
+    return start, x0, plan
 
 
 def test_converged_horizon_satisfies_the_nlp_kkt_conditions(converged):
