@@ -237,3 +237,23 @@ def test_plan_save_load_round_trip(converged, tmp_path):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(plan, name))
     assert loaded.cost == plan.cost and loaded.kkt == plan.kkt
     assert (loaded.status, loaded.iterations, loaded.qp_status) == (plan.status, plan.iterations, plan.qp_status)
+
+
+def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
+    """With warm_duals, the next call's first QP gets the shifted multipliers; the plan is the cold one's."""
+    x0 = SCENARIOS["paper-1"].initial_state
+    cold = NMPC(ROBOT, NMPCSettings.paper())
+    warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True))
+    guesses = []
+    solve = warm.solver.solve
+
+    def recording(qp, z0=None, y0=None, w0=None, w_box0=None):
+        guesses.append(w0 is not None)
+        return solve(qp, z0, y0, w0, w_box0)
+
+    warm.solver.solve = recording
+    for t in (0.0, 0.02):
+        u_cold, u_warm = cold(t, x0), warm(t, x0)
+        np.testing.assert_allclose(u_warm, u_cold, atol=1e-6)
+    assert guesses[0] is False and True in guesses[1:]
+    assert warm.step_info()["status"] == "converged"
