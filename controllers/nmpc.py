@@ -382,6 +382,21 @@ class NMPC(Controller):
         """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip)."""
         self.settings = replace(self._settings, target=tuple(target))
 
+    def warm_up(self) -> float:
+        """Solve one horizon from the neutral state and forget it, before a real-time loop.
+
+        The first solve of a process loads the compiled kernels from numba's disk cache
+        (about 0.5 s; a few seconds the first time after an install); afterwards a call
+        takes its usual time. Returns the time this took [s].
+        """
+        start = time.perf_counter()
+        try:
+            self.solve(self._robot.neutral_state())
+        except SolveFailed:
+            pass  # only the loading matters here
+        self.reset()
+        return time.perf_counter() - start
+
     # Controller interface -----------------------------------------------------------
 
     def reset(self, x0: np.ndarray | None = None) -> None:

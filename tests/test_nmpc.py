@@ -257,3 +257,12 @@ def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
         np.testing.assert_allclose(u_warm, u_cold, atol=1e-6)
     assert guesses[0] is False and True in guesses[1:]
     assert warm.step_info()["status"] == "converged"
+
+
+def test_warm_up_leaves_no_plan_behind():
+    """warm_up solves once and resets: the next call starts from zero torques, as a fresh controller."""
+    x0 = SCENARIOS["paper-1"].initial_state
+    warmed = NMPC(ROBOT, NMPCSettings.paper())
+    assert warmed.warm_up() >= 0.0
+    assert warmed.plan is None
+    np.testing.assert_array_equal(warmed(0.0, x0), NMPC(ROBOT, NMPCSettings.paper())(0.0, x0))
