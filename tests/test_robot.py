@@ -107,19 +107,26 @@ def test_end_effector_derivatives_agree(pair):
         close(J, reference.end_effector_jacobian(q))
 
 
-def test_euler_rollouts_agree_with_the_single_steps(pair):
-    """The batched Euler rollouts give the states, hand path and Jacobians of euler_step_derivatives and end_effector_derivatives."""
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_rollouts_agree_with_the_single_steps(pair, integrator):
+    """The batched rollouts give the states and Jacobians of the single steps' derivatives, and the hand of end_effector_derivatives."""
     robot, _ = pair
     rng = np.random.default_rng(7)
     dt, N = 0.01, 6
-    for _ in range(5):
+    rollout_derivatives = getattr(robot, f"{integrator}_rollout_derivatives")
+    rollout = getattr(robot, f"{integrator}_rollout")
+    step_derivatives = getattr(robot, f"{integrator}_step_derivatives")
+    step = getattr(robot, f"{integrator}_step")
+    for _ in range(3):
         x0 = np.concatenate([rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-5.0, 5.0, robot.nv)])
         us = rng.uniform(-10.0, 10.0, (N, robot.nu))
-        xs, A, B, X, Xdot, J, dXdot_dq = robot.euler_rollout_derivatives(x0, us, dt)
-        xs_plain, X_plain, Xdot_plain = robot.euler_rollout(x0, us, dt)
+        xs, A, B, X, Xdot, J, dXdot_dq = rollout_derivatives(x0, us, dt)
+        xs_plain, X_plain, Xdot_plain = rollout(x0, us, dt)
         x = x0
         for k in range(N):
-            x, A_k, B_k = robot.euler_step_derivatives(x, us[k], dt)
+            x_next, A_k, B_k = step_derivatives(x, us[k], dt)
+            close(x_next, step(x, us[k], dt), scale=1.0)
+            x = x_next
             close(xs[k + 1], x, scale=1.0)
             close(xs_plain[k + 1], x, scale=1.0)
             close(A[k], A_k)
@@ -129,31 +136,6 @@ def test_euler_rollouts_agree_with_the_single_steps(pair):
                 close(batched[k], single)
             close(X_plain[k], reference[0])
             close(Xdot_plain[k], reference[1])
-
-
-def test_rk4_rollouts_agree_with_the_single_steps(pair):
-    """The RK4 rollouts give the states and Jacobians of rk4_step_derivatives and the hand of end_effector_derivatives."""
-    robot, _ = pair
-    rng = np.random.default_rng(8)
-    dt, N = 0.02, 5
-    x0 = np.concatenate([rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-5.0, 5.0, robot.nv)])
-    us = rng.uniform(-10.0, 10.0, (N, robot.nu))
-    xs, A, B, X, Xdot, J, dXdot_dq = robot.rk4_rollout_derivatives(x0, us, dt)
-    xs_plain, X_plain, Xdot_plain = robot.rk4_rollout(x0, us, dt)
-    x = x0
-    for k in range(N):
-        x_next, A_k, B_k = robot.rk4_step_derivatives(x, us[k], dt)
-        close(x_next, robot.rk4_step(x, us[k], dt), scale=1.0)
-        x = x_next
-        close(xs[k + 1], x, scale=1.0)
-        close(xs_plain[k + 1], x, scale=1.0)
-        close(A[k], A_k)
-        close(B[k], B_k)
-        reference = robot.end_effector_derivatives(x[: robot.nq], x[robot.nq :])
-        for batched, single in zip((X, Xdot, J, dXdot_dq), reference):
-            close(batched[k], single)
-        close(X_plain[k], reference[0])
-        close(Xdot_plain[k], reference[1])
 
 
 def test_rk4_step_is_the_textbook_scheme_on_the_hand_derived_dynamics(pair):
