@@ -417,7 +417,7 @@ class ProxQPSolver:
                 z_guess[:] = 0.0
                 if w0 is not None and m:
                     z_guess[:m] = w0 if keep is None else w0[keep]
-                if w_box0 is not None:
+                if w_box0 is not None and bound_rows:
                     z_guess[slots:] = w_box0
                 settings.initial_guess = proxqp.InitialGuess.WARM_START
                 settings.max_iter = min(self.warm_max_iter, self.max_iter) if self.retry_cold else self.max_iter

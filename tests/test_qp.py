@@ -165,3 +165,17 @@ def test_redundant_rows_are_left_out_with_zero_multipliers():
     np.testing.assert_allclose(presolved.z, whole.z, atol=1e-8)
     np.testing.assert_allclose(presolved.w, whole.w, atol=1e-7)
     assert presolved.is_optimal(1e-8)
+
+
+def test_cold_box_and_warm_rows_give_the_same_solution_and_multipliers():
+    """A cold solve (ProxSuite's box) and a warm one (bounds as rows) agree in z, w and w_box, signs included."""
+    qp = _random_qp(9)  # a variable bound is active at its solution
+    solver = ProxQPSolver(eps_abs=1e-10)
+    cold = solver.solve(qp)
+    warm = solver.solve(qp, np.zeros(qp.n), None, np.zeros(qp.n_in), np.zeros(qp.n))
+    assert cold.found and warm.found
+    assert np.any(np.abs(cold.w_box) > 1e-6), "some variable bound should be active"
+    np.testing.assert_allclose(cold.z, warm.z, atol=1e-8)
+    np.testing.assert_allclose(cold.w, warm.w, atol=1e-7)
+    np.testing.assert_allclose(cold.w_box, warm.w_box, atol=1e-7)
+    assert cold.is_optimal(1e-8) and warm.is_optimal(1e-8)
