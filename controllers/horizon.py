@@ -200,10 +200,6 @@ class HorizonProblem:
         # Shallow copies of the lists: an appended or removed term shows as a difference.
         self.__dict__["_packed"] = (key, list(self.costs), list(self.constraints), packed)
         return packed
-        if any(c is None for c in costs) or any(r is None for r in rows):
-            return None
-        packed = self.__dict__["_packed"] = _pack(key, self.horizon, self.nu, list(costs), list(rows))
-        return packed
 
     # Values -------------------------------------------------------------------------
 
