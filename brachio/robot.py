@@ -547,25 +547,43 @@ class Robot:
         self._rk4(np.asarray(x, dtype=float), self._joint_torque(u), dt, out, A, B)
         return out, A, B
 
+    def _hand_at(self, j: int, q: np.ndarray, v: np.ndarray, X: np.ndarray, Xdot: np.ndarray) -> None:
+        """The hand's planar position and velocity at the state (q, v) into row j − 1 (one FK pass)."""
+        model, data, fid = self.model, self.data, self._ee_id
+        pin.forwardKinematics(model, data, q, v)
+        placement = pin.updateFramePlacement(model, data, fid).homogeneous
+        kernels.hand_position_velocity(j, placement, pin.getFrameVelocity(model, data, fid, _LWA).linear, self.plane, X, Xdot)
+
+    def _hand_derivatives_at(self, j, q, v, X, Xdot, J, dXdot_dq, kinematics: bool = True) -> None:
+        """The hand's position, velocity and their derivatives at (q, v) into row j − 1.
+
+        With ``kinematics`` False, Pinocchio's data already holds the kinematics and
+        their derivatives at (q, v) (as ``computeABADerivatives`` leaves them).
+        """
+        model, data, fid = self.model, self.data, self._ee_id
+        if kinematics:
+            pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
+        dvel_dq, dvel_dv = pin.getFrameVelocityDerivatives(model, data, fid, pin.LOCAL)
+        placement = pin.updateFramePlacement(model, data, fid).homogeneous
+        kernels.hand_derivatives(j, placement, dvel_dq, dvel_dv, v, self.plane, X, Xdot, J, dXdot_dq)
+
     def rk4_rollout(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
-        model, data, fid, nq = self.model, self.data, self._ee_id, self.nq
+        nq = self.nq
         N = us.shape[0]
         xs = np.empty((N + 1, nq + self.nv))
         xs[0] = x0
         X, Xdot = np.empty((N, 2)), np.empty((N, 2))
         tau_u = us @ self.B.T
-        place, frame_velocity, hand = pin.updateFramePlacement, pin.getFrameVelocity, kernels.hand_position_velocity
         for k in range(N):
             x = xs[k + 1]
             self._rk4(xs[k], tau_u[k], dt, x)
-            pin.forwardKinematics(model, data, x[:nq], x[nq:])
-            hand(k + 1, place(model, data, fid).homogeneous, frame_velocity(model, data, fid, _LWA).linear, self.plane, X, Xdot)
+            self._hand_at(k + 1, x[:nq], x[nq:], X, Xdot)
         return xs, X, Xdot
 
     def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
         """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
-        model, data, fid, nq, nu = self.model, self.data, self._ee_id, self.nq, self.nu
+        nq, nu = self.nq, self.nu
         nx = nq + self.nv
         N = us.shape[0]
         xs = np.empty((N + 1, nx))
@@ -573,15 +591,10 @@ class Robot:
         A, B = np.empty((N, nx, nx)), np.empty((N, nx, nu))
         X, Xdot, J, dXdot_dq = np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2, nq)), np.empty((N, 2, nq))
         tau_u = us @ self.B.T
-        zero = np.zeros(self.nv)
-        place, velocity_derivatives, hand = pin.updateFramePlacement, pin.getFrameVelocityDerivatives, kernels.hand_derivatives
         for k in range(N):
             x = xs[k + 1]
             self._rk4(xs[k], tau_u[k], dt, x, A[k], B[k])
-            q, v = x[:nq], x[nq:]
-            pin.computeForwardKinematicsDerivatives(model, data, q, v, zero)
-            dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, pin.LOCAL)
-            hand(k + 1, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, self.plane, X, Xdot, J, dXdot_dq)
+            self._hand_derivatives_at(k + 1, x[:nq], x[nq:], X, Xdot, J, dXdot_dq)
         return xs, A, B, X, Xdot, J, dXdot_dq
 
     def end_effector_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -611,19 +624,17 @@ class Robot:
             ``(xs, X, Xdot)``: states :math:`x_0..x_N` (N+1, 2nv), hand positions and
             velocities at knots 1..N [m], [m/s], (N, 2) each.
         """
-        model, data, fid = self.model, self.data, self._ee_id
+        model, data = self.model, self.data
         N = us.shape[0]
         xs, q, v, tau, tau_u = self._rollout_buffers(x0, us)
         X = np.empty((N, 2))
         Xdot = np.empty((N, 2))
-        aba, fk, place, frame_velocity = pin.aba, pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
-        advance, hand, plane, damping = kernels.euler_advance, kernels.hand_position_velocity, self.plane, self.damping
+        aba, advance, damping = pin.aba, kernels.euler_advance, self.damping
         for k in range(N):
             advance(k, dt, aba(model, data, q, v, tau), damping, tau_u, xs, q, v, tau)
             # ABA's own kinematics are not all of the forward kinematics (its oMi, seen
             # wrong on the double pendulum): the hand gets a pass of its own.
-            fk(model, data, q, v)
-            hand(k + 1, place(model, data, fid).homogeneous, frame_velocity(model, data, fid, _LWA).linear, plane, X, Xdot)
+            self._hand_at(k + 1, q, v, X, Xdot)
         return xs, X, Xdot
 
     def _rollout_buffers(self, x0: np.ndarray, us: np.ndarray):
@@ -653,7 +664,7 @@ class Robot:
             and (N, 2nv, nu); and at knots 1..N the hand's position, velocity, Jacobian
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
         """
-        model, data, fid = self.model, self.data, self._ee_id
+        model, data = self.model, self.data
         nq, nu = self.nq, self.nu
         nx = 2 * nq
         N = us.shape[0]
@@ -664,21 +675,17 @@ class Robot:
         Xdot = np.empty((N, 2))
         J = np.empty((N, 2, nq))
         dXdot_dq = np.empty((N, 2, nq))
-        aba_derivatives, place = pin.computeABADerivatives, pin.updateFramePlacement
-        velocity_derivatives, local = pin.getFrameVelocityDerivatives, pin.LOCAL
-        advance, jacobians, hand = kernels.euler_advance, kernels.euler_step_jacobians, kernels.hand_derivatives
-        plane, damping, actuated = self.plane, self.damping, self.actuated
+        aba_derivatives, hand = pin.computeABADerivatives, self._hand_derivatives_at
+        advance, jacobians = kernels.euler_advance, kernels.euler_step_jacobians
+        damping, actuated = self.damping, self.actuated
         ddq = data.ddq  # views of Pinocchio's buffers, refreshed by every call
         for k in range(N):
             ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
-            if k:
-                dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
-                hand(k, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
+            if k:  # the kinematics at x_k are in the data already
+                hand(k, q, v, X, Xdot, J, dXdot_dq, kinematics=False)
             jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
             advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
-        pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
-        dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
-        hand(N, place(model, data, fid).homogeneous, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
+        hand(N, q, v, X, Xdot, J, dXdot_dq)
         return xs, A, B, X, Xdot, J, dXdot_dq
 
     # Geometry -----------------------------------------------------------------------
