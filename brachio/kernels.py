@@ -233,4 +233,11 @@ def rk4_stage_derivatives(
             dy_du[i, c] = h * Ku[i, c]
 
 
-__all__ = ["euler_advance", "euler_step_jacobians", "hand_derivatives", "hand_position_velocity", "rk4_stage", "rk4_stage_derivatives"]
+__all__ = [
+    "euler_advance",
+    "euler_step_jacobians",
+    "hand_derivatives",
+    "hand_position_velocity",
+    "rk4_stage",
+    "rk4_stage_derivatives",
+]

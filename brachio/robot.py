@@ -552,7 +552,8 @@ class Robot:
         model, data, fid = self.model, self.data, self._ee_id
         pin.forwardKinematics(model, data, q, v)
         placement = pin.updateFramePlacement(model, data, fid).homogeneous
-        kernels.hand_position_velocity(j, placement, pin.getFrameVelocity(model, data, fid, _LWA).linear, self.plane, X, Xdot)
+        velocity = pin.getFrameVelocity(model, data, fid, _LWA).linear
+        kernels.hand_position_velocity(j, placement, velocity, self.plane, X, Xdot)
 
     def _hand_derivatives_at(self, j, q, v, X, Xdot, J, dXdot_dq, kinematics: bool = True) -> None:
         """The hand's position, velocity and their derivatives at (q, v) into row j − 1.
@@ -582,7 +583,11 @@ class Robot:
         return xs, X, Xdot
 
     def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
-        """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
+        """RK4 rollout with its step and hand Jacobians.
+
+        Returns:
+            ``(xs, A, B, X, Xdot, J, dXdot_dq)``, as :meth:`euler_rollout_derivatives`.
+        """
         nq, nu = self.nq, self.nu
         nx = nq + self.nv
         N = us.shape[0]

@@ -371,9 +371,9 @@ class ProxQPSolver:
         # object instead of building a new one whenever the count of kept rows moves.
         slots = m
         layout = self._layout
-        if keep is not None and layout is not None and layout[:2] == (n, n_eq) and layout[3:] == (native_box, bound_rows):
-            if m <= layout[2] <= 2 * m + 4:
-                slots = layout[2]
+        same_kind = layout is not None and layout[:2] == (n, n_eq) and layout[3:] == (native_box, bound_rows)
+        if keep is not None and same_kind and m <= layout[2] <= 2 * m + 4:
+            slots = layout[2]
         new_layout = (n, n_eq, slots, native_box, bound_rows)
         if layout != new_layout:
             self._buffers(n, slots, bound_rows)
