@@ -301,6 +301,41 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
 
 
 @_jit
+def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - compiled
+    r"""Flag the rows of C whose range over the box :math:`l_b \le z \le u_b` reaches a bound.
+
+    Row i of Cz ranges over :math:`[C_i^+l_b + C_i^-u_b,\ C_i^+u_b + C_i^-l_b]`; it is
+    flagged when that range comes within :math:`10^{-6}(1 + \|C_i\|_1)` of
+    :math:`l_i` or :math:`u_i` (see ``controllers.qp._needed_rows``).
+
+    Returns:
+        The number of rows flagged.
+    """
+    m, n = C.shape
+    count = 0
+    for i in range(m):
+        high = 0.0
+        low = 0.0
+        norm = 0.0
+        row = C[i]
+        for z in range(n):
+            c = row[z]
+            if c > 0.0:
+                high += c * ub[z]
+                low += c * lb[z]
+                norm += c
+            elif c < 0.0:
+                high += c * lb[z]
+                low += c * ub[z]
+                norm -= c
+        margin = 1e-6 * (1.0 + norm)
+        flag = high > u[i] - margin or low < l[i] + margin
+        needed[i] = flag
+        count += flag
+    return count
+
+
+@_jit
 def clip_into(source, out, limit):  # pragma: no cover - compiled
     """``out[:] = clip(source, -limit, limit)``: ProxSuite's bounds must be finite numbers."""
     for i in range(source.shape[0]):
@@ -331,5 +366,6 @@ __all__ = [
     "constraint_violation",
     "cost_residuals",
     "kkt_residuals",
+    "row_ranges_reach_bounds",
     "sensitivities",
 ]

@@ -28,7 +28,7 @@ from proxsuite import proxqp
 
 from brachio.exceptions import ParamsError
 
-from .kernels import all_finite, clip_into
+from .kernels import all_finite, clip_into, row_ranges_reach_bounds
 
 # ProxSuite takes finite numbers; an absent bound is sent as this one.
 _INFINITY = 1e20
@@ -207,14 +207,8 @@ def _needed_rows(qp: QP) -> np.ndarray | None:
     lb, ub = qp.lb, qp.ub
     if not (np.all(np.isfinite(lb)) and np.all(np.isfinite(ub)) and np.all(lb <= ub)):
         return None
-    C = qp.C
-    positive = np.maximum(C, 0.0)
-    negative = C - positive
-    high = positive @ ub + negative @ lb
-    low = positive @ lb + negative @ ub
-    margin = 1e-6 * (1.0 + positive.sum(axis=1) - negative.sum(axis=1))
-    needed = (high > qp.u - margin) | (low < qp.l + margin)
-    if needed.all():
+    needed = np.empty(qp.n_in, dtype=np.bool_)
+    if row_ranges_reach_bounds(qp.C, qp.l, qp.u, lb, ub, needed) == qp.n_in:
         return None
     return np.flatnonzero(needed)
 
