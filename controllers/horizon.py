@@ -377,18 +377,4 @@ class HorizonProblem:
         return out
 
 
-def stationarity(qp: QP, w: np.ndarray | None, w_box: np.ndarray | None) -> np.ndarray:
-    r"""NLP stationarity at the linearisation point: :math:`\nabla\Phi + C^Tw + w_b`.
-
-    ``qp.g`` is the exact gradient and ``qp.C`` the exact constraint Jacobian at the
-    point, so with the QP's multipliers this is the NLP's Lagrangian gradient.
-    """
-    r = qp.g.copy()
-    if w is not None and qp.n_in:
-        r += qp.C.T @ w
-    if w_box is not None:
-        r += w_box
-    return r
-
-
-__all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS", "stationarity"]
+__all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS"]
