@@ -514,7 +514,7 @@ class NMPC(Controller):
         iterations = 0  # QPs solved
         while True:
             qp = problem.linearize(data)
-            if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, qp.C)):
+            if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = problem.violation(data, data.free_rows)
             if iterations and not rti:
