@@ -41,37 +41,45 @@ def euler_advance(k, dt, ddq, damping, tau_u, xs, q, v, tau):  # pragma: no cove
 
 
 @_jit
-def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B):  # pragma: no cover
-    r"""Jacobians of the Euler step at knot k from Pinocchio's ABA derivatives.
+def continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, F, G):  # pragma: no cover - compiled
+    r"""Jacobians of :math:`\dot x = (\dot\theta, \ddot\theta)` from Pinocchio's ABA derivatives, into F, G.
 
     .. math::
 
-        A_k = \begin{bmatrix} I & TI \\ T\,\partial\ddot\theta/\partial\theta &
-        I + T(\partial\ddot\theta/\partial\dot\theta - M^{-1}D) \end{bmatrix}, \qquad
-        B_k = \begin{bmatrix} 0 \\ T\,M^{-1}_{:,a} \end{bmatrix},
+        F = \begin{bmatrix} 0 & I \\ \partial\ddot\theta/\partial\theta &
+        \partial\ddot\theta/\partial\dot\theta - M^{-1}D \end{bmatrix}, \qquad
+        G = \begin{bmatrix} 0 \\ M^{-1}_{:,a} \end{bmatrix},
 
-    with the damping torque :math:`-D\dot\theta` and the actuated columns a. Only the
-    upper triangle of Pinocchio's :math:`M^{-1}` is read (the lower one is not filled,
-    ``DESIGN.md``).
+    with the damping torque :math:`-D\dot\theta` and the actuated columns a (as
+    ``Robot.continuous_derivatives``). Only the upper triangle of Pinocchio's
+    :math:`M^{-1}` is read (the lower one is not filled, ``DESIGN.md``).
     """
     nq = ddq_dq.shape[0]
-    nx = 2 * nq
-    for i in range(nx):
-        for j in range(nx):
-            A[k, i, j] = 0.0
     for i in range(nq):
-        A[k, i, i] = 1.0
-        A[k, i, nq + i] = dt
         for j in range(nq):
             m_ij = minv[i, j] if i <= j else minv[j, i]
-            A[k, nq + i, j] = dt * ddq_dq[i, j]
-            A[k, nq + i, nq + j] = dt * (ddq_dv[i, j] - m_ij * damping[j])
-        A[k, nq + i, nq + i] += 1.0
+            F[i, j] = 0.0
+            F[i, nq + j] = 1.0 if i == j else 0.0
+            F[nq + i, j] = ddq_dq[i, j]
+            F[nq + i, nq + j] = ddq_dv[i, j] - m_ij * damping[j]
     for c in range(actuated.shape[0]):
         a = actuated[c]
         for i in range(nq):
-            B[k, i, c] = 0.0
-            B[k, nq + i, c] = dt * (minv[i, a] if i <= a else minv[a, i])
+            G[i, c] = 0.0
+            G[nq + i, c] = minv[i, a] if i <= a else minv[a, i]
+
+
+@_jit
+def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B):  # pragma: no cover
+    r"""Jacobians of the Euler step at knot k, :math:`A_k = I + TF`, :math:`B_k = TG` (:func:`continuous_jacobians`)."""
+    continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, A[k], B[k])
+    nx = A.shape[1]
+    for i in range(nx):
+        for j in range(nx):
+            A[k, i, j] *= dt
+        A[k, i, i] += 1.0
+        for c in range(B.shape[2]):
+            B[k, i, c] *= dt
 
 
 @_jit
@@ -193,25 +201,20 @@ def rk4_stage_derivatives(
     nx = 2 * nq
     nu = actuated.shape[0]
     w = 1.0 if s == 0 or s == 3 else 2.0
-    Kx = np.empty((nx, nx))
-    Ku = np.empty((nx, nu))
-    for c in range(nx):
-        for i in range(nq):
-            Kx[i, c] = dy_dx[nq + i, c]
-            acc = 0.0
-            for j in range(nq):
-                m_ij = minv[i, j] if i <= j else minv[j, i]
-                acc += ddq_dq[i, j] * dy_dx[j, c] + (ddq_dv[i, j] - m_ij * damping[j]) * dy_dx[nq + j, c]
-            Kx[nq + i, c] = acc
-    for c in range(nu):
-        a = actuated[c]
-        for i in range(nq):
-            Ku[i, c] = dy_du[nq + i, c]
-            acc = minv[i, a] if i <= a else minv[a, i]
-            for j in range(nq):
-                m_ij = minv[i, j] if i <= j else minv[j, i]
-                acc += ddq_dq[i, j] * dy_du[j, c] + (ddq_dv[i, j] - m_ij * damping[j]) * dy_du[nq + j, c]
-            Ku[nq + i, c] = acc
+    F = np.empty((nx, nx))
+    G = np.empty((nx, nu))
+    continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, F, G)
+    Kx = np.zeros((nx, nx))
+    Ku = G.copy()
+    for i in range(nx):
+        for p in range(nx):
+            f = F[i, p]
+            if f == 0.0:
+                continue
+            for c in range(nx):
+                Kx[i, c] += f * dy_dx[p, c]
+            for c in range(nu):
+                Ku[i, c] += f * dy_du[p, c]
     for i in range(nx):
         for c in range(nx):
             A_sum[i, c] += w * Kx[i, c]
@@ -234,6 +237,7 @@ def rk4_stage_derivatives(
 
 
 __all__ = [
+    "continuous_jacobians",
     "euler_advance",
     "euler_step_jacobians",
     "hand_derivatives",
