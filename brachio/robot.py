@@ -572,10 +572,8 @@ class Robot:
         """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
         nq = self.nq
         N = us.shape[0]
-        xs = np.empty((N + 1, nq + self.nv))
-        xs[0] = x0
+        xs, _, _, _, tau_u = self._rollout_buffers(x0, us)
         X, Xdot = np.empty((N, 2)), np.empty((N, 2))
-        tau_u = us @ self.B.T
         for k in range(N):
             x = xs[k + 1]
             self._rk4(xs[k], tau_u[k], dt, x)
@@ -591,11 +589,9 @@ class Robot:
         nq, nu = self.nq, self.nu
         nx = nq + self.nv
         N = us.shape[0]
-        xs = np.empty((N + 1, nx))
-        xs[0] = x0
+        xs, _, _, _, tau_u = self._rollout_buffers(x0, us)
         A, B = np.empty((N, nx, nx)), np.empty((N, nx, nu))
         X, Xdot, J, dXdot_dq = np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2, nq)), np.empty((N, 2, nq))
-        tau_u = us @ self.B.T
         for k in range(N):
             x = xs[k + 1]
             self._rk4(xs[k], tau_u[k], dt, x, A[k], B[k])
