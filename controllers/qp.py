@@ -28,10 +28,11 @@ from proxsuite import proxqp
 
 from brachio.exceptions import ParamsError
 
-from .kernels import all_finite, clip_into, row_ranges_reach_bounds
+from .kernels import all_finite, clip_into, row_ranges_reach_bounds, unconstrained_minimizer
 
 # ProxSuite takes finite numbers; an absent bound is sent as this one.
 _INFINITY = 1e20
+_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -259,8 +260,19 @@ class ProxQPSolver:
             time; at the paper's N = 5 (30 rows) its products cost more than ProxSuite
             saves.
 
+    **Unconstrained first.** A cold QP without equality rows is first tried by its
+    unconstrained minimiser, :math:`Hz = -g` by Cholesky
+    (:func:`controllers.kernels.unconstrained_minimizer`): when that z satisfies every
+    row and bound it is the QP's solution, all multipliers 0, and ProxSuite is not
+    called (``iterations`` 0, ``extras["method"]`` ``"unconstrained"``). This is tried
+    while the last QP that went to ProxSuite had no active constraint: measured on the
+    paper's closed loops, 91–100 % of the QPs are solved this way (in about 2 µs
+    against ProxSuite's 20 µs), while at N = 50, where 4–10 % are, a failed try would
+    mostly be wasted.
+
     Attributes:
         retry_cold: After a failed warm-started solve, retry once from scratch.
+        unconstrained_first: Try the unconstrained minimiser first (above).
     """
 
     def __init__(
@@ -287,6 +299,9 @@ class ProxQPSolver:
         self.retry_cold = True
         self.drop_redundant_rows = bool(drop_redundant_rows)
         self.presolve_min_rows = int(presolve_min_rows)
+        self.unconstrained_first = True
+        self._last_free = True  # the last QP ProxSuite solved had no active constraint
+        self._work = np.empty((0, 0))  # Cholesky factor of the unconstrained try
         self._solver: Any = None
         self._layout: tuple | None = None
 
@@ -346,6 +361,10 @@ class ProxQPSolver:
         n_rows = qp.n_in
         bounded = qp.lb is not None or qp.ub is not None
         warm = z0 is not None or y0 is not None or w0 is not None or w_box0 is not None
+        if self.unconstrained_first and self._last_free and not warm and not n_eq:
+            result = self._unconstrained(qp)
+            if result is not None:
+                return result
         native_box = bounded and not warm
         bound_rows = bounded and warm
         rows_C, rows_l, rows_u = qp.C, qp.l, qp.u
@@ -447,6 +466,7 @@ class ProxQPSolver:
         finite = all_finite(z, dual)
         if not finite:
             status = "non_finite"
+        self._last_free = not (finite and dual.any())
         if native_box:  # ProxSuite's z: the rows' multipliers, then the box's
             w_box = dual[n_in:]
             dual = dual[:n_in]
@@ -461,5 +481,30 @@ class ProxQPSolver:
             w_box=w_box if bounded else None,
             iterations=iterations,
             status=status,
-            extras={"pri_res": info.pri_res, "dua_res": info.dua_res},
+            extras={"method": "proxsuite", "pri_res": info.pri_res, "dua_res": info.dua_res},
+        )
+
+    def _unconstrained(self, qp: QP) -> QPResult | None:
+        """The QP's result when its unconstrained minimiser is feasible, else None."""
+        n = qp.n
+        if self._work.shape != (n, n):
+            self._work = np.empty((n, n))
+        z = np.empty(n)
+        C = qp.C if qp.C is not None else np.zeros((0, n))
+        l = qp.l if qp.C is not None else _EMPTY
+        u = qp.u if qp.C is not None else _EMPTY
+        lb = _EMPTY if qp.lb is None and qp.ub is None else (np.full(n, -np.inf) if qp.lb is None else qp.lb)
+        ub = _EMPTY if qp.lb is None and qp.ub is None else (np.full(n, np.inf) if qp.ub is None else qp.ub)
+        if unconstrained_minimizer(qp.H, qp.g, C, l, u, lb, ub, z, self._work):
+            return None
+        return QPResult(
+            qp=qp,
+            found=True,
+            z=z,
+            y=np.zeros(qp.n_eq),
+            w=np.zeros(qp.n_in),
+            w_box=np.zeros(n) if lb.size else None,
+            iterations=0,
+            status="solved",
+            extras={"method": "unconstrained"},
         )

@@ -161,6 +161,7 @@ def test_redundant_rows_are_left_out_with_zero_multipliers():
     whole = ProxQPSolver(eps_abs=1e-10, drop_redundant_rows=False).solve(far)
     presolved = ProxQPSolver(eps_abs=1e-10, presolve_min_rows=1).solve(far)
     assert presolved.found and presolved.w.shape == (11,)
+    assert presolved.extras["method"] == "proxsuite"  # a constraint is active: no unconstrained shortcut
     np.testing.assert_array_equal(presolved.w[8:], 0.0)
     np.testing.assert_allclose(presolved.z, whole.z, atol=1e-8)
     np.testing.assert_allclose(presolved.w, whole.w, atol=1e-7)
@@ -179,3 +180,52 @@ def test_cold_box_and_warm_rows_give_the_same_solution_and_multipliers():
     np.testing.assert_allclose(cold.w, warm.w, atol=1e-7)
     np.testing.assert_allclose(cold.w_box, warm.w_box, atol=1e-7)
     assert cold.is_optimal(1e-8) and warm.is_optimal(1e-8)
+
+
+def _inactive_qp(seed: int, n: int = 6, m: int = 8) -> QP:
+    """A random QP whose constraints are wide enough to be inactive at its solution."""
+    qp = _random_qp(seed, n, m)
+    z = np.linalg.solve(qp.H, -qp.g)
+    cz = qp.C @ z
+    return QP(H=qp.H, g=qp.g, C=qp.C, l=cz - 1.0, u=cz + 1.0, lb=z - 1.0, ub=z + 1.0)
+
+
+def test_qp_with_inactive_constraints_is_solved_by_its_unconstrained_minimiser():
+    """Inactive constraints: the Cholesky solution, zero multipliers, no ProxSuite iteration, ProxSuite's z."""
+    qp = _inactive_qp(10)
+    result = ProxQPSolver(eps_abs=1e-10).solve(qp)
+    assert result.found and result.status == "solved" and result.iterations == 0
+    assert result.extras["method"] == "unconstrained"
+    np.testing.assert_array_equal(result.w, 0.0)
+    np.testing.assert_array_equal(result.w_box, 0.0)
+    assert result.dual_residual() < 1e-12 and result.primal_residual() == 0.0
+    reference = ProxQPSolver(eps_abs=1e-10)
+    reference.unconstrained_first = False
+    proxsuite = reference.solve(qp)
+    assert proxsuite.extras["method"] == "proxsuite"
+    np.testing.assert_allclose(result.z, proxsuite.z, atol=1e-9)
+
+
+def test_active_constraint_sends_the_qp_and_the_next_one_to_proxsuite():
+    """A violated bound goes to ProxSuite; after a QP with an active constraint the next one goes there too, until one has none."""
+    solver = ProxQPSolver(eps_abs=1e-10)
+    active = solver.solve(_random_qp(9))  # a variable bound is active at its solution
+    assert active.extras["method"] == "proxsuite" and np.any(active.w_box != 0.0)
+    free = _inactive_qp(11)
+    assert solver.solve(free).extras["method"] == "proxsuite"  # predicted active: not tried
+    assert solver.solve(free).extras["method"] == "unconstrained"  # ProxSuite found none active
+
+
+@pytest.mark.parametrize(
+    "qp",
+    [
+        QP(H=np.zeros((2, 2)), g=np.array([1.0, -1.0]), lb=-np.ones(2), ub=np.ones(2)),  # an LP: H singular
+        QP(H=np.eye(2), g=np.zeros(2), A=np.array([[1.0, 1.0]]), b=np.array([1.0])),  # equality rows
+    ],
+    ids=["singular-hessian", "equality-rows"],
+)
+def test_qp_outside_the_unconstrained_case_goes_to_proxsuite(qp):
+    """A singular Hessian or equality rows are left to ProxSuite, which solves the QP."""
+    result = ProxQPSolver(eps_abs=1e-10).solve(qp)
+    assert result.found and result.extras["method"] == "proxsuite"
+    assert result.is_optimal(1e-8)
