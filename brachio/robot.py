@@ -676,17 +676,21 @@ class Robot:
         Xdot = np.empty((N, 2))
         J = np.empty((N, 2, nq))
         dXdot_dq = np.empty((N, 2, nq))
-        aba_derivatives, hand = pin.computeABADerivatives, self._hand_derivatives_at
-        advance, jacobians = kernels.euler_advance, kernels.euler_step_jacobians
+        aba_derivatives = pin.computeABADerivatives
+        velocity_derivatives, frame_placement = pin.getFrameVelocityDerivatives, pin.updateFramePlacement
+        hand, advance, jacobians = kernels.hand_derivatives, kernels.euler_advance, kernels.euler_step_jacobians
+        fid, local, plane = self._ee_id, pin.LOCAL, self.plane
         damping, actuated = self.damping, self.actuated
         ddq = data.ddq  # views of Pinocchio's buffers, refreshed by every call
         for k in range(N):
             ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
-            if k:  # the kinematics at x_k are in the data already
-                hand(k, q, v, X, Xdot, J, dXdot_dq, kinematics=False)
+            if k:  # the kinematics at x_k are in the data already: _hand_derivatives_at, inlined
+                dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
+                placement = frame_placement(model, data, fid).homogeneous
+                hand(k, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
             jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
             advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
-        hand(N, q, v, X, Xdot, J, dXdot_dq)
+        self._hand_derivatives_at(N, q, v, X, Xdot, J, dXdot_dq)
         return xs, A, B, X, Xdot, J, dXdot_dq
 
     # Geometry -----------------------------------------------------------------------

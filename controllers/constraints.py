@@ -33,6 +33,7 @@ def _bound(name: str, value, size: int) -> np.ndarray:
     array = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
     if np.any(np.isnan(array)) or np.any(array <= 0):
         raise ParamsError(name, np.asarray(value).tolist(), "must be > 0 (inf for none)")
+    array.setflags(write=False)  # fixed: HorizonProblem keeps the control bounds it derives
     return array
 
 
@@ -116,8 +117,13 @@ class TorqueLimit(Constraint):
     box = True
 
     def __init__(self, tau_max, nu: int = 2) -> None:
-        self.tau_max = _bound("tau_max", tau_max, nu)
-        self._eye = np.eye(self.tau_max.shape[0])
+        self._tau_max = _bound("tau_max", tau_max, nu)
+        self._eye = np.eye(self._tau_max.shape[0])
+
+    @property
+    def tau_max(self) -> np.ndarray:
+        """The bound [N·m], read-only: a new limit is a new ``TorqueLimit``."""
+        return self._tau_max
 
     @property
     def lower(self) -> np.ndarray:

@@ -204,14 +204,15 @@ class HorizonProblem:
     # Values -------------------------------------------------------------------------
 
     def rollout(self, x0: np.ndarray, us: np.ndarray, derivatives: bool = False) -> HorizonData:
-        """Integrate the prediction model from ``x0`` under ``us`` (N, nu).
+        """Integrate the prediction model from ``x0`` under ``us`` (K, nu): the horizon's N knots, or any K.
 
         With ``derivatives``, also fill the step and hand Jacobians (``A``, ``B``,
         ``J``, ``dXdot_dq``) on the way, so that :meth:`linearize` need not integrate
         again: the NMPC's line search asks for them at its first, usually accepted, trial.
+        Costs, violations and QPs are those of N knots.
         """
-        robot, N, dt = self.robot, self.horizon, self.dt
-        us = np.asarray(us, dtype=float).reshape(N, robot.nu)
+        robot, dt = self.robot, self.dt
+        us = np.asarray(us, dtype=float).reshape(-1, robot.nu)
         x0 = np.asarray(x0, dtype=float)
         if derivatives:
             data = HorizonData(x0=x0.copy(), us=us, xs=None, X=None, Xdot=None)  # type: ignore[arg-type]
@@ -226,6 +227,27 @@ class HorizonProblem:
         robot = self.robot
         rollout = robot.euler_rollout_derivatives if self.integrator == "euler" else robot.rk4_rollout_derivatives
         data.xs, data.A, data.B, data.X, data.Xdot, data.J, data.dXdot_dq = rollout(data.x0, data.us, self.dt)
+
+    def embed(self, data: HorizonData, x0: np.ndarray) -> HorizonData:
+        r"""The rollout ``data`` (with derivatives) moved to the initial state ``x0``, to first order.
+
+        With :math:`\delta = x_0 - ` ``data.x0`` and :math:`\Phi_j = A_{j-1}\cdots A_0`,
+        the states become :math:`x_j + \Phi_j\delta` and the hand's position and
+        velocity move with their Jacobians (:func:`controllers.kernels.embed_initial_state`);
+        the controls and every derivative are shared with ``data``. A QP built at the
+        result (:meth:`linearize`) is the QP at ``data`` with the initial state as a
+        parameter: the *initial value embedding* of the real-time iteration (Diehl,
+        Bock and Schlöder, 2005), which lets the NMPC linearise at a plan prepared before
+        the state is measured. Its values are exact when ``x0`` is ``data.x0``.
+        """
+        if data.A is None or data.J is None:
+            self._derivatives(data)
+        xs, X, Xdot = data.xs.copy(), data.X.copy(), data.Xdot.copy()
+        x0 = np.asarray(x0, dtype=float)
+        kernels.embed_initial_state(data.A, data.J, data.dXdot_dq, x0 - data.x0, xs, X, Xdot)
+        return HorizonData(
+            x0=xs[0].copy(), us=data.us, xs=xs, X=X, Xdot=Xdot, J=data.J, dXdot_dq=data.dXdot_dq, A=data.A, B=data.B
+        )
 
     def cost(self, data: HorizonData) -> float:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
@@ -351,7 +373,19 @@ class HorizonProblem:
         return C, l, u, free
 
     def control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each."""
+        """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each.
+
+        Kept while the list of constraints holds (their bounds are read-only), as it is
+        asked for at every linearisation.
+        """
+        cached = self.__dict__.get("_control_bounds")
+        if cached is not None and cached[0] == self.nu and cached[1] == self.constraints:
+            return cached[2]
+        bounds = self._control_bounds()
+        self.__dict__["_control_bounds"] = (self.nu, list(self.constraints), bounds)
+        return bounds
+
+    def _control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = hi = None
         for constraint in self.constraints:
             if constraint.box:

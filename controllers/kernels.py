@@ -206,6 +206,40 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
 
 
 @_jit
+def embed_initial_state(A, J, dXdot_dq, dx0, xs, X, Xdot):  # pragma: no cover - compiled
+    r"""Move a rollout to the initial state :math:`x_0 + \delta` to first order, in place on xs, X, Xdot.
+
+    :math:`\delta_0 = \delta`, :math:`\delta_{j+1} = A_j\delta_j`, so that
+    :math:`x_j \mathrel{+}= \delta_j`, :math:`X_j \mathrel{+}= J_j\delta_{q,j}` and
+    :math:`\dot X_j \mathrel{+}= (\partial\dot X/\partial\theta)_j\delta_{q,j} + J_j\delta_{v,j}`
+    (knot arrays of X, Ẋ, J hold knots 1..N).
+    """
+    N, nx, _ = A.shape
+    nq = nx // 2
+    d = dx0.copy()
+    new = np.empty(nx)
+    for i in range(nx):
+        xs[0, i] += d[i]
+    for j in range(N):
+        for i in range(nx):
+            w = 0.0
+            for k in range(nx):
+                w += A[j, i, k] * d[k]
+            new[i] = w
+        for i in range(nx):
+            d[i] = new[i]
+            xs[j + 1, i] += d[i]
+        for b in range(2):
+            dX = 0.0
+            dV = 0.0
+            for c in range(nq):
+                dX += J[j, b, c] * d[c]
+                dV += dXdot_dq[j, b, c] * d[c] + J[j, b, c] * d[nq + c]
+            X[j, b] += dX
+            Xdot[j, b] += dV
+
+
+@_jit
 def constraint_rows(cols, lower, upper, starts, S, xs, C, lo, hi, free):  # pragma: no cover
     r"""Rows :math:`S_j[c]\Delta` with bounds :math:`l - x_j[c] \le \cdot \le u - x_j[c]`, into C, lo, hi.
 
@@ -420,6 +454,7 @@ __all__ = [
     "constraint_rows",
     "constraint_violation",
     "cost_residuals",
+    "embed_initial_state",
     "kkt_residuals",
     "row_ranges_reach_bounds",
     "sensitivities",

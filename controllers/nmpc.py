@@ -14,8 +14,14 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
   the step keeps the torques in it). The penalty follows the multipliers,
   :math:`\mu \ge 1.1\|w\|_\infty`, which makes Δ a descent direction of :math:`\phi`;
   Armijo's test uses the directional derivative :math:`D = \nabla\Phi^T\Delta - \mu\|[c]\|_1`.
-- ``mode = "rti"``: the real-time iteration, one QP and a full step per control call,
-  warm-started from the shifted previous plan.
+- ``mode = "rti"``: the real-time iteration, one QP and a full step per control call.
+  Each call ends by preparing the next one's linearisation: the new plan shifted by
+  one control interval, integrated with its derivatives from the state the plan
+  predicts then. The next call moves that point to the measured state to first order
+  (*initial value embedding*, Diehl, Bock and Schlöder 2005,
+  :meth:`HorizonProblem.embed`) instead of integrating the horizon again, so a call
+  integrates N + s knots where a fresh linearisation and the plan's own rollout took
+  2N. Its KKT residuals are those of that embedded linearisation.
 
 Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
@@ -57,7 +63,7 @@ from . import kernels
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
-from .horizon import INTEGRATORS, HorizonProblem
+from .horizon import INTEGRATORS, HorizonData, HorizonProblem
 from .qp import QP, ProxQPSolver, QPResult
 
 MODES = ("sqp", "rti")
@@ -231,6 +237,9 @@ class Plan:
         iterations: SQP iterations (QPs solved).
         qp_status: Status of the last QP.
         w, w_box: Last QP's multipliers, for warm starts.
+        prepared: RTI only: the next call's linearisation point, the plan shifted by
+            one control interval and integrated with its derivatives from the state it
+            predicts then (:meth:`NMPC.solve`); not saved.
     """
 
     xs: np.ndarray
@@ -243,6 +252,7 @@ class Plan:
     qp_status: str = ""
     w: Optional[np.ndarray] = None
     w_box: Optional[np.ndarray] = None
+    prepared: Optional[HorizonData] = field(default=None, repr=False)
 
     @property
     def u0(self) -> np.ndarray:
@@ -306,6 +316,16 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
 _EMPTY = np.zeros(0)
 
 
+def shift_controls(us: np.ndarray, shift: int) -> np.ndarray:
+    """The plan ``us`` (N, nu) advanced by ``shift`` knots, its last control repeated into the freed ones."""
+    N = us.shape[0]
+    s = min(shift, N)
+    out = np.empty_like(us)
+    out[: N - s] = us[s:]
+    out[N - s :] = us[-1]
+    return out
+
+
 def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
     r"""The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``.
 
@@ -352,6 +372,7 @@ class NMPC(Controller):
         self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
+        self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
 
     @property
     def robot(self) -> Robot:
@@ -410,7 +431,7 @@ class NMPC(Controller):
         us, w, w_box = self._shifted_guess()
         lo, hi = self.problem.control_bounds()
         try:
-            plan = self.solve(x, us, w, w_box)
+            plan = self.solve(x, us, w, w_box, prepared=self._prepared())
             fallback = False
             error = ""
         except SolveFailed as failure:
@@ -427,6 +448,7 @@ class NMPC(Controller):
                 qp_status=getattr(failure.result, "status", "error"),
             )
         self.plan = plan
+        self._prepared_by = (self.problem, self.problem.robot, self.problem.dt, self.problem.integrator)
         u = np.clip(plan.us[0], lo, hi)  # |τ| ≤ τ_max exactly, whatever the QP's tolerance
         elapsed = time.perf_counter() - start
         self._info = {
@@ -448,6 +470,17 @@ class NMPC(Controller):
         """Scalars of the last call: cost, iterations, statuses, KKT residuals, time [s]."""
         return dict(self._info)
 
+    def _prepared(self) -> HorizonData | None:
+        """The last plan's prepared linearisation point, while the problem that made it holds."""
+        plan = self.plan
+        if plan is None or plan.prepared is None:
+            return None
+        problem = self.problem
+        by = self._prepared_by
+        if not (by[0] is problem and by[1] is problem.robot and by[2:] == (problem.dt, problem.integrator)):
+            return None
+        return plan.prepared
+
     def _shifted_guess(self):
         """The previous plan and multipliers shifted by one control interval."""
         N, nu = self._settings.horizon, self._robot.nu
@@ -455,9 +488,7 @@ class NMPC(Controller):
         if plan is None or plan.us.shape != (N, nu) or not math.isfinite(float(plan.us.sum())):
             return np.zeros((N, nu)), None, None
         s = min(self._settings.shift, N)
-        us = np.empty_like(plan.us)
-        us[: N - s] = plan.us[s:]
-        us[N - s :] = plan.us[-1]
+        us = shift_controls(plan.us, s)
         w = w_box = None
         if not self._settings.warm_duals:
             return us, None, None
@@ -476,14 +507,28 @@ class NMPC(Controller):
         us: np.ndarray | None = None,
         w: np.ndarray | None = None,
         w_box: np.ndarray | None = None,
+        prepared: HorizonData | None = None,
     ) -> Plan:
         """Solve the horizon from ``x0`` by SQP (or one RTI step).
+
+        The RTI step: linearise at ``prepared`` embedded at ``x0``
+        (:meth:`HorizonProblem.embed`) or, without it, at the rollout of ``us`` from
+        ``x0``; solve one QP; take the full step. Then integrate the new plan from
+        ``x0`` for one control interval (s knots, the plan's first states) and, with its
+        derivatives, on from the state it reaches under the plan shifted by s
+        (:func:`shift_controls`): that second rollout gives the plan's remaining states
+        and is the next call's linearisation point (``Plan.prepared``). A call thus
+        integrates N + s knots, as many as without the preparation (N with derivatives,
+        then N for the plan's cost), less N − s.
 
         Args:
             x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
             us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
             w, w_box: Initial guesses of the multipliers (rows of C, bounds) for the
                 first QP; None (the default) solves it cold.
+            prepared: RTI only: a linearisation point with derivatives over the
+                horizon (the previous call's ``Plan.prepared``); its controls are the
+                guess, and ``us`` is ignored.
 
         Returns:
             The :class:`Plan`.
@@ -500,9 +545,14 @@ class NMPC(Controller):
         if not math.isfinite(float(x0.sum())):
             raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
         lo, hi = problem.control_bounds()
-        us = np.zeros((N, nu)) if us is None else np.clip(np.asarray(us, dtype=float).reshape(N, nu), lo, hi)
-        # The first linearisation needs the derivatives: integrate with them at once.
-        data = problem.rollout(x0, us, derivatives=True)
+        rti = settings.mode == "rti"
+        if rti and prepared is not None and prepared.us.shape == (N, nu) and prepared.A is not None:
+            data = problem.embed(prepared, x0)
+            us = data.us
+        else:
+            us = np.zeros((N, nu)) if us is None else np.minimum(np.maximum(np.asarray(us, dtype=float).reshape(N, nu), lo), hi)
+            # The first linearisation needs the derivatives: integrate with them at once.
+            data = problem.rollout(x0, us, derivatives=True)
         cost = problem.cost(data)
         if not math.isfinite(cost):
             raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
@@ -510,7 +560,7 @@ class NMPC(Controller):
         status = "max_iter"
         kkt = KKT()
         result: QPResult | None = None
-        rti = settings.mode == "rti"
+        next_point = None
         iterations = 0  # QPs solved
         while True:
             qp = problem.linearize(data)
@@ -546,7 +596,7 @@ class NMPC(Controller):
             delta = result.z.reshape(N, nu)
             if rti:
                 us = np.minimum(np.maximum(us + delta, lo), hi)
-                data = problem.rollout(x0, us)
+                data, next_point = self._plan_and_next_point(x0, us)
                 cost = problem.cost(data)
                 status = "rti"
                 break
@@ -585,7 +635,27 @@ class NMPC(Controller):
             qp_status=result.status if result is not None else "",
             w=None if w is None else w.copy(),
             w_box=None if w_box is None else w_box.copy(),
+            prepared=next_point,
         )
+
+    def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
+        """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`)."""
+        problem = self.problem
+        N = problem.horizon
+        s = self._settings.shift
+        if s >= N:
+            return problem.rollout(x0, us), None
+        head = problem.rollout(x0, us[:s])
+        next_point = problem.rollout(head.xs[s], shift_controls(us, s), derivatives=True)
+        tail = N - s  # the plan's knots s+1..N are the next point's 1..N−s
+        plan = HorizonData(
+            x0=head.x0,
+            us=us,
+            xs=np.concatenate([head.xs, next_point.xs[1 : tail + 1]]),
+            X=np.concatenate([head.X, next_point.X[:tail]]),
+            Xdot=np.concatenate([head.Xdot, next_point.Xdot[:tail]]),
+        )
+        return plan, next_point
 
 
 __all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at"]

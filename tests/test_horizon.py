@@ -165,3 +165,25 @@ def test_bad_settings_are_refused_naming_the_field(field, value):
     kwargs = {"robot": ROBOT, "horizon": 5, "dt": 0.01, field: value}
     with pytest.raises(ParamsError, match=field):
         HorizonProblem(**kwargs)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_embedding_moves_the_rollout_to_a_new_initial_state_to_first_order(integrator):
+    """The embedded states and hand path are the rollout from x0 + δ up to O(|δ|²), and exact at δ = 0."""
+    problem = _problem(integrator)
+    x0, us = _point(7, problem.horizon)
+    data = problem.rollout(x0, us, derivatives=True)
+    same = problem.embed(data, x0)
+    for name in ("xs", "X", "Xdot"):
+        np.testing.assert_array_equal(getattr(same, name), getattr(data, name))
+    direction = np.random.default_rng(8).normal(size=x0.size)
+    errors = []
+    for eps in (1e-3, 5e-4):
+        moved = problem.embed(data, x0 + eps * direction)
+        exact = problem.rollout(x0 + eps * direction, us)
+        errors.append(max(np.abs(getattr(moved, k) - getattr(exact, k)).max() for k in ("xs", "X", "Xdot")))
+        first_order = max(np.abs(getattr(data, k) - getattr(exact, k)).max() for k in ("xs", "X", "Xdot"))
+        assert errors[-1] < 1e-2 * first_order  # far closer than the rollout it started from
+    assert 3.0 < errors[0] / errors[1] < 5.0  # halving δ quarters the error: second order
+    np.testing.assert_array_equal(moved.us, us)
+    assert moved.A is data.A and moved.J is data.J  # the derivatives are shared, not recomputed

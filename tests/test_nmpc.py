@@ -266,3 +266,62 @@ def test_warm_up_leaves_no_plan_behind():
     assert warmed.warm_up() >= 0.0
     assert warmed.plan is None
     np.testing.assert_array_equal(warmed(0.0, x0), NMPC(ROBOT, NMPCSettings.paper())(0.0, x0))
+
+
+def _rti_after(calls: int, horizon: int = 5) -> NMPC:
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), mode="rti", horizon=horizon))
+    x = SCENARIOS["paper-1"].initial_state
+    for k in range(calls):
+        u = nmpc(0.02 * k, x)
+        x = ROBOT.rk4_step(x, u, 0.02)
+    return nmpc
+
+
+def test_rti_plan_is_the_exact_rollout_and_prepares_the_next_linearisation_point():
+    """The RTI plan's states and cost are those of its controls integrated from x0; the prepared point starts at its knot s, under the shifted plan."""
+    nmpc = _rti_after(3)
+    plan, problem, s = nmpc.plan, nmpc.problem, nmpc.settings.shift
+    exact = problem.rollout(plan.xs[0], plan.us)
+    np.testing.assert_allclose(plan.xs, exact.xs, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(plan.X, exact.X, rtol=0, atol=1e-12)
+    assert plan.cost == pytest.approx(problem.cost(exact), rel=1e-12)
+    prepared = plan.prepared
+    np.testing.assert_array_equal(prepared.x0, plan.xs[s])
+    np.testing.assert_array_equal(prepared.us[:-s], plan.us[s:])
+    np.testing.assert_array_equal(prepared.us[-s:], np.repeat(plan.us[-1:], s, axis=0))
+    assert prepared.A is not None
+
+
+def test_rti_from_the_predicted_state_equals_a_fresh_linearisation():
+    """When the measured state is the one the plan predicted, the embedded RTI step is the step linearised afresh there."""
+    nmpc = _rti_after(2)
+    prepared = nmpc.plan.prepared
+    embedded = nmpc.solve(prepared.x0, prepared=prepared)
+    fresh = nmpc.solve(prepared.x0, prepared.us)
+    np.testing.assert_allclose(embedded.us, fresh.us, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(embedded.xs, fresh.xs, rtol=0, atol=1e-10)
+
+
+def test_rti_calls_use_the_prepared_point_until_the_problem_changes():
+    """Each RTI call after the first linearises at the previous call's prepared point; a new target or a reset drops it."""
+    nmpc = _rti_after(1)
+    given = []
+    solve = nmpc.solve
+
+    def recording(x0, us=None, w=None, w_box=None, prepared=None):
+        given.append(prepared)
+        return solve(x0, us, w, w_box, prepared)
+
+    nmpc.solve = recording
+    x = nmpc.plan.xs[2]
+    expected = nmpc.plan.prepared
+    nmpc(0.02, x)
+    assert given[-1] is expected
+    nmpc.set_target((0.1, 0.0))
+    nmpc(0.04, x)
+    assert given[-1] is None
+    nmpc(0.06, x)
+    assert given[-1] is not None
+    nmpc.reset()
+    nmpc(0.08, x)
+    assert given[-1] is None
