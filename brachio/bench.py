@@ -37,7 +37,7 @@ def _time_case(case, settings, robot: Robot, repeats: int) -> tuple[dict, list[f
     return _step_stats(steps), walls, trajectories
 
 
-def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) -> dict:
+def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, proxsuite_only: bool = False) -> dict:
     """Measure the paper's settings, N = 50 RTI, and a whole 500-iteration paper run.
 
     Step times are pooled over the ``repeats`` runs of a case before the median and the
@@ -48,11 +48,13 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) 
         repeats: Runs of each case.
         paper_rti: Also time the paper's settings in real-time iteration mode (one QP
             per call), under the extra key ``"paper_rti"``.
+        proxsuite_only: Also time the paper's settings with every QP sent to ProxSuite
+            (``qp_unconstrained_first=False``), under ``"paper_proxsuite_only"``.
 
     Returns:
         The bench dictionary of the module docstring, plus ``"machine"``, the mean
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
-        when asked, ``"paper_rti"``.
+        when asked, ``"paper_rti"`` and ``"paper_proxsuite_only"``.
     """
     from brachio.controllers import NMPCSettings
 
@@ -70,6 +72,9 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False) 
     }
     if paper_rti:
         result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
+    if proxsuite_only:
+        only = replace(paper, qp_unconstrained_first=False)
+        result["paper_proxsuite_only"], _, _ = _time_case(case, only, robot, repeats)
     return result
 
 

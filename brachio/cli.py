@@ -61,9 +61,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
     from .bench import bench
 
-    result = bench(repeats=args.repeats, paper_rti=True)
+    result = bench(repeats=args.repeats, paper_rti=True, proxsuite_only=True)
     print(f"machine: {result['machine']}")
-    cases = (("paper", "paper settings (N = 5, SQP)"), ("paper_rti", "paper settings, RTI"), ("n50", "N = 50, RTI"))
+    cases = (
+        ("paper", "paper settings (N = 5, SQP)"),
+        ("paper_proxsuite_only", "  same, every QP by ProxSuite"),
+        ("paper_rti", "paper settings, RTI"),
+        ("n50", "N = 50, RTI"),
+    )
     for name, label in cases:
         r = result[name]
         print(f"{label:30s} median {r['median_ms']:7.3f} ms   p99 {r['p99_ms']:7.3f} ms")

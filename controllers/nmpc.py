@@ -96,6 +96,9 @@ class NMPCSettings:
             dual guess. Off by default: measured on the paper runs and at N = 50, the
             shifted multipliers save no ProxSuite iteration at the median and now and
             then stall a QP until its cold retry (``brachio bench``'s p99).
+        qp_unconstrained_first: Solve a QP whose unconstrained minimiser satisfies
+            every constraint by Cholesky, without ProxSuite
+            (:attr:`ProxQPSolver.unconstrained_first`); False sends every QP to ProxSuite.
     """
 
     horizon: int = 5
@@ -117,6 +120,7 @@ class NMPCSettings:
     q_margin: float = 0.0
     v_margin: float = 0.0
     warm_duals: bool = False
+    qp_unconstrained_first: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -152,6 +156,9 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
+        for name in ("warm_duals", "qp_unconstrained_first"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParamsError(name, getattr(self, name), "must be True or False")
 
     @property
     def shift(self) -> int:
@@ -370,6 +377,7 @@ class NMPC(Controller):
         self._settings = NMPCSettings.paper() if settings is None else settings
         self.problem = build_problem(self._robot, self._settings)
         self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
+        self.solver.unconstrained_first = self._settings.qp_unconstrained_first
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -397,6 +405,7 @@ class NMPC(Controller):
             self.plan = None
         self._settings = settings
         self.solver.eps_abs = settings.qp_eps_abs
+        self.solver.unconstrained_first = settings.qp_unconstrained_first
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:

@@ -194,7 +194,15 @@ def test_target_and_constraints_can_change_between_steps():
 
 @pytest.mark.parametrize(
     "field,value",
-    [("horizon", 0), ("dt", 0.0), ("control_interval", 0.015), ("Q", np.diag([1.0, -1.0])), ("mode", "fast"), ("target", (0.0,))],
+    [
+        ("horizon", 0),
+        ("dt", 0.0),
+        ("control_interval", 0.015),
+        ("Q", np.diag([1.0, -1.0])),
+        ("mode", "fast"),
+        ("target", (0.0,)),
+        ("qp_unconstrained_first", "yes"),
+    ],
 )
 def test_bad_settings_raise_params_error_naming_the_field(field, value):
     """Invalid settings raise ParamsError whose field is the setting's name."""
@@ -325,3 +333,21 @@ def test_rti_calls_use_the_prepared_point_until_the_problem_changes():
     nmpc.reset()
     nmpc(0.08, x)
     assert given[-1] is None
+
+
+def test_unconstrained_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
+    """qp_unconstrained_first=False: every QP goes to ProxSuite, and the converged plan is the same to 1e-8."""
+    x0 = SCENARIOS["paper-2"].initial_state
+    fast = NMPC(ROBOT, NMPCSettings.paper())
+    only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_unconstrained_first=False))
+    methods = []
+    solve = only.solver.solve
+
+    def recording(qp, *args):
+        result = solve(qp, *args)
+        methods.append(result.extras["method"])
+        return result
+
+    only.solver.solve = recording
+    np.testing.assert_allclose(only.solve(x0).us, fast.solve(x0).us, rtol=0, atol=1e-8)
+    assert methods and set(methods) == {"proxsuite"}
