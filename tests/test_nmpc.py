@@ -12,6 +12,20 @@ from brachio.controllers.qp import QPResult
 from brachio.scenarios import SCENARIOS
 
 ROBOT = Robot()
+
+
+def _spy(obj, name: str, note) -> list:
+    """Wrap ``obj.name``: each call appends ``note(args, kwargs, result)`` to the returned list."""
+    notes = []
+    method = getattr(obj, name)
+
+    def wrapper(*args, **kwargs):
+        result = method(*args, **kwargs)
+        notes.append(note(args, kwargs, result))
+        return result
+
+    setattr(obj, name, wrapper)
+    return notes
 Q, R, S = np.diag([5.0, 15.0]), np.diag([0.01, 0.01]), 0.01 * np.eye(2)
 
 
@@ -252,14 +266,7 @@ def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
     x0 = SCENARIOS["paper-1"].initial_state
     cold = NMPC(ROBOT, NMPCSettings.paper())
     warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True))
-    guesses = []
-    solve = warm.solver.solve
-
-    def recording(qp, z0=None, y0=None, w0=None, w_box0=None):
-        guesses.append(w0 is not None)
-        return solve(qp, z0, y0, w0, w_box0)
-
-    warm.solver.solve = recording
+    guesses = _spy(warm.solver, "solve", lambda args, kwargs, result: len(args) > 3 and args[3] is not None)
     for t in (0.0, 0.02):
         u_cold, u_warm = cold(t, x0), warm(t, x0)
         np.testing.assert_allclose(u_warm, u_cold, atol=1e-6)
@@ -313,14 +320,7 @@ def test_rti_from_the_predicted_state_equals_a_fresh_linearisation():
 def test_rti_calls_use_the_prepared_point_until_the_problem_changes():
     """Each RTI call after the first linearises at the previous call's prepared point; a new target or a reset drops it."""
     nmpc = _rti_after(1)
-    given = []
-    solve = nmpc.solve
-
-    def recording(x0, us=None, w=None, w_box=None, prepared=None):
-        given.append(prepared)
-        return solve(x0, us, w, w_box, prepared)
-
-    nmpc.solve = recording
+    given = _spy(nmpc, "solve", lambda args, kwargs, result: kwargs.get("prepared"))
     x = nmpc.plan.xs[2]
     expected = nmpc.plan.prepared
     nmpc(0.02, x)
@@ -340,14 +340,6 @@ def test_unconstrained_first_off_sends_every_qp_to_proxsuite_with_the_same_plan(
     x0 = SCENARIOS["paper-2"].initial_state
     fast = NMPC(ROBOT, NMPCSettings.paper())
     only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_unconstrained_first=False))
-    methods = []
-    solve = only.solver.solve
-
-    def recording(qp, *args):
-        result = solve(qp, *args)
-        methods.append(result.extras["method"])
-        return result
-
-    only.solver.solve = recording
+    methods = _spy(only.solver, "solve", lambda args, kwargs, result: result.extras["method"])
     np.testing.assert_allclose(only.solve(x0).us, fast.solve(x0).us, rtol=0, atol=1e-8)
     assert methods and set(methods) == {"proxsuite"}
