@@ -83,6 +83,77 @@ def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B): 
 
 
 @_jit
+def euler_layout(N, nq, nu):  # pragma: no cover - compiled
+    """Offsets into the work buffer of :func:`euler_knot`, in the order of :data:`EULER_FIELDS`, and its size."""
+    nx = 2 * nq
+    sizes = ((N + 1) * nx, N * nx * nx, N * nx * nu, N * 2, N * 2, N * 2 * nq, N * 2 * nq, N * nq, nq, nq, nq)
+    offsets = np.empty(len(sizes) + 1, dtype=np.int64)
+    offsets[0] = 0
+    for i in range(len(sizes)):
+        offsets[i + 1] = offsets[i] + sizes[i]
+    return offsets
+
+
+# The arrays of an Euler rollout with derivatives, packed in one work buffer (flat).
+EULER_FIELDS = ("xs", "A", "B", "X", "Xdot", "J", "dXdot_dq", "tau_u", "q", "v", "tau")
+
+
+@_jit
+def euler_knot(k, N, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv, consts, actuated, work):  # pragma: no cover
+    r"""A knot of the Euler rollout with derivatives, on the work buffer of :func:`euler_layout`.
+
+    The hand's derivatives at :math:`x_k` (k ≥ 1, :func:`hand_derivatives`), the step
+    Jacobians :math:`A_k, B_k` (:func:`euler_step_jacobians`) and the step itself
+    (:func:`euler_advance`), from Pinocchio's outputs at :math:`x_k`. ``consts`` holds
+    the damping (nv) and the plane's basis (2×3, row-major). One call with one buffer
+    instead of three with a dozen arrays: numba's dispatch costs about 60 ns an array.
+    """
+    nq = ddq.shape[0]
+    nx = 2 * nq
+    nu = actuated.shape[0]
+    o = euler_layout(N, nq, nu)
+    xs = work[o[0] : o[1]].reshape((N + 1, nx))
+    A = work[o[1] : o[2]].reshape((N, nx, nx))
+    B = work[o[2] : o[3]].reshape((N, nx, nu))
+    X = work[o[3] : o[4]].reshape((N, 2))
+    Xdot = work[o[4] : o[5]].reshape((N, 2))
+    J = work[o[5] : o[6]].reshape((N, 2, nq))
+    dXdot_dq = work[o[6] : o[7]].reshape((N, 2, nq))
+    tau_u = work[o[7] : o[8]].reshape((N, nq))
+    q = work[o[8] : o[9]]
+    v = work[o[9] : o[10]]
+    tau = work[o[10] : o[11]]
+    damping = consts[:nq]
+    plane = consts[nq : nq + 6].reshape((2, 3))
+    if k:
+        hand_derivatives(k, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
+    euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
+    euler_advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
+
+
+@_jit
+def euler_start(x0, us, actuated, consts, work):  # pragma: no cover - compiled
+    r"""Start a rollout on the work buffer: :math:`x_0`, the work state, :math:`Bu` and the first torque :math:`Bu_0 - D\dot\theta_0`."""
+    N, nu = us.shape
+    nq = x0.shape[0] // 2
+    nx = 2 * nq
+    o = euler_layout(N, nq, nu)
+    for i in range(nx):
+        work[o[0] + i] = x0[i]
+    for i in range(nq):
+        work[o[8] + i] = x0[i]
+        work[o[9] + i] = x0[nq + i]
+    tau_u = work[o[7] : o[8]].reshape((N, nq))
+    for j in range(N):
+        for i in range(nq):
+            tau_u[j, i] = 0.0
+        for c in range(nu):
+            tau_u[j, actuated[c]] = us[j, c]
+    for i in range(nq):
+        work[o[10] + i] = tau_u[0, i] - consts[i] * x0[nq + i]
+
+
+@_jit
 def hand_position_velocity(j, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
     """Planar hand position and velocity of knot j (row j − 1) from its placement (4×4) and LWA linear velocity."""
     for r in range(2):

@@ -239,6 +239,11 @@ class Robot:
         self.B = np.zeros((self.nv, self.nu))
         self.B[self.actuated, np.arange(self.nu)] = 1.0
         self.damping = np.array(model.damping, dtype=float)
+        # For kernels.euler_knot: the damping and the plane's basis, and placeholders
+        # for the hand's inputs at knot 0.
+        self._knot_consts = np.concatenate([self.damping, self.plane.reshape(-1)])
+        self._no_hand = (np.zeros((4, 4)), np.zeros((6, self.nv)), np.zeros((6, self.nv)))
+        self._euler_layouts: dict = {}
         self.end_effector_frame = end_effector
         self.support_frame = support
         self._ee_id = _frame_id(model, end_effector)
@@ -667,29 +672,29 @@ class Robot:
         """
         model, data = self.model, self.data
         nq, nu = self.nq, self.nu
-        nx = 2 * nq
         N = us.shape[0]
-        xs, q, v, tau, tau_u = self._rollout_buffers(x0, us)
-        A = np.empty((N, nx, nx))
-        B = np.empty((N, nx, nu))
-        X = np.empty((N, 2))
-        Xdot = np.empty((N, 2))
-        J = np.empty((N, 2, nq))
-        dXdot_dq = np.empty((N, 2, nq))
+        offsets = self._euler_layouts.get((N, nu))
+        if offsets is None:
+            offsets = self._euler_layouts[(N, nu)] = kernels.euler_layout(N, nq, nu).tolist()
+        # Everything the rollout writes lives in one buffer, so that each knot is one
+        # compiled call with few arguments (kernels.euler_knot); these are its views.
+        work = np.empty(offsets[-1])
+        shapes = ((N + 1, 2 * nq), (N, 2 * nq, 2 * nq), (N, 2 * nq, nu), (N, 2), (N, 2), (N, 2, nq), (N, 2, nq))
+        xs, A, B, X, Xdot, J, dXdot_dq = (work[offsets[i] : offsets[i + 1]].reshape(shape) for i, shape in enumerate(shapes))
+        q, v, tau = work[offsets[8] : offsets[9]], work[offsets[9] : offsets[10]], work[offsets[10] : offsets[11]]
+        consts, actuated = self._knot_consts, self.actuated
+        kernels.euler_start(np.asarray(x0, dtype=float), us, actuated, consts, work)
         aba_derivatives = pin.computeABADerivatives
         velocity_derivatives, frame_placement = pin.getFrameVelocityDerivatives, pin.updateFramePlacement
-        hand, advance, jacobians = kernels.hand_derivatives, kernels.euler_advance, kernels.euler_step_jacobians
-        fid, local, plane = self._ee_id, pin.LOCAL, self.plane
-        damping, actuated = self.damping, self.actuated
+        knot, fid, local = kernels.euler_knot, self._ee_id, pin.LOCAL
         ddq = data.ddq  # views of Pinocchio's buffers, refreshed by every call
+        placement, dvel_dq, dvel_dv = self._no_hand  # at knot 0, unused
         for k in range(N):
             ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
-            if k:  # the kinematics at x_k are in the data already: _hand_derivatives_at, inlined
+            if k:  # the kinematics at x_k are in the data already (as in _hand_derivatives_at)
                 dvel_dq, dvel_dv = velocity_derivatives(model, data, fid, local)
                 placement = frame_placement(model, data, fid).homogeneous
-                hand(k, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
-            jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
-            advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
+            knot(k, N, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv, consts, actuated, work)
         self._hand_derivatives_at(N, q, v, X, Xdot, J, dXdot_dq)
         return xs, A, B, X, Xdot, J, dXdot_dq
 

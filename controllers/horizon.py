@@ -335,10 +335,8 @@ class HorizonProblem:
             H *= 2.0
             g = 2.0 * (e @ E)
         lo, hi = self.control_bounds()
-        lb = (lo - data.us).reshape(-1)
-        # The bounds on the step are the box at the current iterate, which may lie a
-        # rounding error outside it: never ask for an infeasible box.
-        ub = np.maximum((hi - data.us).reshape(-1), lb)
+        lb, ub = np.empty(n), np.empty(n)
+        kernels.step_bounds(lo, hi, data.us, lb, ub)  # the box at the iterate, never infeasible
         return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
 
     def _cost_rows(self, data: HorizonData) -> tuple[np.ndarray, np.ndarray]:

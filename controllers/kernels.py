@@ -425,6 +425,21 @@ def unconstrained_minimizer(H, g, C, l, u, lb, ub, z, work):  # pragma: no cover
 
 
 @_jit
+def step_bounds(lo, hi, us, lb, ub):  # pragma: no cover - compiled
+    r"""Bounds of the step Δ of the controls, :math:`u_{min} - u_j \le \Delta_j \le u_{max} - u_j`, into lb, ub (N·nu,).
+
+    The upper bound is never below the lower one: an iterate a rounding error outside
+    the box must not make the QP's box infeasible.
+    """
+    N, nu = us.shape
+    for j in range(N):
+        for c in range(nu):
+            low = lo[c] - us[j, c]
+            lb[j * nu + c] = low
+            ub[j * nu + c] = max(hi[c] - us[j, c], low)
+
+
+@_jit
 def clip_into(source, out, limit):  # pragma: no cover - compiled
     """``out[:] = clip(source, -limit, limit)``: ProxSuite's bounds must be finite numbers."""
     for i in range(source.shape[0]):
@@ -458,5 +473,6 @@ __all__ = [
     "kkt_residuals",
     "row_ranges_reach_bounds",
     "sensitivities",
+    "step_bounds",
     "unconstrained_minimizer",
 ]
