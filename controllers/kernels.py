@@ -46,19 +46,24 @@ def sensitivities(A, B, S):  # pragma: no cover - compiled
     """
     N, nx, nu = B.shape
     n = N * nu
+    # Accumulated in a buffer of its own: a row of S written while other rows of S are
+    # read is not vectorised (the compiler cannot rule out aliasing). 34 -> 19 µs at N = 50.
+    acc = np.empty(n)
     for k in range(N):
         c = k * nu
         for i in range(nx):
-            row = S[k, i]
             for z in range(c):
-                row[z] = 0.0
+                acc[z] = 0.0
             if k:
                 for m in range(nx):
                     a = A[k, i, m]
                     if a != 0.0:
                         previous = S[k - 1, m]
                         for z in range(c):
-                            row[z] += a * previous[z]
+                            acc[z] += a * previous[z]
+            row = S[k, i]
+            for z in range(c):
+                row[z] = acc[z]
             for z in range(nu):
                 row[c + z] = B[k, i, z]
             for z in range(c + nu, n):
@@ -161,6 +166,7 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
     T = np.zeros((nx, nu))
     AP = np.zeros((nx, nx))
     new_lam = np.zeros(nx)
+    column = np.empty(N * nu)
     for b in range(N - 1, -1, -1):
         # P, lam are P_{b+1}, λ_{b+1}; T = P_{b+1} B_b.
         for i in range(nx):
@@ -175,14 +181,19 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                 w += B[b, i, k] * lam[i]
             g[b * nu + k] += w
         width = (b + 1) * nu
-        for c in range(width):
-            for k in range(nu):
-                w = 0.0
-                for i in range(nx):
-                    w += S[b, i, c] * T[i, k]
-                H[c, b * nu + k] += w
-                if c < b * nu:
-                    H[b * nu + k, c] += w
+        for k in range(nu):
+            # column[c] = (S_b^T T)[c, k], summed over i in order, along contiguous rows of S_b
+            for c in range(width):
+                column[c] = 0.0
+            for i in range(nx):
+                t = T[i, k]
+                sensitivity = S[b, i]
+                for c in range(width):
+                    column[c] += sensitivity[c] * t
+            for c in range(width):
+                H[c, b * nu + k] += column[c]
+            for c in range(b * nu):
+                H[b * nu + k, c] += column[c]
         if b:
             # P_b = G_b + A_b^T P_{b+1} A_b, λ_b = h_b + A_b^T λ_{b+1} (knot b is row b − 1).
             for i in range(nx):
