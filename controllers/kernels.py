@@ -345,7 +345,7 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
     return stat, primal, comp
 
 
-@_jit
+@numba.njit(cache=True, nogil=True, fastmath=True)  # reassociated sums: vectorised; the margin dwarfs their rounding
 def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - compiled
     r"""Flag the rows of C whose range over the box :math:`l_b \le z \le u_b` reaches a bound.
 
@@ -363,16 +363,11 @@ def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - comp
         low = 0.0
         norm = 0.0
         row = C[i]
-        for z in range(n):
+        for z in range(n):  # branch-free: with lb <= ub, max and min pick the side of c's sign
             c = row[z]
-            if c > 0.0:
-                high += c * ub[z]
-                low += c * lb[z]
-                norm += c
-            elif c < 0.0:
-                high += c * lb[z]
-                low += c * ub[z]
-                norm -= c
+            high += max(c * ub[z], c * lb[z])
+            low += min(c * ub[z], c * lb[z])
+            norm += abs(c)
         margin = 1e-6 * (1.0 + norm)
         flag = high > u[i] - margin or low < l[i] + margin
         needed[i] = flag
