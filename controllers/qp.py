@@ -377,8 +377,8 @@ class ProxQPSolver:
         ):
             keep = _needed_rows(qp)
             if keep is not None:
-                rows_C, rows_l, rows_u = rows_C[keep], rows_l[keep], rows_u[keep]
-        m = 0 if rows_C is None else rows_C.shape[0]
+                rows_l, rows_u = rows_l[keep], rows_u[keep]
+        m = 0 if rows_C is None else (rows_C.shape[0] if keep is None else keep.size)
         # Row slots: after a presolve, pad up to the current object's rows (zero rows,
         # no bounds) while that stays within 2m + 4, so that ProxSuite updates its
         # object instead of building a new one whenever the count of kept rows moves.
@@ -392,7 +392,10 @@ class ProxQPSolver:
             self._buffers(n, slots, bound_rows)
         C, l, u = self._C, self._l, self._u
         if m:
-            C[:m] = rows_C
+            if keep is None:
+                C[:m] = rows_C
+            else:  # the kept rows, gathered straight into ProxSuite's buffer
+                np.take(rows_C, keep, axis=0, out=C[:m])
             clip_into(rows_l, l[:m], _INFINITY)
             clip_into(rows_u, u[:m], _INFINITY)
         if slots > m:
