@@ -229,3 +229,13 @@ def test_qp_outside_the_unconstrained_case_goes_to_proxsuite(qp):
     result = ProxQPSolver(eps_abs=1e-10).solve(qp)
     assert result.found and result.extras["method"] == "proxsuite"
     assert result.is_optimal(1e-8)
+
+
+def test_one_sided_bounds_and_no_rows_take_the_unconstrained_shortcut_too():
+    """A QP with only lower bounds, inactive, and no rows: the minimiser, with a zero multiplier per bound."""
+    base = _inactive_qp(12)
+    qp = QP(H=base.H, g=base.g, lb=base.lb)
+    result = ProxQPSolver().solve(qp)
+    assert result.extras["method"] == "unconstrained" and result.w.shape == (0,)
+    np.testing.assert_array_equal(result.w_box, np.zeros(qp.n))
+    np.testing.assert_allclose(result.z, np.linalg.solve(qp.H, -qp.g), rtol=0, atol=1e-12)
