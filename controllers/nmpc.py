@@ -667,4 +667,4 @@ class NMPC(Controller):
         return plan, next_point
 
 
-__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at"]
+__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at", "shift_controls"]
