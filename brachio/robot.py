@@ -577,7 +577,8 @@ class Robot:
         """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
         nq = self.nq
         N = us.shape[0]
-        xs, _, _, _, tau_u = self._rollout_buffers(x0, us)
+        views = self._rollout_buffers(x0, us)[1]
+        xs, tau_u = views[0], views[7]
         X, Xdot = np.empty((N, 2)), np.empty((N, 2))
         for k in range(N):
             x = xs[k + 1]
@@ -594,7 +595,8 @@ class Robot:
         nq, nu = self.nq, self.nu
         nx = nq + self.nv
         N = us.shape[0]
-        xs, _, _, _, tau_u = self._rollout_buffers(x0, us)
+        views = self._rollout_buffers(x0, us)[1]
+        xs, tau_u = views[0], views[7]
         A, B = np.empty((N, nx, nx)), np.empty((N, nx, nu))
         X, Xdot, J, dXdot_dq = np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2, nq)), np.empty((N, 2, nq))
         for k in range(N):
@@ -632,7 +634,8 @@ class Robot:
         """
         model, data = self.model, self.data
         N = us.shape[0]
-        xs, q, v, tau, tau_u = self._rollout_buffers(x0, us)
+        views = self._rollout_buffers(x0, us)[1]
+        xs, (tau_u, q, v, tau) = views[0], views[7:]
         X = np.empty((N, 2))
         Xdot = np.empty((N, 2))
         aba, advance, damping = pin.aba, kernels.euler_advance, self.damping
@@ -643,15 +646,29 @@ class Robot:
             self._hand_at(k + 1, q, v, X, Xdot)
         return xs, X, Xdot
 
-    def _rollout_buffers(self, x0: np.ndarray, us: np.ndarray):
-        """States (N+1, 2nv) with x0, work copies of (θ, θ̇), the first joint torque, and Bu (N, nv)."""
-        nq = self.nq
-        xs = np.empty((us.shape[0] + 1, nq + self.nv))
-        xs[0] = x0
-        q, v = xs[0, :nq].copy(), xs[0, nq:].copy()
-        tau_u = us @ self.B.T
-        tau = tau_u[0] - self.damping * v
-        return xs, q, v, tau, tau_u
+    def _rollout_buffers(self, x0: np.ndarray, us: np.ndarray) -> tuple[np.ndarray, tuple]:
+        """One work buffer for a rollout under ``us`` (N, nu), started at ``x0``, and its views.
+
+        The layout is :func:`brachio.kernels.euler_layout`'s; :func:`brachio.kernels.euler_start`
+        writes :math:`x_0`, the work state (θ, θ̇), :math:`Bu` and the first joint torque.
+        Returns ``(work, views)`` with the views in the order of
+        :data:`brachio.kernels.EULER_FIELDS`: xs, A, B, X, Xdot, J, dXdot_dq, tau_u, q, v, tau.
+        """
+        nq, nu = self.nq, self.nu
+        us = np.asarray(us, dtype=float)
+        N = us.shape[0]
+        key = (N, nu)
+        layout = self._euler_layouts.get(key)
+        if layout is None:
+            offsets = kernels.euler_layout(N, nq, nu).tolist()
+            nx = 2 * nq
+            shapes = ((N + 1, nx), (N, nx, nx), (N, nx, nu), (N, 2), (N, 2), (N, 2, nq), (N, 2, nq), (N, nq), (nq,), (nq,), (nq,))
+            layout = self._euler_layouts[key] = tuple(zip(offsets[:-1], offsets[1:], shapes)), offsets[-1]
+        fields, size = layout
+        work = np.empty(size)
+        views = tuple(work[a:b].reshape(shape) for a, b, shape in fields)
+        kernels.euler_start(np.asarray(x0, dtype=float).reshape(-1), us, self.actuated, self._knot_consts, work)
+        return work, views
 
     def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float):
         r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs.
@@ -671,19 +688,11 @@ class Robot:
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
         """
         model, data = self.model, self.data
-        nq, nu = self.nq, self.nu
         N = us.shape[0]
-        offsets = self._euler_layouts.get((N, nu))
-        if offsets is None:
-            offsets = self._euler_layouts[(N, nu)] = kernels.euler_layout(N, nq, nu).tolist()
         # Everything the rollout writes lives in one buffer, so that each knot is one
-        # compiled call with few arguments (kernels.euler_knot); these are its views.
-        work = np.empty(offsets[-1])
-        shapes = ((N + 1, 2 * nq), (N, 2 * nq, 2 * nq), (N, 2 * nq, nu), (N, 2), (N, 2), (N, 2, nq), (N, 2, nq))
-        xs, A, B, X, Xdot, J, dXdot_dq = (work[offsets[i] : offsets[i + 1]].reshape(shape) for i, shape in enumerate(shapes))
-        q, v, tau = work[offsets[8] : offsets[9]], work[offsets[9] : offsets[10]], work[offsets[10] : offsets[11]]
+        # compiled call with few arguments (kernels.euler_knot).
+        work, (xs, A, B, X, Xdot, J, dXdot_dq, _, q, v, tau) = self._rollout_buffers(x0, us)
         consts, actuated = self._knot_consts, self.actuated
-        kernels.euler_start(np.asarray(x0, dtype=float), us, actuated, consts, work)
         aba_derivatives = pin.computeABADerivatives
         velocity_derivatives, frame_placement = pin.getFrameVelocityDerivatives, pin.updateFramePlacement
         knot, fid, local = kernels.euler_knot, self._ee_id, pin.LOCAL
