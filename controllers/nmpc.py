@@ -26,9 +26,10 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
 Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
 repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP). The
-QPs themselves start cold, from ProxSuite's equality-constrained initial guess
-(:class:`~brachio.controllers.qp.ProxQPSolver`): measured, that solves most of the
-paper's QPs in one iteration.
+QPs themselves start cold (:class:`~brachio.controllers.qp.ProxQPSolver`): most of
+the paper's have no active constraint and are solved exactly by their unconstrained
+minimiser (``qp_unconstrained_first``), the others by ProxSuite from its
+equality-constrained initial guess.
 
 KKT residuals of the NLP are measured at a linearisation point with multipliers
 (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
@@ -458,7 +459,7 @@ class NMPC(Controller):
             )
         self.plan = plan
         self._prepared_by = (self.problem, self.problem.robot, self.problem.dt, self.problem.integrator)
-        u = np.clip(plan.us[0], lo, hi)  # |τ| ≤ τ_max exactly, whatever the QP's tolerance
+        u = np.minimum(np.maximum(plan.us[0], lo), hi)  # |τ| ≤ τ_max exactly, whatever the QP's tolerance
         elapsed = time.perf_counter() - start
         self._info = {
             "cost": plan.cost,
