@@ -48,13 +48,14 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         repeats: Runs of each case.
         paper_rti: Also time the paper's settings in real-time iteration mode (one QP
             per call), under the extra key ``"paper_rti"``.
-        proxsuite_only: Also time the paper's settings with every QP sent to ProxSuite
-            (``qp_unconstrained_first=False``), under ``"paper_proxsuite_only"``.
+        proxsuite_only: Also time the paper's settings and N = 50 with every QP sent
+            to ProxSuite (``qp_active_set_first=False``), under ``"paper_proxsuite_only"``
+            and ``"n50_proxsuite_only"``.
 
     Returns:
         The bench dictionary of the module docstring, plus ``"machine"``, the mean
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
-        when asked, ``"paper_rti"`` and ``"paper_proxsuite_only"``.
+        when asked, ``"paper_rti"``, ``"paper_proxsuite_only"`` and ``"n50_proxsuite_only"``.
     """
     from brachio.controllers import NMPCSettings
 
@@ -62,7 +63,8 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()
     paper_stats, walls, runs = _time_case(case, paper, robot, repeats)
-    n50_stats, _, _ = _time_case(replace(case, iterations=200), replace(paper, horizon=50, mode="rti"), robot, repeats)
+    n50_case, n50 = replace(case, iterations=200), replace(paper, horizon=50, mode="rti")
+    n50_stats, _, _ = _time_case(n50_case, n50, robot, repeats)
     result = {
         "paper": paper_stats,
         "n50": n50_stats,
@@ -73,8 +75,10 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     if paper_rti:
         result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
     if proxsuite_only:
-        only = replace(paper, qp_unconstrained_first=False)
+        only = replace(paper, qp_active_set_first=False)
         result["paper_proxsuite_only"], _, _ = _time_case(case, only, robot, repeats)
+        only = replace(n50, qp_active_set_first=False)
+        result["n50_proxsuite_only"], _, _ = _time_case(n50_case, only, robot, repeats)
     return result
 
 

@@ -68,6 +68,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         ("paper_proxsuite_only", "  same, every QP by ProxSuite"),
         ("paper_rti", "paper settings, RTI"),
         ("n50", "N = 50, RTI"),
+        ("n50_proxsuite_only", "  same, every QP by ProxSuite"),
     )
     for name, label in cases:
         r = result[name]

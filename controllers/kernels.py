@@ -376,61 +376,6 @@ def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - comp
 
 
 @_jit
-def unconstrained_minimizer(H, g, C, l, u, lb, ub, z, work):  # pragma: no cover - compiled
-    r"""Solve :math:`Hz = -g` by Cholesky into z, and test z against every constraint.
-
-    When z satisfies :math:`l \le Cz \le u` and :math:`l_b \le z \le u_b` (exactly,
-    no tolerance), it solves the QP with all multipliers 0: stationarity
-    :math:`Hz + g = 0`, feasibility, and complementarity hold. ``work`` (n, n) receives
-    the Cholesky factor; ``lb``/``ub`` of size 0 count as absent. A pivot at most
-    :math:`10^{-12}` times the largest diagonal entry counts as not positive definite.
-
-    Returns:
-        0 when z solves the QP, 1 when H is not positive definite, 2 when z violates a
-        constraint (the QP needs a solver).
-    """
-    n = g.shape[0]
-    scale = 0.0
-    for i in range(n):
-        scale = max(scale, abs(H[i, i]))
-    threshold = 1e-12 * scale
-    for j in range(n):
-        d = H[j, j]
-        for k in range(j):
-            d -= work[j, k] * work[j, k]
-        if not d > threshold:  # also catches NaN
-            return 1
-        d = np.sqrt(d)
-        work[j, j] = d
-        for i in range(j + 1, n):
-            s = H[i, j]
-            for k in range(j):
-                s -= work[i, k] * work[j, k]
-            work[i, j] = s / d
-    for i in range(n):  # L y = -g
-        s = -g[i]
-        for k in range(i):
-            s -= work[i, k] * z[k]
-        z[i] = s / work[i, i]
-    for i in range(n - 1, -1, -1):  # L^T z = y
-        s = z[i]
-        for k in range(i + 1, n):
-            s -= work[k, i] * z[k]
-        z[i] = s / work[i, i]
-    if lb.shape[0] == n and ub.shape[0] == n:
-        for i in range(n):
-            if not (lb[i] <= z[i] <= ub[i]):
-                return 2
-    for r in range(C.shape[0]):
-        s = 0.0
-        for k in range(n):
-            s += C[r, k] * z[k]
-        if not (l[r] <= s <= u[r]):
-            return 2
-    return 0
-
-
-@_jit
 def step_bounds(lo, hi, us, lb, ub):  # pragma: no cover - compiled
     r"""Bounds of the step Δ of the controls, :math:`u_{min} - u_j \le \Delta_j \le u_{max} - u_j`, into lb, ub (N·nu,).
 
@@ -480,5 +425,4 @@ __all__ = [
     "row_ranges_reach_bounds",
     "sensitivities",
     "step_bounds",
-    "unconstrained_minimizer",
 ]

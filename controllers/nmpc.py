@@ -26,10 +26,11 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
 Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
 repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP). The
-QPs themselves start cold (:class:`~brachio.controllers.qp.ProxQPSolver`): most of
-the paper's have no active constraint and are solved exactly by their unconstrained
-minimiser (``qp_unconstrained_first``), the others by ProxSuite from its
-equality-constrained initial guess.
+QPs themselves start cold (:class:`~brachio.controllers.qp.ProxQPSolver`): those with
+few active constraints (most of the paper's have none, most at N = 50 one to three)
+are solved exactly by a dual active-set method from their unconstrained minimiser
+(``qp_active_set_first``), the others by ProxSuite from its equality-constrained
+initial guess.
 
 KKT residuals of the NLP are measured at a linearisation point with multipliers
 (``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there):
@@ -97,9 +98,10 @@ class NMPCSettings:
             dual guess. Off by default: measured on the paper runs and at N = 50, the
             shifted multipliers save no ProxSuite iteration at the median and now and
             then stall a QP until its cold retry (``brachio bench``'s p99).
-        qp_unconstrained_first: Solve a QP whose unconstrained minimiser satisfies
-            every constraint by Cholesky, without ProxSuite
-            (:attr:`ProxQPSolver.unconstrained_first`); False sends every QP to ProxSuite.
+        qp_active_set_first: Solve each QP first by the dual active-set method
+            (Goldfarb–Idnani, :attr:`ProxQPSolver.active_set_first`), which hands the
+            QPs with many active constraints to ProxSuite; False sends every QP to
+            ProxSuite.
     """
 
     horizon: int = 5
@@ -121,7 +123,7 @@ class NMPCSettings:
     q_margin: float = 0.0
     v_margin: float = 0.0
     warm_duals: bool = False
-    qp_unconstrained_first: bool = True
+    qp_active_set_first: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -157,7 +159,7 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
-        for name in ("warm_duals", "qp_unconstrained_first"):
+        for name in ("warm_duals", "qp_active_set_first"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
 
@@ -378,7 +380,7 @@ class NMPC(Controller):
         self._settings = NMPCSettings.paper() if settings is None else settings
         self.problem = build_problem(self._robot, self._settings)
         self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
-        self.solver.unconstrained_first = self._settings.qp_unconstrained_first
+        self.solver.active_set_first = self._settings.qp_active_set_first
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -406,7 +408,7 @@ class NMPC(Controller):
             self.plan = None
         self._settings = settings
         self.solver.eps_abs = settings.qp_eps_abs
-        self.solver.unconstrained_first = settings.qp_unconstrained_first
+        self.solver.active_set_first = settings.qp_active_set_first
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:

@@ -28,7 +28,8 @@ from proxsuite import proxqp
 
 from brachio.exceptions import ParamsError
 
-from .kernels import all_finite, clip_into, row_ranges_reach_bounds, unconstrained_minimizer
+from .active_set import SOLVED, dual_active_set
+from .kernels import all_finite, clip_into, row_ranges_reach_bounds
 
 # ProxSuite takes finite numbers; an absent bound is sent as this one.
 _INFINITY = 1e20
@@ -259,20 +260,31 @@ class ProxQPSolver:
             on the NMPC: at N = 50 (300 rows, about 60 % redundant) it halves the QP
             time; at the paper's N = 5 (30 rows) its products cost more than ProxSuite
             saves.
+        active_set_max: Most active constraints the dual active-set method handles
+            before it leaves the QP to ProxSuite (below).
+        active_set_first: Try the dual active-set method first (below); False sends
+            every QP to ProxSuite.
 
-    **Unconstrained first.** A cold QP without equality rows is first tried by its
-    unconstrained minimiser, :math:`Hz = -g` by Cholesky
-    (:func:`controllers.kernels.unconstrained_minimizer`): when that z satisfies every
-    row and bound it is the QP's solution, all multipliers 0, and ProxSuite is not
-    called (``iterations`` 0, ``extras["method"]`` ``"unconstrained"``). This is tried
-    while the last QP that went to ProxSuite had no active constraint: measured on the
-    paper's closed loops, 91–100 % of the QPs are solved this way (in about 2 µs
-    against ProxSuite's 20 µs), while at N = 50, where 4–10 % are, a failed try would
-    mostly be wasted.
+    **Active set first.** A cold QP without equality rows is first solved by a dual
+    active-set method (Goldfarb–Idnani, :func:`controllers.active_set.dual_active_set`):
+    from the unconstrained minimiser :math:`Hz = -g` (Cholesky), each step adds the most
+    violated constraint and drops any whose multiplier would turn negative, until z is
+    feasible; the result is then the QP's exact solution (its stationarity and
+    violations are checked against ``eps_abs``), with ``extras["method"]``
+    ``"unconstrained"`` (no active constraint, 0 iterations) or ``"active_set"``
+    (``iterations`` its steps). It gives up, and the QP goes to ProxSuite, when H is
+    not positive definite, when more than ``active_set_max`` constraints would be
+    active, or when a step has no bound (an infeasible QP, which ProxSuite's
+    infeasibility solving handles). It is tried while the last QP that went to
+    ProxSuite had at most ``active_set_max`` active constraints. Measured on the NMPC's
+    closed loops: 91–100 % of the paper's QPs have none active; at N = 50, 96 % have one
+    to three (of some 220 rows and bounds), and the method solves each of those in a
+    few steps, in 0.1–0.3 ms against ProxSuite's 0.7–0.9 ms, with violations of
+    1e-17 where ProxSuite's reach 1e-9.
 
     Attributes:
         retry_cold: After a failed warm-started solve, retry once from scratch.
-        unconstrained_first: Try the unconstrained minimiser first (above).
+        active_set_first: As the argument (changeable between solves).
     """
 
     def __init__(
@@ -284,11 +296,15 @@ class ProxQPSolver:
         mu_in: float = 1e-4,
         drop_redundant_rows: bool = True,
         presolve_min_rows: int = 100,
+        active_set_max: int = 10,
+        active_set_first: bool = True,
     ) -> None:
         if not (eps_abs > 0):
             raise ParamsError("eps_abs", eps_abs, "must be > 0")
         if not (int(warm_max_iter) >= 1):
             raise ParamsError("warm_max_iter", warm_max_iter, "must be >= 1")
+        if not (isinstance(active_set_max, (int, np.integer)) and active_set_max >= 0):
+            raise ParamsError("active_set_max", active_set_max, "must be an integer >= 0")
         if not (mu_in > 0 and math.isfinite(mu_in)):
             raise ParamsError("mu_in", mu_in, "must be > 0")
         self.eps_abs = float(eps_abs)
@@ -299,9 +315,10 @@ class ProxQPSolver:
         self.retry_cold = True
         self.drop_redundant_rows = bool(drop_redundant_rows)
         self.presolve_min_rows = int(presolve_min_rows)
-        self.unconstrained_first = True
-        self._last_free = True  # the last QP ProxSuite solved had no active constraint
-        self._work = np.empty((0, 0))  # Cholesky factor of the unconstrained try
+        self.active_set_first = bool(active_set_first)
+        self.active_set_max = int(active_set_max)
+        self._last_active = 0  # active constraints of the last QP ProxSuite solved
+        self._work = np.empty((0, 0))  # Cholesky factor of the active-set try
         self._solver: Any = None
         self._layout: tuple | None = None
 
@@ -361,8 +378,8 @@ class ProxQPSolver:
         n_rows = qp.n_in
         bounded = qp.lb is not None or qp.ub is not None
         warm = z0 is not None or y0 is not None or w0 is not None or w_box0 is not None
-        if self.unconstrained_first and self._last_free and not warm and not n_eq:
-            result = self._unconstrained(qp)
+        if self.active_set_first and self._last_active <= self.active_set_max and not warm and not n_eq:
+            result = self._active_set(qp)
             if result is not None:
                 return result
         native_box = bounded and not warm
@@ -469,7 +486,7 @@ class ProxQPSolver:
         finite = all_finite(z, dual)
         if not finite:
             status = "non_finite"
-        self._last_free = not (finite and dual.any())
+        self._last_active = int(np.count_nonzero(dual)) if finite else n_in + n
         if native_box:  # ProxSuite's z: the rows' multipliers, then the box's
             w_box = dual[n_in:]
             dual = dual[:n_in]
@@ -487,27 +504,32 @@ class ProxQPSolver:
             extras={"method": "proxsuite", "pri_res": info.pri_res, "dua_res": info.dua_res},
         )
 
-    def _unconstrained(self, qp: QP) -> QPResult | None:
-        """The QP's result when its unconstrained minimiser is feasible, else None."""
-        n = qp.n
+    def _active_set(self, qp: QP) -> QPResult | None:
+        """The QP's result by the dual active-set method, or None when it gives up (see the class)."""
+        n, m = qp.n, qp.n_in
         if self._work.shape != (n, n):
             self._work = np.empty((n, n))
-        z = np.empty(n)
+        z, w = np.empty(n), np.empty(m)
         C = qp.C if qp.C is not None else np.zeros((0, n))
         l = qp.l if qp.C is not None else _EMPTY
         u = qp.u if qp.C is not None else _EMPTY
-        lb = _EMPTY if qp.lb is None and qp.ub is None else (np.full(n, -np.inf) if qp.lb is None else qp.lb)
-        ub = _EMPTY if qp.lb is None and qp.ub is None else (np.full(n, np.inf) if qp.ub is None else qp.ub)
-        if unconstrained_minimizer(qp.H, qp.g, C, l, u, lb, ub, z, self._work):
+        box = qp.lb is not None or qp.ub is not None
+        lb = _EMPTY if not box else (np.full(n, -np.inf) if qp.lb is None else qp.lb)
+        ub = _EMPTY if not box else (np.full(n, np.inf) if qp.ub is None else qp.ub)
+        w_box = np.empty(n if box else 0)
+        status, steps, active = dual_active_set(
+            qp.H, qp.g, C, l, u, lb, ub, self.active_set_max, self.eps_abs, self._work, z, w, w_box
+        )
+        if status != SOLVED:
             return None
         return QPResult(
             qp=qp,
             found=True,
             z=z,
             y=np.zeros(qp.n_eq),
-            w=np.zeros(qp.n_in),
-            w_box=np.zeros(n) if lb.size else None,
-            iterations=0,
+            w=w,
+            w_box=w_box if box else None,
+            iterations=steps,
             status="solved",
-            extras={"method": "unconstrained"},
+            extras={"method": "active_set" if active else "unconstrained", "active": active},
         )

@@ -215,7 +215,7 @@ def test_target_and_constraints_can_change_between_steps():
         ("Q", np.diag([1.0, -1.0])),
         ("mode", "fast"),
         ("target", (0.0,)),
-        ("qp_unconstrained_first", "yes"),
+        ("qp_active_set_first", "yes"),
     ],
 )
 def test_bad_settings_raise_params_error_naming_the_field(field, value):
@@ -335,11 +335,11 @@ def test_rti_calls_use_the_prepared_point_until_the_problem_changes():
     assert given[-1] is None
 
 
-def test_unconstrained_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
-    """qp_unconstrained_first=False: every QP goes to ProxSuite, and the converged plan is the same to 1e-8."""
+def test_active_set_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
+    """qp_active_set_first=False: every QP goes to ProxSuite, and the converged plan is the same to 1e-8."""
     x0 = SCENARIOS["paper-2"].initial_state
     fast = NMPC(ROBOT, NMPCSettings.paper())
-    only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_unconstrained_first=False))
+    only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_active_set_first=False))
     methods = _spy(only.solver, "solve", lambda args, kwargs, result: result.extras["method"])
     np.testing.assert_allclose(only.solve(x0).us, fast.solve(x0).us, rtol=0, atol=1e-8)
     assert methods and set(methods) == {"proxsuite"}

@@ -62,7 +62,7 @@ def test_matches_scipy_on_a_box_qp():
 def test_warm_start_from_the_solution_takes_no_more_iterations():
     """Warm-starting the same QP from its own solution needs at most as many iterations as a cold start."""
     qp = _random_qp(2)
-    solver = ProxQPSolver()
+    solver = ProxQPSolver(active_set_first=False)
     cold = solver.solve(qp)
     warm = solver.solve(qp, cold.z, None, cold.w, cold.w_box)
     assert warm.found
@@ -159,9 +159,9 @@ def test_redundant_rows_are_left_out_with_zero_multipliers():
         ub=qp.ub,
     )
     whole = ProxQPSolver(eps_abs=1e-10, drop_redundant_rows=False).solve(far)
-    presolved = ProxQPSolver(eps_abs=1e-10, presolve_min_rows=1).solve(far)
+    presolved = ProxQPSolver(eps_abs=1e-10, presolve_min_rows=1, active_set_first=False).solve(far)
     assert presolved.found and presolved.w.shape == (11,)
-    assert presolved.extras["method"] == "proxsuite"  # a constraint is active: no unconstrained shortcut
+    assert presolved.extras["method"] == "proxsuite"
     np.testing.assert_array_equal(presolved.w[8:], 0.0)
     np.testing.assert_allclose(presolved.z, whole.z, atol=1e-8)
     np.testing.assert_allclose(presolved.w, whole.w, atol=1e-7)
@@ -171,7 +171,7 @@ def test_redundant_rows_are_left_out_with_zero_multipliers():
 def test_cold_box_and_warm_rows_give_the_same_solution_and_multipliers():
     """A cold solve (ProxSuite's box) and a warm one (bounds as rows) agree in z, w and w_box, signs included."""
     qp = _random_qp(9)  # a variable bound is active at its solution
-    solver = ProxQPSolver(eps_abs=1e-10)
+    solver = ProxQPSolver(eps_abs=1e-10, active_set_first=False)
     cold = solver.solve(qp)
     warm = solver.solve(qp, np.zeros(qp.n), None, np.zeros(qp.n_in), np.zeros(qp.n))
     assert cold.found and warm.found
@@ -199,20 +199,33 @@ def test_qp_with_inactive_constraints_is_solved_by_its_unconstrained_minimiser()
     np.testing.assert_array_equal(result.w, 0.0)
     np.testing.assert_array_equal(result.w_box, 0.0)
     assert result.dual_residual() < 1e-12 and result.primal_residual() == 0.0
-    reference = ProxQPSolver(eps_abs=1e-10)
-    reference.unconstrained_first = False
-    proxsuite = reference.solve(qp)
+    proxsuite = ProxQPSolver(eps_abs=1e-10, active_set_first=False).solve(qp)
     assert proxsuite.extras["method"] == "proxsuite"
     np.testing.assert_allclose(result.z, proxsuite.z, atol=1e-9)
 
 
-def test_active_constraint_sends_the_qp_and_the_next_one_to_proxsuite():
-    """A violated bound goes to ProxSuite; after a QP with an active constraint the next one goes there too, until one has none."""
-    solver = ProxQPSolver(eps_abs=1e-10)
-    active = solver.solve(_random_qp(9))  # a variable bound is active at its solution
-    assert active.extras["method"] == "proxsuite" and np.any(active.w_box != 0.0)
+@pytest.mark.parametrize("seed", [9, 13, 14])
+def test_qp_with_active_constraints_is_solved_by_the_active_set_method_as_by_proxsuite(seed):
+    """Active rows or bounds: the dual active-set method's z and multipliers, signs included, are ProxSuite's."""
+    qp = _random_qp(seed)
+    result = ProxQPSolver(eps_abs=1e-10).solve(qp)
+    assert result.found and result.extras["method"] == "active_set" and result.extras["active"] >= 1
+    proxsuite = ProxQPSolver(eps_abs=1e-10, active_set_first=False).solve(qp)
+    np.testing.assert_allclose(result.z, proxsuite.z, atol=1e-8)
+    np.testing.assert_allclose(result.w, proxsuite.w, atol=1e-7)
+    np.testing.assert_allclose(result.w_box, proxsuite.w_box, atol=1e-7)
+    assert result.dual_residual() < 1e-12 and result.primal_residual() < 1e-12
+
+
+def test_more_active_constraints_than_the_limit_send_the_qp_and_the_next_one_to_proxsuite():
+    """Past active_set_max the QP goes to ProxSuite; so does the next, until ProxSuite finds few enough active."""
+    solver = ProxQPSolver(eps_abs=1e-10, active_set_max=1)
+    crowded = _random_qp(9)
+    result = solver.solve(crowded)
+    assert result.extras["method"] == "proxsuite" and np.count_nonzero(np.r_[result.w, result.w_box]) > 1
+    assert result.is_optimal(1e-8)
     free = _inactive_qp(11)
-    assert solver.solve(free).extras["method"] == "proxsuite"  # predicted active: not tried
+    assert solver.solve(free).extras["method"] == "proxsuite"  # predicted crowded: not tried
     assert solver.solve(free).extras["method"] == "unconstrained"  # ProxSuite found none active
 
 
@@ -224,7 +237,7 @@ def test_active_constraint_sends_the_qp_and_the_next_one_to_proxsuite():
     ],
     ids=["singular-hessian", "equality-rows"],
 )
-def test_qp_outside_the_unconstrained_case_goes_to_proxsuite(qp):
+def test_qp_outside_the_active_set_method_goes_to_proxsuite(qp):
     """A singular Hessian or equality rows are left to ProxSuite, which solves the QP."""
     result = ProxQPSolver(eps_abs=1e-10).solve(qp)
     assert result.found and result.extras["method"] == "proxsuite"
