@@ -83,14 +83,27 @@ def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B): 
 
 
 @_jit
+def _offsets(N, nq, nu):  # pragma: no cover - compiled
+    """The offsets of :func:`euler_layout` as a tuple (no allocation, for the per-knot kernels)."""
+    nx = 2 * nq
+    o1 = (N + 1) * nx
+    o2 = o1 + N * nx * nx
+    o3 = o2 + N * nx * nu
+    o4 = o3 + N * 2
+    o5 = o4 + N * 2
+    o6 = o5 + N * 2 * nq
+    o7 = o6 + N * 2 * nq
+    o8 = o7 + N * nq
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + nq, o8 + 2 * nq, o8 + 3 * nq)
+
+
+@_jit
 def euler_layout(N, nq, nu):  # pragma: no cover - compiled
     """Offsets into the work buffer of :func:`euler_knot`, in the order of :data:`EULER_FIELDS`, and its size."""
-    nx = 2 * nq
-    sizes = ((N + 1) * nx, N * nx * nx, N * nx * nu, N * 2, N * 2, N * 2 * nq, N * 2 * nq, N * nq, nq, nq, nq)
-    offsets = np.empty(len(sizes) + 1, dtype=np.int64)
-    offsets[0] = 0
-    for i in range(len(sizes)):
-        offsets[i + 1] = offsets[i] + sizes[i]
+    o = _offsets(N, nq, nu)
+    offsets = np.empty(len(o), dtype=np.int64)
+    for i in range(len(o)):
+        offsets[i] = o[i]
     return offsets
 
 
@@ -111,7 +124,7 @@ def euler_knot(k, N, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv,
     nq = ddq.shape[0]
     nx = 2 * nq
     nu = actuated.shape[0]
-    o = euler_layout(N, nq, nu)
+    o = _offsets(N, nq, nu)
     xs = work[o[0] : o[1]].reshape((N + 1, nx))
     A = work[o[1] : o[2]].reshape((N, nx, nx))
     B = work[o[2] : o[3]].reshape((N, nx, nu))
@@ -137,7 +150,7 @@ def euler_start(x0, us, actuated, consts, work):  # pragma: no cover - compiled
     N, nu = us.shape
     nq = x0.shape[0] // 2
     nx = 2 * nq
-    o = euler_layout(N, nq, nu)
+    o = _offsets(N, nq, nu)
     for i in range(nx):
         work[o[0] + i] = x0[i]
     for i in range(nq):
@@ -183,44 +196,30 @@ def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot
     frame's rotation).
     """
     nq = v.shape[0]
-    nu = np.zeros(3)
-    for r in range(3):
-        s = 0.0
-        for c in range(nq):
-            s += dvel_dv[r, c] * v[c]
-        nu[r] = s
-    PR = np.zeros((2, 3))
-    for r in range(2):
-        for c in range(3):
-            s = 0.0
-            for m in range(3):
-                s += plane[r, m] * placement[m, c]
-            PR[r, c] = s
-    velocity = np.zeros(3)  # R ν, the LOCAL_WORLD_ALIGNED linear velocity
-    for r in range(3):
-        for c in range(3):
-            velocity[r] += placement[r, c] * nu[c]
-    hand_position_velocity(j, placement, velocity, plane, X, Xdot)
+    # ν = J_v θ̇ (LOCAL), PR = P·R and R·ν, as scalars: no allocation in a per-knot kernel.
+    nu0 = nu1 = nu2 = 0.0
+    for c in range(nq):
+        nu0 += dvel_dv[0, c] * v[c]
+        nu1 += dvel_dv[1, c] * v[c]
+        nu2 += dvel_dv[2, c] * v[c]
     i = j - 1
     for r in range(2):
+        pr0 = plane[r, 0] * placement[0, 0] + plane[r, 1] * placement[1, 0] + plane[r, 2] * placement[2, 0]
+        pr1 = plane[r, 0] * placement[0, 1] + plane[r, 1] * placement[1, 1] + plane[r, 2] * placement[2, 1]
+        pr2 = plane[r, 0] * placement[0, 2] + plane[r, 1] * placement[1, 2] + plane[r, 2] * placement[2, 2]
+        X[i, r] = plane[r, 0] * placement[0, 3] + plane[r, 1] * placement[1, 3] + plane[r, 2] * placement[2, 3]
+        Xdot[i, r] = pr0 * nu0 + pr1 * nu1 + pr2 * nu2  # P R ν
         for c in range(nq):
-            jac = 0.0
-            for m in range(3):
-                jac += PR[r, m] * dvel_dv[m, c]
             # ([ν]× J_ω)_mc = (ν × J_ω[:, c])_m
             w0 = dvel_dv[3, c]
             w1 = dvel_dv[4, c]
             w2 = dvel_dv[5, c]
-            cross0 = nu[1] * w2 - nu[2] * w1
-            cross1 = nu[2] * w0 - nu[0] * w2
-            cross2 = nu[0] * w1 - nu[1] * w0
-            dd = (
-                PR[r, 0] * (dvel_dq[0, c] - cross0)
-                + PR[r, 1] * (dvel_dq[1, c] - cross1)
-                + PR[r, 2] * (dvel_dq[2, c] - cross2)
+            J[i, r, c] = pr0 * dvel_dv[0, c] + pr1 * dvel_dv[1, c] + pr2 * dvel_dv[2, c]
+            dXdot_dq[i, r, c] = (
+                pr0 * (dvel_dq[0, c] - (nu1 * w2 - nu2 * w1))
+                + pr1 * (dvel_dq[1, c] - (nu2 * w0 - nu0 * w2))
+                + pr2 * (dvel_dq[2, c] - (nu0 * w1 - nu1 * w0))
             )
-            J[i, r, c] = jac
-            dXdot_dq[i, r, c] = dd
 
 
 @_jit
