@@ -51,6 +51,7 @@ from .costs import CostTerm
 from .qp import QP
 
 INTEGRATORS = ("euler", "rk4")
+_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -278,6 +279,33 @@ class HorizonProblem:
         if free_rows is not None and free_rows.shape == v.shape:
             v[free_rows] = 0.0
         return v
+
+    def kkt_residuals(
+        self, data: HorizonData, w: np.ndarray | None, w_box: np.ndarray | None
+    ) -> tuple[float, float, float]:
+        r"""The NLP's KKT residuals at ``data`` (with derivatives) and multipliers ``w``, ``w_box``.
+
+        ``(stationarity, primal, complementarity)`` as :func:`controllers.nmpc.kkt_at`
+        gives them for :meth:`linearize`'s QP and :meth:`violation` at the same point,
+        bit for bit, in one compiled call (:func:`controllers.kernels.rollout_kkt`)
+        that does not keep the QP (when a term has no compiled form, by
+        :meth:`linearize`).
+        """
+        packed = self.compiled()
+        lo, hi = self.control_bounds()
+        w = _EMPTY if w is None else w
+        w_box = _EMPTY if w_box is None else w_box
+        if packed is None:  # the QP of the terms' own methods
+            qp = self.linearize(data)
+            violation = self.violation(data, data.free_rows)
+            return kernels.kkt_residuals(qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, w, w_box, violation)
+        if data.A is None or data.J is None:
+            self._derivatives(data)
+        return kernels.rollout_kkt(
+            packed.kind, packed.first, packed.size, packed.L, packed.target,
+            packed.cols, packed.lower, packed.upper, packed.starts,
+            data.A, data.B, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, data.xs, lo, hi, w, w_box,
+        )  # fmt: skip
 
     # Linearisation ------------------------------------------------------------------
 

@@ -116,16 +116,19 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
 
     plus :math:`2L^TL` on the diagonal blocks and :math:`2L^TLu_j` in g for the
     torque term. :math:`O(N^2 n_x n_u^2)` work instead of the :math:`O(N^3)` product
-    :math:`E^TE` (measured at N = 50: 0.3 ms for that product alone).
+    :math:`E^TE` (measured at N = 50: 0.3 ms for that product alone). With H of shape
+    (0, 0), only g (G, P and S unused).
     """
     N, nx, nu = B.shape
     nq = nx // 2
+    hessian = H.shape[0] == N * nu
     G = np.zeros((N, nx, nx))
     h = np.zeros((N, nx))
     jx = np.zeros((2, nx))
     row = np.zeros(nx)
-    for i in range(H.shape[0]):
+    for i in range(g.shape[0]):
         g[i] = 0.0
+    for i in range(H.shape[0]):
         for k in range(H.shape[1]):
             H[i, k] = 0.0
     for t in range(kind.shape[0]):
@@ -137,7 +140,8 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                         w = 0.0
                         for c in range(m):
                             w += L[t, c, a] * L[t, c, b]
-                        H[j * nu + a, j * nu + b] += 2.0 * w
+                        if hessian:
+                            H[j * nu + a, j * nu + b] += 2.0 * w
                         g[j * nu + a] += 2.0 * w * us[j, b]
                 continue
             for b in range(2):
@@ -159,8 +163,9 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                     if row[c1] == 0.0:
                         continue
                     h[j, c1] += 2.0 * row[c1] * e
-                    for c2 in range(nx):
-                        G[j, c1, c2] += 2.0 * row[c1] * row[c2]
+                    if hessian:
+                        for c2 in range(nx):
+                            G[j, c1, c2] += 2.0 * row[c1] * row[c2]
     P = G[N - 1].copy()
     lam = h[N - 1].copy()
     T = np.zeros((nx, nu))
@@ -169,17 +174,27 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
     column = np.empty(N * nu)
     for b in range(N - 1, -1, -1):
         # P, lam are P_{b+1}, λ_{b+1}; T = P_{b+1} B_b.
+        for k in range(nu):
+            w = 0.0
+            for i in range(nx):
+                w += B[b, i, k] * lam[i]
+            g[b * nu + k] += w
+        if b:
+            for i in range(nx):
+                w = h[b - 1, i]
+                for p in range(nx):
+                    w += A[b, p, i] * lam[p]
+                new_lam[i] = w
+        if not hessian:
+            for i in range(nx):
+                lam[i] = new_lam[i]
+            continue
         for i in range(nx):
             for k in range(nu):
                 w = 0.0
                 for p in range(nx):
                     w += P[i, p] * B[b, p, k]
                 T[i, k] = w
-        for k in range(nu):
-            w = 0.0
-            for i in range(nx):
-                w += B[b, i, k] * lam[i]
-            g[b * nu + k] += w
         width = (b + 1) * nu
         for k in range(nu):
             # column[c] = (S_b^T T)[c, k], summed over i in order, along contiguous rows of S_b
@@ -202,11 +217,6 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                     for m in range(nx):
                         w += A[b, m, i] * P[m, k]
                     AP[i, k] = w
-            for i in range(nx):
-                w = h[b - 1, i]
-                for p in range(nx):
-                    w += A[b, p, i] * lam[p]
-                new_lam[i] = w
             for i in range(nx):
                 lam[i] = new_lam[i]
                 for k in range(nx):
@@ -345,6 +355,41 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
     return stat, primal, comp
 
 
+@_jit
+def rollout_kkt(kind, first, size, L, target, cols, lower, upper, starts, A, B, X, Xdot, J, dXdot_dq, us, xs, lo, hi, w, w_box):  # pragma: no cover
+    r"""The NLP's KKT residuals at a rollout with derivatives, in one call: :func:`kkt_residuals` of its QP.
+
+    The same kernels as :meth:`HorizonProblem.linearize` (:func:`sensitivities`,
+    :func:`condensed_objective` for g alone, :func:`constraint_rows`, :func:`step_bounds`) and
+    :meth:`HorizonProblem.violation` (:func:`constraint_violation`), run here on arrays
+    of their own, so that the SQP's convergence test at a new iterate costs one
+    dispatch; the QP is built only when the test fails. ``lo``, ``hi``: the controls'
+    box (nu,); ``w``, ``w_box`` of size 0 count as absent.
+
+    Returns:
+        ``(stationarity, primal, complementarity)``, bit for bit those of
+        :func:`kkt_residuals` on the QP and the violations at the same point.
+    """
+    N, nx, nu = B.shape
+    n = N * nu
+    m = starts[starts.shape[0] - 1] * N  # rows: N per entry of cols
+    S = np.empty((N, nx, n))
+    sensitivities(A, B, S)
+    g = np.empty(n)
+    condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, np.empty((0, 0)), g)
+    C = np.empty((m, n))
+    l = np.empty(m)
+    u = np.empty(m)
+    free = np.empty(m, dtype=np.bool_)
+    constraint_rows(cols, lower, upper, starts, S, xs, C, l, u, free)
+    lb = np.empty(n)
+    ub = np.empty(n)
+    step_bounds(lo, hi, us, lb, ub)
+    violation = np.empty(m)
+    constraint_violation(cols, lower, upper, starts, xs, free, violation)
+    return kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation)
+
+
 @numba.njit(cache=True, nogil=True, fastmath=True)  # reassociated sums: vectorised; the margin dwarfs their rounding
 def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - compiled
     r"""Flag the rows of C whose range over the box :math:`l_b \le z \le u_b` reaches a bound.
@@ -422,6 +467,7 @@ __all__ = [
     "cost_residuals",
     "embed_initial_state",
     "kkt_residuals",
+    "rollout_kkt",
     "row_ranges_reach_bounds",
     "sensitivities",
     "step_bounds",

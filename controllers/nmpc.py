@@ -575,15 +575,25 @@ class NMPC(Controller):
         next_point = None
         iterations = 0  # QPs solved
         while True:
+            # Convergence test before another QP: the NLP's KKT residuals at the new
+            # iterate (its exact gradient and constraint Jacobian, those of the QP
+            # there) with the last QP's multipliers. When they hold, that QP would only
+            # confirm Δ ≈ 0. After the first QP the test mostly fails (the shifted
+            # plan is off by the new state: 78 and 98 % of the calls of paper-1 and
+            # paper-2 take a second QP), so it is made on the QP that is needed then
+            # anyway; after later QPs it mostly holds, and is made first by one
+            # compiled call (HorizonProblem.kkt_residuals, the same numbers), the QP
+            # built only when it fails.
+            if iterations >= 2 and not rti:
+                kkt = KKT(*problem.kkt_residuals(data, w, w_box))
+                if kkt.ok(settings.tolerance):
+                    status = "converged"
+                    break
             qp = problem.linearize(data)
             if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = problem.violation(data, data.free_rows)
-            if iterations and not rti:
-                # Convergence test before another QP: the NLP's KKT residuals at the
-                # new iterate (its exact gradient and constraint Jacobian, qp.g and qp.C)
-                # with the last QP's multipliers. When they hold, that QP would only
-                # confirm Δ ≈ 0.
+            if iterations == 1 and not rti:
                 kkt = kkt_at(qp, violation, w, w_box)
                 if kkt.ok(settings.tolerance):
                     status = "converged"

@@ -128,6 +128,31 @@ def test_compiled_path_agrees_with_the_terms_own_numpy_methods(integrator):
     )
 
 
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_kkt_residuals_in_one_call_are_those_of_the_qp(integrator):
+    """kkt_residuals(data, w, w_box) equals kkt_at on linearize's QP bit for bit, also with active multipliers and by NumPy."""
+    from brachio.controllers.nmpc import kkt_at
+
+    problem = _problem(integrator, horizon=6)
+    reference = _problem(integrator, horizon=6)
+    reference.compiled = lambda: None  # every term by its own methods
+    x0, us = _point(5, problem.horizon)
+    us[1] = 40.0  # outside the torque box: the bounds' residuals count too
+    rng = np.random.default_rng(6)
+    data = problem.rollout(x0, us, derivatives=True)
+    qp = problem.linearize(data)
+    violation = problem.violation(data, data.free_rows)
+    w = rng.normal(size=qp.n_in) * (rng.uniform(size=qp.n_in) < 0.3)
+    w_box = rng.normal(size=qp.n) * (rng.uniform(size=qp.n) < 0.3)
+    for multipliers in ((None, None), (w, None), (w, w_box)):
+        expected = kkt_at(qp, violation, *multipliers)
+        got = problem.kkt_residuals(problem.rollout(x0, us, derivatives=True), *multipliers)
+        assert got == (expected.stationarity, expected.primal, expected.complementarity)
+        by_numpy = reference.kkt_residuals(reference.rollout(x0, us, derivatives=True), *multipliers)
+        np.testing.assert_allclose(by_numpy, got, rtol=1e-12, atol=1e-12)
+    assert expected.stationarity > 0 and expected.primal > 0 and expected.complementarity > 0
+
+
 def test_changing_a_term_repacks_the_compiled_problem():
     """A new target or weight reaches the kernels at the next call; a term without a compiled form turns them off."""
     problem = _problem()
