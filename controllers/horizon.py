@@ -365,7 +365,9 @@ class HorizonProblem:
         lo, hi = self.control_bounds()
         lb, ub = np.empty(n), np.empty(n)
         kernels.step_bounds(lo, hi, data.us, lb, ub)  # the box at the iterate, never infeasible
-        return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
+        if packed is None:  # rows of the terms' own methods: their shapes are checked
+            return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
+        return QP._of_shapes_known(H, g, C, l, u, lb, ub)
 
     def _cost_rows(self, data: HorizonData) -> tuple[np.ndarray, np.ndarray]:
         """Stacked Gauss–Newton rows (E, e) of the terms, each by its own NumPy method."""

@@ -443,6 +443,17 @@ def clip_into(source, out, limit):  # pragma: no cover - compiled
 
 
 @_jit
+def total_and_largest(a):  # pragma: no cover - compiled
+    r"""``(sum(a), max|a|)`` of a vector (0 and 0 when empty): NumPy's reductions cost 1–2 µs each on a short one."""
+    total = 0.0
+    largest = 0.0
+    for x in a:
+        total += x
+        largest = max(largest, abs(x))
+    return total, largest
+
+
+@_jit
 def all_finite(a, b):  # pragma: no cover - compiled
     """True when every entry of a and b (arrays of any shape) is finite (no NaN, no ±inf)."""
     for x in a.flat:
@@ -471,4 +482,5 @@ __all__ = [
     "row_ranges_reach_bounds",
     "sensitivities",
     "step_bounds",
+    "total_and_largest",
 ]

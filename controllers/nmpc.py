@@ -497,7 +497,7 @@ class NMPC(Controller):
         """The previous plan and multipliers shifted by one control interval."""
         N, nu = self._settings.horizon, self._robot.nu
         plan = self.plan
-        if plan is None or plan.us.shape != (N, nu) or not math.isfinite(float(plan.us.sum())):
+        if plan is None or plan.us.shape != (N, nu) or not kernels.all_finite(plan.us, _EMPTY):
             return np.zeros((N, nu)), None, None
         s = min(self._settings.shift, N)
         us = shift_controls(plan.us, s)
@@ -554,7 +554,7 @@ class NMPC(Controller):
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
             raise ParamsError("x0", x0.tolist(), f"must have {self._robot.nq + self._robot.nv} entries")
-        if not math.isfinite(float(x0.sum())):
+        if not kernels.all_finite(x0, _EMPTY):
             raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
         lo, hi = problem.control_bounds()
         rti = settings.mode == "rti"
@@ -624,8 +624,8 @@ class NMPC(Controller):
                 break
             # Line search on the ℓ1 merit function. The full step, usually accepted,
             # is integrated with its derivatives, ready for the next linearisation.
-            mu = max(mu, 1.1 * (float(np.abs(w).max()) if w is not None and w.size else 0.0) + 1e-6)
-            v1 = float(violation.sum())
+            v1 = kernels.total_and_largest(violation)[0]
+            mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
             merit = cost + mu * v1
             slope = float(qp.g @ result.z) - mu * v1
             alpha = 1.0
@@ -634,7 +634,7 @@ class NMPC(Controller):
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
                 trial_violation = problem.violation(trial, data.free_rows)
-                trial_merit = trial_cost + mu * float(trial_violation.sum())
+                trial_merit = trial_cost + mu * kernels.total_and_largest(trial_violation)[0]
                 if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
                     break
                 alpha *= 0.5

@@ -76,6 +76,13 @@ class QP:
             if vector is not None and vector.shape != (n,):
                 raise ParamsError(f"QP.{name}", vector.shape, f"must have shape ({n},)")
 
+    @classmethod
+    def _of_shapes_known(cls, H, g, C, l, u, lb, ub) -> "QP":
+        """A QP whose shapes its builder guarantees (:meth:`HorizonProblem.linearize`), without the checks (1 µs)."""
+        qp = object.__new__(cls)
+        qp.__dict__.update(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub, A=None, b=None)
+        return qp
+
     @property
     def n(self) -> int:
         """Number of variables."""
