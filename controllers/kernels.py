@@ -436,6 +436,18 @@ def step_bounds(lo, hi, us, lb, ub):  # pragma: no cover - compiled
 
 
 @_jit
+def clipped_step(us, delta, alpha, lo, hi):  # pragma: no cover - compiled
+    r"""The controls :math:`\mathrm{clip}(u + \alpha\Delta, u_{min}, u_{max})`, a new (N, nu) array (``delta`` flat or (N, nu))."""
+    N, nu = us.shape
+    flat = delta.reshape(-1)
+    out = np.empty((N, nu))
+    for j in range(N):
+        for c in range(nu):
+            out[j, c] = min(max(us[j, c] + alpha * flat[j * nu + c], lo[c]), hi[c])
+    return out
+
+
+@_jit
 def clip_into(source, out, limit):  # pragma: no cover - compiled
     """``out[:] = clip(source, -limit, limit)``: ProxSuite's bounds must be finite numbers."""
     for i in range(source.shape[0]):
@@ -469,6 +481,7 @@ __all__ = [
     "FREE_ROW",
     "all_finite",
     "clip_into",
+    "clipped_step",
     "condensed_objective",
     "POSITION",
     "TORQUE",

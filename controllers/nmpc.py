@@ -615,9 +615,9 @@ class NMPC(Controller):
             if not rti and kkt.ok(settings.tolerance):
                 status = "converged"
                 break
-            delta = result.z.reshape(N, nu)
+            delta = result.z
             if rti:
-                us = np.minimum(np.maximum(us + delta, lo), hi)
+                us = kernels.clipped_step(us, delta, 1.0, lo, hi)
                 data, next_point = self._plan_and_next_point(x0, us)
                 cost = problem.cost(data)
                 status = "rti"
@@ -627,10 +627,10 @@ class NMPC(Controller):
             v1 = kernels.total_and_largest(violation)[0]
             mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
             merit = cost + mu * v1
-            slope = float(qp.g @ result.z) - mu * v1
+            slope = float(qp.g @ delta) - mu * v1
             alpha = 1.0
             while True:
-                trial_us = np.minimum(np.maximum(us + alpha * delta, lo), hi)  # np.clip costs 2 µs more
+                trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
                 trial_cost = problem.cost(trial)
                 trial_violation = problem.violation(trial, data.free_rows)
@@ -646,17 +646,18 @@ class NMPC(Controller):
             if alpha < settings.min_step:
                 status = "stalled"
                 break
+        # No copies: the rollout, the controls and the multipliers are this call's own.
         return Plan(
-            xs=data.xs.copy(),
-            us=us.copy(),
-            X=data.X.copy(),
+            xs=data.xs,
+            us=us,
+            X=data.X,
             cost=float(cost),
             kkt=kkt,
             status=status,
             iterations=iterations,
             qp_status=result.status if result is not None else "",
-            w=None if w is None else w.copy(),
-            w_box=None if w_box is None else w_box.copy(),
+            w=w,
+            w_box=w_box,
             prepared=next_point,
         )
 
