@@ -343,3 +343,17 @@ def test_active_set_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
     methods = _spy(only.solver, "solve", lambda args, kwargs, result: result.extras["method"])
     np.testing.assert_allclose(only.solve(x0).us, fast.solve(x0).us, rtol=0, atol=1e-8)
     assert methods and set(methods) == {"proxsuite"}
+
+
+def test_active_set_method_gives_proxsuites_controls_in_closed_loop_at_a_long_horizon():
+    """N = 50 RTI from paper-1: QPs with active rows are solved by the active-set method, with ProxSuite's torques to 1e-6."""
+    settings = replace(NMPCSettings.paper(), horizon=50, mode="rti")
+    fast = NMPC(ROBOT, settings)
+    only = NMPC(ROBOT, replace(settings, qp_active_set_first=False))
+    methods = _spy(fast.solver, "solve", lambda args, kwargs, result: result.extras["method"])
+    x = SCENARIOS["paper-1"].initial_state
+    for k in range(12):
+        u_fast, u_only = fast(0.02 * k, x), only(0.02 * k, x)
+        np.testing.assert_allclose(u_fast, u_only, rtol=0, atol=1e-6)
+        x = ROBOT.rk4_step(x, u_fast, 0.02)
+    assert "active_set" in methods
