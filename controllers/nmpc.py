@@ -416,26 +416,28 @@ class NMPC(Controller):
         self.settings = replace(self._settings, target=tuple(target))
 
     def warm_up(self) -> float:
-        """Solve one horizon from the neutral state and forget it, before a real-time loop.
+        """Run two control calls from the neutral state and forget them, before a real-time loop.
 
         The first solve of a process loads the compiled kernels from numba's disk cache
         (about 0.5 s; a few seconds the first time after an install); afterwards a call
         takes its usual time. Returns the time this took [s].
         """
         start = time.perf_counter()
-        try:
-            self.solve(self._robot.neutral_state())
-        except SolveFailed:
-            pass  # only the loading matters here
+        x = self._robot.neutral_state()
+        self(0.0, x)  # a call never raises: a failure is its fallback
+        self(0.0, x)  # from the shifted plan, or the RTI's prepared point
+        if self.plan is not None and self.plan.status != "fallback":
+            self.problem.kkt_residuals(self.problem.rollout(x, self.plan.us, derivatives=True), None, None)
         self.reset()
         return time.perf_counter() - start
 
     # Controller interface -----------------------------------------------------------
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        """Forget the previous plan and multipliers."""
+        """Forget the previous plan and multipliers (and what the QP solver learnt from past QPs)."""
         self.plan = None
         self._info = {}
+        self.solver.reset()
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""

@@ -329,6 +329,10 @@ class ProxQPSolver:
         self._solver: Any = None
         self._layout: tuple | None = None
 
+    def reset(self) -> None:
+        """Forget what past solves predict of the next QP (the active-set method's go-ahead); keeps ProxSuite's object."""
+        self._last_active = 0
+
     def _setup(self, n: int, n_eq: int, n_in: int, native_box: bool, mu_in: float | None = None) -> Any:
         solver = proxqp.dense.QP(n, n_eq, n_in, True) if native_box else proxqp.dense.QP(n, n_eq, n_in)
         settings = solver.settings

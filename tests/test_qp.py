@@ -227,6 +227,9 @@ def test_more_active_constraints_than_the_limit_send_the_qp_and_the_next_one_to_
     free = _inactive_qp(11)
     assert solver.solve(free).extras["method"] == "proxsuite"  # predicted crowded: not tried
     assert solver.solve(free).extras["method"] == "unconstrained"  # ProxSuite found none active
+    solver.solve(crowded)
+    solver.reset()  # forgets the prediction
+    assert solver.solve(free).extras["method"] == "unconstrained"
 
 
 @pytest.mark.parametrize(
