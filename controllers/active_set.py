@@ -128,16 +128,15 @@ def _most_violated(C, l, u, lb, ub, cz, z, active, tol):  # pragma: no cover - c
 
 
 @_jit
-def dual_active_set(
-    H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box
-):  # pragma: no cover - compiled
+def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # pragma: no cover - compiled
     r"""Solve the QP of the module docstring by Goldfarb–Idnani steps, into z, w, w_box.
 
     Args:
         H, g: Objective, (n, n) positive definite and (n,).
         C, l, u: Rows (m, n) and their bounds (m,) (±inf where absent).
         lb, ub: Bounds on z (n,), or both of size 0 for none.
-        max_active: Give up with more active constraints than this.
+        max_active: Give up with more active constraints than this, or after more than
+            4·max_active + 8 steps (adds and drops: a guard against cycling).
         eps: Tolerance of the result, as a solver's absolute tolerance: the stationarity
             residual :math:`\|Hz + g + C^Tw + w_b\|_\infty` and every violation must be
             at most eps (constraints are added while violated by more than
@@ -166,9 +165,7 @@ def dual_active_set(
             s += C[j, k] * z[k]
         cz[j] = s
     K = max_active
-    index = np.empty(
-        K, dtype=np.int64
-    )  # the active constraints, their sides and multipliers
+    index = np.empty(K, dtype=np.int64)  # the active constraints, their sides and multipliers
     sides = np.empty(K)
     mu = np.empty(K)
     Y = np.empty((K, n))  # row a: L^{-1} n_a
@@ -197,9 +194,7 @@ def dual_active_set(
         for i in range(n):
             yy += yp[i] * yp[i]
         mu_p = 0.0
-        while (
-            True
-        ):  # partial steps (each drops a constraint) until the full step adds p
+        while True:  # partial steps (each drops a constraint) until the full step adds p
             steps += 1
             if steps > max_steps:
                 return TOO_MANY_ACTIVE, steps, k
@@ -257,9 +252,7 @@ def dual_active_set(
                 active[p] = True
                 k += 1
                 break
-            active[index[drop]] = (
-                False  # a multiplier reached zero: drop its constraint
-            )
+            active[index[drop]] = False  # a multiplier reached zero: drop its constraint
             for a in range(drop, k - 1):
                 index[a], sides[a], mu[a] = index[a + 1], sides[a + 1], mu[a + 1]
                 Y[a] = Y[a + 1]
@@ -273,23 +266,24 @@ def dual_active_set(
             w[index[a]] = value
         else:
             w_box[index[a] - m] = value
-    worst = 0.0
+    # Each residual at most eps, written so that a NaN fails (max() would skip it).
     for i in range(n):
         t = g[i] + (w_box[i] if nb else 0.0)
         for j in range(n):
             t += H[i, j] * z[j]
         for j in range(m):
             t += C[j, i] * w[j]
-        worst = max(worst, abs(t))
+        if not abs(t) <= eps:
+            return INEXACT, steps, k
     for j in range(m):
         t = 0.0
         for i in range(n):
             t += C[j, i] * z[i]
-        worst = max(worst, t - u[j], l[j] - t)
+        if not (t - u[j] <= eps and l[j] - t <= eps):
+            return INEXACT, steps, k
     for i in range(nb):
-        worst = max(worst, z[i] - ub[i], lb[i] - z[i])
-    if not worst <= eps:  # also catches NaN
-        return INEXACT, steps, k
+        if not (z[i] - ub[i] <= eps and lb[i] - z[i] <= eps):
+            return INEXACT, steps, k
     return SOLVED, steps, k
 
 

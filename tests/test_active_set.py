@@ -29,9 +29,7 @@ def _qp(seed: int, n: int, m: int, width: float = 0.1) -> QP:
 def _solve(qp: QP, max_active: int = 20, eps: float = 1e-9):
     n, m = qp.n, qp.n_in
     z, w, w_box, L = np.empty(n), np.empty(m), np.empty(n), np.empty((n, n))
-    status, steps, active = dual_active_set(
-        qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, max_active, eps, L, z, w, w_box
-    )
+    status, steps, active = dual_active_set(qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, max_active, eps, L, z, w, w_box)
     return STATUS[status], steps, active, z, w, w_box
 
 
@@ -72,9 +70,7 @@ def test_random_qps_are_solved_exactly_and_as_by_proxsuite(seed):
     _assert_kkt(qp, z, w, w_box)
     reference = ProxQPSolver(eps_abs=1e-11, active_set_first=False).solve(qp)
     np.testing.assert_allclose(z, reference.z, atol=1e-7)
-    np.testing.assert_allclose(
-        np.r_[w, w_box], np.r_[reference.w, reference.w_box], atol=1e-6
-    )
+    np.testing.assert_allclose(np.r_[w, w_box], np.r_[reference.w, reference.w_box], atol=1e-6)
 
 
 def test_some_random_qps_need_a_constraint_dropped_on_the_way():
@@ -92,9 +88,7 @@ def test_some_random_qps_need_a_constraint_dropped_on_the_way():
 def test_unconstrained_minimiser_is_returned_when_no_constraint_is_violated():
     """Wide bounds: no step, zero multipliers, z = −H⁻¹g."""
     qp = _qp(3, 5, 4, width=1e3)
-    qp = QP(
-        H=qp.H, g=qp.g, C=qp.C, l=qp.l, u=qp.u, lb=np.full(5, -1e3), ub=np.full(5, 1e3)
-    )
+    qp = QP(H=qp.H, g=qp.g, C=qp.C, l=qp.l, u=qp.u, lb=np.full(5, -1e3), ub=np.full(5, 1e3))
     status, steps, active, z, w, w_box = _solve(qp, max_active=0)
     assert (status, steps, active) == ("solved", 0, 0)
     np.testing.assert_allclose(z, np.linalg.solve(qp.H, -qp.g), atol=1e-12)
@@ -172,3 +166,12 @@ def test_missing_bounds_and_missing_rows_are_accepted():
     )
     assert STATUS[status] == "solved" and steps == 0
     np.testing.assert_allclose(z, np.linalg.solve(qp.H, -qp.g), atol=1e-12)
+
+
+def test_a_nan_in_the_qp_is_never_reported_solved():
+    """A NaN in g reaches z; the final check, which a NaN fails, gives up."""
+    qp = _qp(6, 4, 3)
+    g = qp.g.copy()
+    g[1] = np.nan
+    nan_qp = QP(H=qp.H, g=g, C=qp.C, l=qp.l, u=qp.u, lb=qp.lb, ub=qp.ub)
+    assert _solve(nan_qp)[0] == "inexact"
