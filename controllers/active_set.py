@@ -138,9 +138,9 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
         max_active: Give up with more active constraints than this, or after more than
             4·max_active + 8 steps (adds and drops: a guard against cycling).
         eps: Tolerance of the result, as a solver's absolute tolerance: the stationarity
-            residual :math:`\|Hz + g + C^Tw + w_b\|_\infty` and every violation must be
-            at most eps (constraints are added while violated by more than
-            :math:`10^{-12}(1 + |b|)`).
+            residual :math:`\|Hz + g + C^Tw + w_b\|_\infty`, every violation and every
+            active constraint's distance to its bound must be at most eps (constraints
+            are added while violated by more than :math:`10^{-12}(1 + |b|)`).
         L: (n, n) work array, the Cholesky factor of H on return.
         z, w, w_box: The solution and multipliers (ProxSuite's signs: positive on an
             upper bound, negative on a lower one), (n,), (m,), (n,) or (0,).
@@ -266,7 +266,8 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
             w[index[a]] = value
         else:
             w_box[index[a] - m] = value
-    # Each residual at most eps, written so that a NaN fails (max() would skip it).
+    # The KKT conditions, each residual at most eps, written so that a NaN fails (max()
+    # would skip it); the multipliers' signs hold by construction.
     for i in range(n):
         t = g[i] + (w_box[i] if nb else 0.0)
         for j in range(n):
@@ -283,6 +284,18 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
             return INEXACT, steps, k
     for i in range(nb):
         if not (z[i] - ub[i] <= eps and lb[i] - z[i] <= eps):
+            return INEXACT, steps, k
+    for a in range(k):  # complementarity: every active constraint on its bound
+        j = index[a]
+        value = z[j - m] if j >= m else 0.0
+        if j < m:
+            for i in range(n):
+                value += C[j, i] * z[i]
+        if j < m:
+            bound = u[j] if sides[a] > 0.0 else l[j]
+        else:
+            bound = ub[j - m] if sides[a] > 0.0 else lb[j - m]
+        if not abs(value - bound) <= eps:
             return INEXACT, steps, k
     return SOLVED, steps, k
 
