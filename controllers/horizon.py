@@ -292,7 +292,6 @@ class HorizonProblem:
         :meth:`linearize`).
         """
         packed = self.compiled()
-        lo, hi = self.control_bounds()
         w = _EMPTY if w is None else w
         w_box = _EMPTY if w_box is None else w_box
         if packed is None:  # the QP of the terms' own methods
@@ -301,6 +300,7 @@ class HorizonProblem:
             return kernels.kkt_residuals(qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, w, w_box, violation)
         if data.A is None or data.J is None:
             self._derivatives(data)
+        lo, hi = self.control_bounds()
         return kernels.rollout_kkt(
             packed.kind, packed.first, packed.size, packed.L, packed.target,
             packed.cols, packed.lower, packed.upper, packed.starts,

@@ -276,8 +276,8 @@ class ProxQPSolver:
     active-set method (Goldfarb–Idnani, :func:`controllers.active_set.dual_active_set`):
     from the unconstrained minimiser :math:`Hz = -g` (Cholesky), each step adds the most
     violated constraint and drops any whose multiplier would turn negative, until z is
-    feasible; the result is then the QP's exact solution (its stationarity and
-    violations are checked against ``eps_abs``), with ``extras["method"]``
+    feasible; the result is then the QP's exact solution (its stationarity,
+    violations and complementarity are checked against ``eps_abs``), with ``extras["method"]``
     ``"unconstrained"`` (no active constraint, 0 iterations) or ``"active_set"``
     (``iterations`` its steps). It gives up, and the QP goes to ProxSuite, when H is
     not positive definite, when more than ``active_set_max`` constraints would be
