@@ -41,7 +41,8 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     """Measure the paper's settings, N = 50 RTI, and a whole 500-iteration paper run.
 
     Step times are pooled over the ``repeats`` runs of a case before the median and the
-    99th percentile are taken; the paper run's wall time is the median of its runs.
+    99th percentile are taken; the paper run's wall time is the median of its runs. The
+    compiled kernels are loaded before any timing (:meth:`NMPC.warm_up`).
 
     Args:
         scenario: The scenario run in closed loop.
@@ -57,11 +58,15 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
         when asked, ``"paper_rti"``, ``"paper_proxsuite_only"`` and ``"n50_proxsuite_only"``.
     """
-    from brachio.controllers import NMPCSettings
+    from brachio.controllers import NMPC, NMPCSettings
 
     robot = Robot()
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()
+    # Load the compiled kernels first (numba's disk cache, about 0.5 s once per
+    # process), so that the first timed run, the only one with --repeats 1, is like the others.
+    for settings in (paper, replace(paper, horizon=50, mode="rti")):
+        NMPC(robot, settings).warm_up()
     paper_stats, walls, runs = _time_case(case, paper, robot, repeats)
     n50_case, n50 = replace(case, iterations=200), replace(paper, horizon=50, mode="rti")
     n50_stats, _, _ = _time_case(n50_case, n50, robot, repeats)
