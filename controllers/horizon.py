@@ -54,6 +54,29 @@ INTEGRATORS = ("euler", "rk4")
 _EMPTY = np.zeros(0)
 
 
+def qp_kkt_residuals(
+    qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None
+) -> tuple[float, float, float]:
+    r"""The NLP's KKT residuals ``(stationarity, primal, complementarity)`` at the linearisation point of ``qp``.
+
+    ``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there, so
+    stationarity is :math:`\|\nabla\Phi + C^Tw + w_b\|_\infty`; the primal residual is
+    the largest of ``violation`` (the rows' violations) and the torque box's; the
+    complementarity is :math:`\max_i |w_i|` times the slack of the bound its sign
+    selects (infinite bounds count as 0). None for a multiplier counts as zeros.
+    (:func:`controllers.kernels.kkt_residuals`: one compiled call, so that an iterate
+    can be tested with the last multipliers and again with new ones.)
+    """
+    lb = _EMPTY if qp.lb is None or qp.ub is None else qp.lb
+    ub = _EMPTY if qp.lb is None or qp.ub is None else qp.ub
+    C = qp.C if qp.C is not None else np.zeros((0, qp.n))
+    l = qp.l if qp.l is not None else _EMPTY
+    u = qp.u if qp.u is not None else _EMPTY
+    return kernels.kkt_residuals(
+        qp.g, C, l, u, lb, ub, _EMPTY if w is None else w, _EMPTY if w_box is None or not lb.size else w_box, violation
+    )
+
+
 @dataclass
 class HorizonData:
     """A rollout of the horizon and its derivatives (from ``rollout(..., derivatives=True)`` or :meth:`HorizonProblem.linearize`).
@@ -292,15 +315,14 @@ class HorizonProblem:
         :meth:`linearize`).
         """
         packed = self.compiled()
-        w = _EMPTY if w is None else w
-        w_box = _EMPTY if w_box is None else w_box
         if packed is None:  # the QP of the terms' own methods
             qp = self.linearize(data)
-            violation = self.violation(data, data.free_rows)
-            return kernels.kkt_residuals(qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, w, w_box, violation)
+            return qp_kkt_residuals(qp, self.violation(data, data.free_rows), w, w_box)
         if data.A is None or data.J is None:
             self._derivatives(data)
         lo, hi = self.control_bounds()
+        w = _EMPTY if w is None else w
+        w_box = _EMPTY if w_box is None else w_box
         return kernels.rollout_kkt(
             packed.kind, packed.first, packed.size, packed.L, packed.target,
             packed.cols, packed.lower, packed.upper, packed.starts,
@@ -439,4 +461,4 @@ class HorizonProblem:
         return out
 
 
-__all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS"]
+__all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS", "qp_kkt_residuals"]

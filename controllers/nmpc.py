@@ -65,7 +65,7 @@ from . import kernels
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
-from .horizon import INTEGRATORS, HorizonData, HorizonProblem
+from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
 from .qp import QP, ProxQPSolver, QPResult
 
 MODES = ("sqp", "rti")
@@ -337,25 +337,9 @@ def shift_controls(us: np.ndarray, shift: int) -> np.ndarray:
 
 
 def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
-    r"""The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``.
-
-    ``qp.g`` and ``qp.C`` are the exact gradient and constraint Jacobian there, so
-    stationarity is :math:`\|\nabla\Phi + C^Tw + w_b\|_\infty`; the primal residual is
-    the largest of ``violation`` (the rows' violations) and the torque box's; the
-    complementarity is :math:`\max_i |w_i|` times the slack of the bound its sign
-    selects (infinite bounds count as 0). None for a multiplier counts as zeros.
-    (:func:`controllers.kernels.kkt_residuals`: one compiled call, so that an iterate
-    can be tested with the last multipliers and again with new ones.)
-    """
-    lb = _EMPTY if qp.lb is None or qp.ub is None else qp.lb
-    ub = _EMPTY if qp.lb is None or qp.ub is None else qp.ub
-    C = qp.C if qp.C is not None else np.zeros((0, qp.n))
-    l = qp.l if qp.l is not None else _EMPTY
-    u = qp.u if qp.u is not None else _EMPTY
-    stationarity, primal, complementarity = kernels.kkt_residuals(
-        qp.g, C, l, u, lb, ub, _EMPTY if w is None else w, _EMPTY if w_box is None or not lb.size else w_box, violation
-    )
-    return KKT(stationarity=stationarity, primal=primal, complementarity=complementarity)
+    """The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``
+    (:func:`controllers.horizon.qp_kkt_residuals`)."""
+    return KKT(*qp_kkt_residuals(qp, violation, w, w_box))
 
 
 class NMPC(Controller):
