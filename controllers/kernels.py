@@ -48,6 +48,8 @@ def sensitivities(A, B, S):  # pragma: no cover - compiled
     n = N * nu
     # Accumulated in a buffer of its own: a row of S written while other rows of S are
     # read is not vectorised (the compiler cannot rule out aliasing). 34 -> 19 µs at N = 50.
+    # Indexed, not through row views of S (some 140 at N = 5): measured 2.4 -> 0.8 µs
+    # at N = 5, 39 -> 25 µs at N = 50, the same numbers.
     acc = np.empty(n)
     for k in range(N):
         c = k * nu
@@ -58,16 +60,14 @@ def sensitivities(A, B, S):  # pragma: no cover - compiled
                 for m in range(nx):
                     a = A[k, i, m]
                     if a != 0.0:
-                        previous = S[k - 1, m]
                         for z in range(c):
-                            acc[z] += a * previous[z]
-            row = S[k, i]
+                            acc[z] += a * S[k - 1, m, z]
             for z in range(c):
-                row[z] = acc[z]
+                S[k, i, z] = acc[z]
             for z in range(nu):
-                row[c + z] = B[k, i, z]
+                S[k, i, c + z] = B[k, i, z]
             for z in range(c + nu, n):
-                row[z] = 0.0
+                S[k, i, z] = 0.0
 
 
 @_jit
@@ -202,9 +202,8 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                 column[c] = 0.0
             for i in range(nx):
                 t = T[i, k]
-                sensitivity = S[b, i]
                 for c in range(width):
-                    column[c] += sensitivity[c] * t
+                    column[c] += S[b, i, c] * t
             for c in range(width):
                 H[c, b * nu + k] += column[c]
             for c in range(b * nu):
@@ -275,11 +274,9 @@ def constraint_rows(cols, lower, upper, starts, S, xs, C, lo, hi, free):  # prag
                 col = cols[i]
                 x = xs[j + 1, col]
                 moves = False
-                sensitivity = S[j, col]
-                out = C[row]
                 for z in range(n):
-                    value = sensitivity[z]
-                    out[z] = value
+                    value = S[j, col, z]
+                    C[row, z] = value
                     if abs(value) > FREE_ROW:
                         moves = True
                 free[row] = not moves
@@ -330,9 +327,8 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
             wi = w[i]
             if wi == 0.0:
                 continue
-            row = C[i]
             for z in range(n):
-                r[z] += row[z] * wi
+                r[z] += C[i, z] * wi
             bound = u[i] if wi > 0.0 else l[i]
             if np.isfinite(bound):
                 comp = max(comp, abs(wi) * abs(bound))
