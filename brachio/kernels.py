@@ -22,22 +22,52 @@ _jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
-def euler_advance(k, dt, ddq, damping, tau_u, xs, q, v, tau):  # pragma: no cover - compiled
-    r"""Euler step of eq. (19) from ``(q, v)`` with acceleration ``ddq``; prepare the next torque.
+def euler_advance(k, N, nu, dt, ddq, consts, work):  # pragma: no cover - compiled
+    r"""Euler step of eq. (19) from the work state ``(q, v)`` with acceleration ``ddq``; prepare the next torque.
 
-    Writes :math:`x_{k+1} = (q + T\dot\theta,\ \dot\theta + T\ddot\theta)` into ``xs[k+1]``
+    On the work buffer of :func:`euler_layout` (N knots, nu controls): writes
+    :math:`x_{k+1} = (q + T\dot\theta,\ \dot\theta + T\ddot\theta)` into ``xs[k+1]``
     and into the work vectors ``q``, ``v``, and, when a step follows, the joint torque
-    :math:`\tau = Bu_{k+1} - D\dot\theta_{k+1}` into ``tau`` (``tau_u`` holds :math:`Bu`).
+    :math:`\tau = Bu_{k+1} - D\dot\theta_{k+1}` into ``tau`` (``tau_u`` holds :math:`Bu`;
+    ``consts`` starts with the damping D).
     """
-    nq = q.shape[0]
+    nq = ddq.shape[0]
+    nx = 2 * nq
+    o = _offsets(N, nq, nu)
+    q, v, tau, tau_u = o[8], o[9], o[10], o[7]
     for i in range(nq):
-        q[i] += dt * v[i]
-        v[i] += dt * ddq[i]
-        xs[k + 1, i] = q[i]
-        xs[k + 1, nq + i] = v[i]
-    if k + 1 < tau_u.shape[0]:
+        work[q + i] += dt * work[v + i]
+        work[v + i] += dt * ddq[i]
+        work[(k + 1) * nx + i] = work[q + i]
+        work[(k + 1) * nx + nq + i] = work[v + i]
+    if k + 1 < N:
         for i in range(nq):
-            tau[i] = tau_u[k + 1, i] - damping[i] * v[i]
+            work[tau + i] = work[tau_u + (k + 1) * nq + i] - consts[i] * work[v + i]
+
+
+@_jit
+def _jacobians_into(scale, identity, ddq_dq, ddq_dv, minv, damping, actuated, F, f_at, G, g_at):  # pragma: no cover
+    r"""``identity``·I + ``scale``·F and ``scale``·G of :func:`continuous_jacobians`, row-major
+    into the flat arrays F from ``f_at`` and G from ``g_at``: F and G themselves with
+    (scale, identity) = (1, 0), the Euler step's :math:`A = I + TF`, :math:`B = TG` with (T, 1)."""
+    nq = ddq_dq.shape[0]
+    nx = 2 * nq
+    nu = actuated.shape[0]
+    for i in range(nq):
+        top = f_at + i * nx
+        bottom = f_at + (nq + i) * nx
+        for j in range(nq):
+            m_ij = minv[i, j] if i <= j else minv[j, i]
+            one = identity if i == j else 0.0
+            F[top + j] = one
+            F[top + nq + j] = scale if i == j else 0.0
+            F[bottom + j] = scale * ddq_dq[i, j]
+            F[bottom + nq + j] = scale * (ddq_dv[i, j] - m_ij * damping[j]) + one
+    for c in range(nu):
+        a = actuated[c]
+        for i in range(nq):
+            G[g_at + i * nu + c] = 0.0
+            G[g_at + (nq + i) * nu + c] = scale * (minv[i, a] if i <= a else minv[a, i])
 
 
 @_jit
@@ -54,32 +84,7 @@ def continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, F, G):  # prag
     ``Robot.continuous_derivatives``). Only the upper triangle of Pinocchio's
     :math:`M^{-1}` is read (the lower one is not filled, ``DESIGN.md``).
     """
-    nq = ddq_dq.shape[0]
-    for i in range(nq):
-        for j in range(nq):
-            m_ij = minv[i, j] if i <= j else minv[j, i]
-            F[i, j] = 0.0
-            F[i, nq + j] = 1.0 if i == j else 0.0
-            F[nq + i, j] = ddq_dq[i, j]
-            F[nq + i, nq + j] = ddq_dv[i, j] - m_ij * damping[j]
-    for c in range(actuated.shape[0]):
-        a = actuated[c]
-        for i in range(nq):
-            G[i, c] = 0.0
-            G[nq + i, c] = minv[i, a] if i <= a else minv[a, i]
-
-
-@_jit
-def euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B):  # pragma: no cover
-    r"""Jacobians of the Euler step at knot k, :math:`A_k = I + TF`, :math:`B_k = TG` (:func:`continuous_jacobians`)."""
-    continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, A[k], B[k])
-    nx = A.shape[1]
-    for i in range(nx):
-        for j in range(nx):
-            A[k, i, j] *= dt
-        A[k, i, i] += 1.0
-        for c in range(B.shape[2]):
-            B[k, i, c] *= dt
+    _jacobians_into(1.0, 0.0, ddq_dq, ddq_dv, minv, damping, actuated, F.reshape(-1), 0, G.reshape(-1), 0)
 
 
 @_jit
@@ -107,7 +112,9 @@ def euler_layout(N, nq, nu):  # pragma: no cover - compiled
     return offsets
 
 
-# The arrays of an Euler rollout with derivatives, packed in one work buffer (flat).
+# The arrays of an Euler rollout with derivatives, packed in one work buffer (flat,
+# each row-major): xs (N+1, nx), A (N, nx, nx), B (N, nx, nu), X and Xdot (N, 2),
+# J and dXdot_dq (N, 2, nq), tau_u (N, nq), and the work state q, v and torque tau (nq).
 EULER_FIELDS = ("xs", "A", "B", "X", "Xdot", "J", "dXdot_dq", "tau_u", "q", "v", "tau")
 
 
@@ -116,32 +123,24 @@ def euler_knot(k, N, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv,
     r"""A knot of the Euler rollout with derivatives, on the work buffer of :func:`euler_layout`.
 
     The hand's derivatives at :math:`x_k` (k ≥ 1, :func:`hand_derivatives`), the step
-    Jacobians :math:`A_k, B_k` (:func:`euler_step_jacobians`) and the step itself
-    (:func:`euler_advance`), from Pinocchio's outputs at :math:`x_k`. ``consts`` holds
-    the damping (nv) and the plane's basis (2×3, row-major). One call with one buffer
-    instead of three with a dozen arrays: numba's dispatch costs about 60 ns an array.
+    Jacobians :math:`A_k = I + TF`, :math:`B_k = TG` (:func:`continuous_jacobians`) and
+    the step itself (:func:`euler_advance`), from Pinocchio's outputs at :math:`x_k`.
+    ``consts`` holds the damping (nv) and the plane's basis (2×3, row-major). One call
+    with one buffer instead of three with a dozen arrays: numba's dispatch costs about
+    60 ns an array. The buffer is indexed, not viewed: a reshaped view costs about
+    20 ns to build here, and views took 0.7 of the knot's 1.6 µs.
     """
     nq = ddq.shape[0]
     nx = 2 * nq
     nu = actuated.shape[0]
     o = _offsets(N, nq, nu)
-    xs = work[o[0] : o[1]].reshape((N + 1, nx))
-    A = work[o[1] : o[2]].reshape((N, nx, nx))
-    B = work[o[2] : o[3]].reshape((N, nx, nu))
-    X = work[o[3] : o[4]].reshape((N, 2))
-    Xdot = work[o[4] : o[5]].reshape((N, 2))
-    J = work[o[5] : o[6]].reshape((N, 2, nq))
-    dXdot_dq = work[o[6] : o[7]].reshape((N, 2, nq))
-    tau_u = work[o[7] : o[8]].reshape((N, nq))
-    q = work[o[8] : o[9]]
-    v = work[o[9] : o[10]]
-    tau = work[o[10] : o[11]]
-    damping = consts[:nq]
-    plane = consts[nq : nq + 6].reshape((2, 3))
     if k:
-        hand_derivatives(k, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq)
-    euler_step_jacobians(k, dt, ddq_dq, ddq_dv, minv, damping, actuated, A, B)
-    euler_advance(k, dt, ddq, damping, tau_u, xs, q, v, tau)
+        i = k - 1
+        v, plane = work[o[9] : o[10]], consts[nq : nq + 6]
+        row, rows = 2 * i, 2 * i * nq
+        _hand_into(placement, dvel_dq, dvel_dv, v, plane, work, o[3] + row, work, o[4] + row, work, o[5] + rows, work, o[6] + rows)
+    _jacobians_into(dt, 1.0, ddq_dq, ddq_dv, minv, consts, actuated, work, o[1] + k * nx * nx, work, o[2] + k * nx * nu)
+    euler_advance(k, N, nu, dt, ddq, consts, work)
 
 
 @_jit
@@ -156,14 +155,14 @@ def euler_start(x0, us, actuated, consts, work):  # pragma: no cover - compiled
     for i in range(nq):
         work[o[8] + i] = x0[i]
         work[o[9] + i] = x0[nq + i]
-    tau_u = work[o[7] : o[8]].reshape((N, nq))
+    tau_u = o[7]
     for j in range(N):
         for i in range(nq):
-            tau_u[j, i] = 0.0
+            work[tau_u + j * nq + i] = 0.0
         for c in range(nu):
-            tau_u[j, actuated[c]] = us[j, c]
+            work[tau_u + j * nq + actuated[c]] = us[j, c]
     for i in range(nq):
-        work[o[10] + i] = tau_u[0, i] - consts[i] * x0[nq + i]
+        work[o[10] + i] = work[tau_u + i] - consts[i] * x0[nq + i]
 
 
 @_jit
@@ -177,6 +176,37 @@ def hand_position_velocity(j, placement, velocity, plane, X, Xdot):  # pragma: n
             w += plane[r, c] * velocity[c]
         X[j - 1, r] = p
         Xdot[j - 1, r] = w
+
+
+@_jit
+def _hand_into(placement, dvel_dq, dvel_dv, v, plane, X, x_at, Xdot, xdot_at, J, j_at, D, d_at):  # pragma: no cover
+    r"""The body of :func:`hand_derivatives` on flat arrays: X, Ẋ (2,) from ``x_at``, ``xdot_at``,
+    J and ∂Ẋ/∂θ (2, nq) row-major from ``j_at``, ``d_at``; ``plane`` flat (6,)."""
+    nq = v.shape[0]
+    # ν = J_v θ̇ (LOCAL), PR = P·R and R·ν, as scalars: no allocation in a per-knot kernel.
+    nu0 = nu1 = nu2 = 0.0
+    for c in range(nq):
+        nu0 += dvel_dv[0, c] * v[c]
+        nu1 += dvel_dv[1, c] * v[c]
+        nu2 += dvel_dv[2, c] * v[c]
+    for r in range(2):
+        p0, p1, p2 = plane[3 * r], plane[3 * r + 1], plane[3 * r + 2]
+        pr0 = p0 * placement[0, 0] + p1 * placement[1, 0] + p2 * placement[2, 0]
+        pr1 = p0 * placement[0, 1] + p1 * placement[1, 1] + p2 * placement[2, 1]
+        pr2 = p0 * placement[0, 2] + p1 * placement[1, 2] + p2 * placement[2, 2]
+        X[x_at + r] = p0 * placement[0, 3] + p1 * placement[1, 3] + p2 * placement[2, 3]
+        Xdot[xdot_at + r] = pr0 * nu0 + pr1 * nu1 + pr2 * nu2  # P R ν
+        for c in range(nq):
+            # ([ν]× J_ω)_mc = (ν × J_ω[:, c])_m
+            w0 = dvel_dv[3, c]
+            w1 = dvel_dv[4, c]
+            w2 = dvel_dv[5, c]
+            J[j_at + r * nq + c] = pr0 * dvel_dv[0, c] + pr1 * dvel_dv[1, c] + pr2 * dvel_dv[2, c]
+            D[d_at + r * nq + c] = (
+                pr0 * (dvel_dq[0, c] - (nu1 * w2 - nu2 * w1))
+                + pr1 * (dvel_dq[1, c] - (nu2 * w0 - nu0 * w2))
+                + pr2 * (dvel_dq[2, c] - (nu0 * w1 - nu1 * w0))
+            )
 
 
 @_jit
@@ -195,31 +225,10 @@ def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot
     the LOCAL derivatives rotated (``DESIGN.md``: LOCAL_WORLD_ALIGNED's miss the
     frame's rotation).
     """
-    nq = v.shape[0]
-    # ν = J_v θ̇ (LOCAL), PR = P·R and R·ν, as scalars: no allocation in a per-knot kernel.
-    nu0 = nu1 = nu2 = 0.0
-    for c in range(nq):
-        nu0 += dvel_dv[0, c] * v[c]
-        nu1 += dvel_dv[1, c] * v[c]
-        nu2 += dvel_dv[2, c] * v[c]
     i = j - 1
-    for r in range(2):
-        pr0 = plane[r, 0] * placement[0, 0] + plane[r, 1] * placement[1, 0] + plane[r, 2] * placement[2, 0]
-        pr1 = plane[r, 0] * placement[0, 1] + plane[r, 1] * placement[1, 1] + plane[r, 2] * placement[2, 1]
-        pr2 = plane[r, 0] * placement[0, 2] + plane[r, 1] * placement[1, 2] + plane[r, 2] * placement[2, 2]
-        X[i, r] = plane[r, 0] * placement[0, 3] + plane[r, 1] * placement[1, 3] + plane[r, 2] * placement[2, 3]
-        Xdot[i, r] = pr0 * nu0 + pr1 * nu1 + pr2 * nu2  # P R ν
-        for c in range(nq):
-            # ([ν]× J_ω)_mc = (ν × J_ω[:, c])_m
-            w0 = dvel_dv[3, c]
-            w1 = dvel_dv[4, c]
-            w2 = dvel_dv[5, c]
-            J[i, r, c] = pr0 * dvel_dv[0, c] + pr1 * dvel_dv[1, c] + pr2 * dvel_dv[2, c]
-            dXdot_dq[i, r, c] = (
-                pr0 * (dvel_dq[0, c] - (nu1 * w2 - nu2 * w1))
-                + pr1 * (dvel_dq[1, c] - (nu2 * w0 - nu0 * w2))
-                + pr2 * (dvel_dq[2, c] - (nu0 * w1 - nu1 * w0))
-            )
+    nq = v.shape[0]
+    _hand_into(placement, dvel_dq, dvel_dv, v, plane.reshape(-1), X.reshape(-1), 2 * i, Xdot.reshape(-1), 2 * i,
+               J.reshape(-1), 2 * i * nq, dXdot_dq.reshape(-1), 2 * i * nq)  # fmt: skip
 
 
 @_jit
@@ -309,7 +318,6 @@ def rk4_stage_derivatives(
 __all__ = [
     "continuous_jacobians",
     "euler_advance",
-    "euler_step_jacobians",
     "hand_derivatives",
     "hand_position_velocity",
     "rk4_stage",

@@ -239,7 +239,7 @@ class Robot:
         self.B = np.zeros((self.nv, self.nu))
         self.B[self.actuated, np.arange(self.nu)] = 1.0
         self.damping = np.array(model.damping, dtype=float)
-        # For kernels.euler_knot: the damping and the plane's basis, and placeholders
+        # For kernels.euler_knot and euler_advance: the damping and the plane's basis, and placeholders
         # for the hand's inputs at knot 0.
         self._knot_consts = np.concatenate([self.damping, self.plane.reshape(-1)])
         self._no_hand = (np.zeros((4, 4)), np.zeros((6, self.nv)), np.zeros((6, self.nv)))
@@ -633,14 +633,14 @@ class Robot:
             velocities at knots 1..N [m], [m/s], (N, 2) each.
         """
         model, data = self.model, self.data
-        N = us.shape[0]
-        views = self._rollout_buffers(x0, us)[1]
-        xs, (tau_u, q, v, tau) = views[0], views[7:]
+        N, nu = us.shape[0], self.nu
+        work, views = self._rollout_buffers(x0, us)
+        xs, (q, v, tau) = views[0], views[8:]
         X = np.empty((N, 2))
         Xdot = np.empty((N, 2))
-        aba, advance, damping = pin.aba, kernels.euler_advance, self.damping
+        aba, advance, consts = pin.aba, kernels.euler_advance, self._knot_consts
         for k in range(N):
-            advance(k, dt, aba(model, data, q, v, tau), damping, tau_u, xs, q, v, tau)
+            advance(k, N, nu, dt, aba(model, data, q, v, tau), consts, work)
             # ABA's own kinematics are not all of the forward kinematics (its oMi, seen
             # wrong on the double pendulum): the hand gets a pass of its own.
             self._hand_at(k + 1, q, v, X, Xdot)
