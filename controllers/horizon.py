@@ -94,6 +94,8 @@ class HorizonData:
         A, B: Step Jacobians at knots 0..N−1, shapes (N, nx, nx), (N, nx, nu).
         sensitivity: :math:`S_j = \\partial x_j/\\partial z`, shape (N, nx, N·nu).
         free_rows: Rows of the QP's C that no decision can change (bool, (m,)).
+        violation: Violations of the QP's rows at this point, in their order, 0 on
+            the free rows (as :meth:`HorizonProblem.violation` gives them), (m,).
         linearized: True once the derivatives are filled.
     """
 
@@ -108,6 +110,7 @@ class HorizonData:
     B: Optional[np.ndarray] = None
     sensitivity: Optional[np.ndarray] = None
     free_rows: Optional[np.ndarray] = None
+    violation: Optional[np.ndarray] = None
     linearized: bool = False
 
     @property
@@ -347,8 +350,10 @@ class HorizonProblem:
         scaled residual rows :math:`(E, e)` of every cost term give :math:`H = 2E^TE`,
         :math:`g = 2E^Te`. With every term compiled, H and g come from the per-knot
         Gauss–Newton terms by backward condensing
-        (:func:`controllers.kernels.condensed_objective`), without forming E;
-        otherwise E is stacked from the terms' own rows.
+        (:func:`controllers.kernels.condensed_objective`), without forming E, and
+        the whole QP in one compiled call (:func:`controllers.kernels.linearization`);
+        otherwise E is stacked from the terms' own rows. Also fills ``data.sensitivity``,
+        ``data.free_rows`` and ``data.violation`` (the rows' violations there).
         """
         N, nu = self.horizon, self.nu
         if data.A is None or data.J is None:
@@ -360,36 +365,34 @@ class HorizonProblem:
         # invariant: S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns. S is
         # block lower triangular: only its first (k+1)·nu columns are ever computed.
         S = np.empty((N, nx, n))
-        kernels.sensitivities(A, B, S)
         data.sensitivity = S
         data.linearized = True
+        lo, hi = self.control_bounds()
+        lb, ub = np.empty(n), np.empty(n)  # the box at the iterate, never infeasible (kernels.step_bounds)
         packed = self.compiled()
         if packed is not None:
-            # Every term compiled: H and g by backward condensing, and the constraint rows.
-            H = np.empty((n, n))
-            g = np.empty(n)
-            kernels.condensed_objective(
+            # Every term compiled: H and g by backward condensing, the constraint rows,
+            # the box and the rows' violations in one call.
+            m = packed.n_rows
+            H, g = np.empty((n, n)), np.empty(n)
+            C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
+            data.free_rows, data.violation = np.empty(m, dtype=np.bool_), np.empty(m)
+            kernels.linearization(
                 packed.kind, packed.first, packed.size, packed.L, packed.target,
-                A, B, S, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, H, g,
+                packed.cols, packed.lower, packed.upper, packed.starts,
+                A, B, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, data.xs, lo, hi,
+                S, H, g, C, l, u, data.free_rows, lb, ub, data.violation,
             )  # fmt: skip
-            C = np.empty((packed.n_rows, n))
-            l = np.empty(packed.n_rows)
-            u = np.empty(packed.n_rows)
-            free = np.empty(packed.n_rows, dtype=np.bool_)
-            kernels.constraint_rows(packed.cols, packed.lower, packed.upper, packed.starts, S, data.xs, C, l, u, free)
-            data.free_rows = free
-        else:
-            E, e = self._cost_rows(data)
-            C, l, u, data.free_rows = self._constraint_rows(data)
-            H = E.T @ E
-            H *= 2.0
-            g = 2.0 * (e @ E)
-        lo, hi = self.control_bounds()
-        lb, ub = np.empty(n), np.empty(n)
-        kernels.step_bounds(lo, hi, data.us, lb, ub)  # the box at the iterate, never infeasible
-        if packed is None:  # rows of the terms' own methods: their shapes are checked
-            return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
-        return QP._of_shapes_known(H, g, C, l, u, lb, ub)
+            return QP._of_shapes_known(H, g, C, l, u, lb, ub)
+        kernels.sensitivities(A, B, S)
+        E, e = self._cost_rows(data)
+        C, l, u, data.free_rows = self._constraint_rows(data)
+        data.violation = self.violation(data, data.free_rows)
+        H = E.T @ E
+        H *= 2.0
+        g = 2.0 * (e @ E)
+        kernels.step_bounds(lo, hi, data.us, lb, ub)
+        return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)  # rows of the terms' own methods: their shapes are checked
 
     def _cost_rows(self, data: HorizonData) -> tuple[np.ndarray, np.ndarray]:
         """Stacked Gauss–Newton rows (E, e) of the terms, each by its own NumPy method."""

@@ -352,37 +352,53 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
 
 
 @_jit
+def linearization(
+    kind, first, size, L, target, cols, lower, upper, starts, A, B, X, Xdot, J, dXdot_dq, us, xs, lo, hi,
+    S, H, g, C, l, u, free, lb, ub, violation,
+):  # pragma: no cover - compiled
+    r"""The QP of :meth:`HorizonProblem.linearize` at a rollout with derivatives, and its rows' violations, in one call.
+
+    :func:`sensitivities` into S, :func:`condensed_objective` into H and g (g alone
+    when H has shape (0, 0)), :func:`constraint_rows` into C, l, u and ``free``,
+    :func:`step_bounds` into lb, ub, and :func:`constraint_violation` (free rows 0) into
+    ``violation``: one dispatch instead of five, as a linearisation is made at every
+    SQP iteration. ``lo``, ``hi``: the controls' box (nu,).
+    """  # fmt: skip
+    sensitivities(A, B, S)
+    condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, H, g)
+    constraint_rows(cols, lower, upper, starts, S, xs, C, l, u, free)
+    step_bounds(lo, hi, us, lb, ub)
+    constraint_violation(cols, lower, upper, starts, xs, free, violation)
+
+
+@_jit
 def rollout_kkt(kind, first, size, L, target, cols, lower, upper, starts, A, B, X, Xdot, J, dXdot_dq, us, xs, lo, hi, w, w_box):  # pragma: no cover
     r"""The NLP's KKT residuals at a rollout with derivatives, in one call: :func:`kkt_residuals` of its QP.
 
-    The same kernels as :meth:`HorizonProblem.linearize` (:func:`sensitivities`,
-    :func:`condensed_objective` for g alone, :func:`constraint_rows`, :func:`step_bounds`) and
-    :meth:`HorizonProblem.violation` (:func:`constraint_violation`), run here on arrays
-    of their own, so that the SQP's convergence test at a new iterate costs one
-    dispatch; the QP is built only when the test fails. ``lo``, ``hi``: the controls'
-    box (nu,); ``w``, ``w_box`` of size 0 count as absent.
+    :func:`linearization` (g without H) on arrays of its own, then :func:`kkt_residuals`,
+    so that the SQP's convergence test at a new iterate costs one dispatch; the QP is
+    built only when the test fails. ``w``, ``w_box`` of size 0 count as absent.
 
     Returns:
         ``(stationarity, primal, complementarity)``, bit for bit those of
-        :func:`kkt_residuals` on the QP and the violations at the same point.
+        :func:`kkt_residuals` on the QP of :meth:`HorizonProblem.linearize` and its violations.
     """
     N, nx, nu = B.shape
     n = N * nu
     m = starts[starts.shape[0] - 1] * N  # rows: N per entry of cols
     S = np.empty((N, nx, n))
-    sensitivities(A, B, S)
     g = np.empty(n)
-    condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, np.empty((0, 0)), g)
     C = np.empty((m, n))
     l = np.empty(m)
     u = np.empty(m)
     free = np.empty(m, dtype=np.bool_)
-    constraint_rows(cols, lower, upper, starts, S, xs, C, l, u, free)
     lb = np.empty(n)
     ub = np.empty(n)
-    step_bounds(lo, hi, us, lb, ub)
     violation = np.empty(m)
-    constraint_violation(cols, lower, upper, starts, xs, free, violation)
+    linearization(
+        kind, first, size, L, target, cols, lower, upper, starts, A, B, X, Xdot, J, dXdot_dq, us, xs, lo, hi,
+        S, np.empty((0, 0)), g, C, l, u, free, lb, ub, violation,
+    )  # fmt: skip
     return kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation)
 
 
@@ -487,6 +503,7 @@ __all__ = [
     "cost_residuals",
     "embed_initial_state",
     "kkt_residuals",
+    "linearization",
     "rollout_kkt",
     "row_ranges_reach_bounds",
     "sensitivities",

@@ -578,7 +578,7 @@ class NMPC(Controller):
             qp = problem.linearize(data)
             if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
-            violation = problem.violation(data, data.free_rows)
+            violation = data.violation
             if iterations == 1 and not rti:
                 kkt = kkt_at(qp, violation, w, w_box)
                 if kkt.ok(settings.tolerance):
