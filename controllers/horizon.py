@@ -52,6 +52,7 @@ from .qp import QP
 
 INTEGRATORS = ("euler", "rk4")
 _EMPTY = np.zeros(0)
+_NO_ROWS = np.zeros(0, dtype=bool)
 
 
 def qp_kkt_residuals(
@@ -297,7 +298,7 @@ class HorizonProblem:
         packed = self.compiled()
         if packed is not None:
             v = np.empty(packed.n_rows)
-            free = free_rows if free_rows is not None else np.zeros(0, dtype=bool)
+            free = free_rows if free_rows is not None else _NO_ROWS
             kernels.constraint_violation(packed.cols, packed.lower, packed.upper, packed.starts, data.xs, free, v)
             return v
         parts = [c.violation(data).reshape(-1) for c in self.constraints if not c.box]
@@ -305,6 +306,21 @@ class HorizonProblem:
         if free_rows is not None and free_rows.shape == v.shape:
             v[free_rows] = 0.0
         return v
+
+    def cost_and_violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> tuple[float, float]:
+        r"""``(Φ, Σ violations)``: :meth:`cost` and the sum of :meth:`violation`, in one compiled call.
+
+        The two numbers of the ℓ1 merit function :math:`\Phi + \mu\|[c]\|_1` at a
+        line-search trial (:func:`controllers.kernels.cost_and_violation`).
+        """
+        packed = self.compiled()
+        if packed is None:
+            return self.cost(data), kernels.total_and_largest(self.violation(data, free_rows))[0]
+        return kernels.cost_and_violation(
+            packed.kind, packed.first, packed.size, packed.L, packed.target,
+            packed.cols, packed.lower, packed.upper, packed.starts,
+            data.X, data.Xdot, data.us, data.xs, free_rows if free_rows is not None else _NO_ROWS,
+        )  # fmt: skip
 
     def kkt_residuals(
         self, data: HorizonData, w: np.ndarray | None, w_box: np.ndarray | None

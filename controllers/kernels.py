@@ -306,6 +306,29 @@ def constraint_violation(cols, lower, upper, starts, xs, free, out):  # pragma: 
 
 
 @_jit
+def cost_and_violation(kind, first, size, L, target, cols, lower, upper, starts, X, Xdot, us, xs, free):  # pragma: no cover
+    r""":math:`\Phi` (:func:`cost_residuals`) and the sum of the rows' violations (:func:`constraint_violation`).
+
+    What a line-search trial needs for the ℓ1 merit :math:`\Phi + \mu\|[c]\|_1`, in one call.
+
+    Returns:
+        ``(cost, total violation)``.
+    """
+    N = us.shape[0]
+    rows = 0
+    for t in range(kind.shape[0]):
+        rows += max(N - first[t], 0) * size[t]
+    e = np.empty(rows)
+    cost = cost_residuals(kind, first, size, L, target, X, Xdot, us, e)
+    violation = np.empty(starts[starts.shape[0] - 1] * N)
+    constraint_violation(cols, lower, upper, starts, xs, free, violation)
+    total = 0.0
+    for v in violation:
+        total += v
+    return cost, total
+
+
+@_jit
 def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover - compiled
     r"""The NLP's KKT residuals at a QP's linearisation point, with the multipliers w, w_box.
 
@@ -500,6 +523,7 @@ __all__ = [
     "VELOCITY",
     "constraint_rows",
     "constraint_violation",
+    "cost_and_violation",
     "cost_residuals",
     "embed_initial_state",
     "kkt_residuals",

@@ -618,9 +618,8 @@ class NMPC(Controller):
             while True:
                 trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
-                trial_cost = problem.cost(trial)
-                trial_violation = problem.violation(trial, data.free_rows)
-                trial_merit = trial_cost + mu * kernels.total_and_largest(trial_violation)[0]
+                trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
+                trial_merit = trial_cost + mu * trial_violation
                 if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
                     break
                 alpha *= 0.5

@@ -114,7 +114,8 @@ def test_compiled_path_agrees_with_the_terms_own_numpy_methods(integrator):
     reference = _problem(integrator, horizon=6)
     reference.compiled = lambda: None  # every term by its own methods
     x0, us = _point(3, problem.horizon)
-    us[2] = 40.0  # outside the torque box: violated rows too
+    us[2] = 40.0  # outside the torque box
+    x0[4] = 30.0  # beyond the 20 rad/s speed limit: violated rows too
     data, data_ref = problem.rollout(x0, us), reference.rollout(x0, us)
     qp, qp_ref = problem.linearize(data), reference.linearize(data_ref)
     for name in ("H", "g", "C", "l", "u", "lb", "ub"):
@@ -123,8 +124,16 @@ def test_compiled_path_agrees_with_the_terms_own_numpy_methods(integrator):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=f"QP field {name}")
     np.testing.assert_array_equal(data.free_rows, data_ref.free_rows)
     assert problem.cost(data) == pytest.approx(reference.cost(data_ref), rel=1e-12)
+    violation = problem.violation(data, data.free_rows)
+    assert violation.sum() > 0  # the test sees violated rows
+    np.testing.assert_allclose(violation, reference.violation(data_ref, data_ref.free_rows), atol=1e-12)
+    # linearize leaves the same violations in the data, and the merit's two numbers agree.
+    np.testing.assert_array_equal(data.violation, violation)
+    np.testing.assert_allclose(data_ref.violation, violation, atol=1e-12)
+    cost, total = problem.cost_and_violation(data, data.free_rows)
+    assert cost == problem.cost(data) and total == pytest.approx(violation.sum(), rel=1e-14)  # summed in another order
     np.testing.assert_allclose(
-        problem.violation(data, data.free_rows), reference.violation(data_ref, data_ref.free_rows), atol=1e-12
+        reference.cost_and_violation(data_ref, data_ref.free_rows), (problem.cost(data), violation.sum()), rtol=1e-12
     )
 
 
