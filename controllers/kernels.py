@@ -48,8 +48,8 @@ def sensitivities(A, B, S):  # pragma: no cover - compiled
     n = N * nu
     # Accumulated in a buffer of its own: a row of S written while other rows of S are
     # read is not vectorised (the compiler cannot rule out aliasing). 34 -> 19 µs at N = 50.
-    # Indexed, not through row views of S (some 140 at N = 5): measured 2.4 -> 0.8 µs
-    # at N = 5, 39 -> 25 µs at N = 50, the same numbers.
+    # Indexed, not through row views of S (some 140 at N = 5): in a compiled loop,
+    # 1.65 -> 0.58 µs at N = 5 and 27 -> 20 µs at N = 50, the same numbers.
     acc = np.empty(n)
     for k in range(N):
         c = k * nu
