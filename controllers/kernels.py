@@ -322,10 +322,7 @@ def cost_and_violation(kind, first, size, L, target, cols, lower, upper, starts,
     cost = cost_residuals(kind, first, size, L, target, X, Xdot, us, e)
     violation = np.empty(starts[starts.shape[0] - 1] * N)
     constraint_violation(cols, lower, upper, starts, xs, free, violation)
-    total = 0.0
-    for v in violation:
-        total += v
-    return cost, total
+    return cost, total_and_largest(violation)[0]
 
 
 @_jit
