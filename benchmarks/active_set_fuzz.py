@@ -2,7 +2,7 @@
 
 Draws strictly convex QPs of 1-24 variables and 0-29 rows, with conditioning down to
 1e-4, rows that are multiples of each other, equality rows (l = u), one-sided rows and
-an unbounded variable, solves each by `controllers.active_set.dual_active_set` and,
+an unbounded variable, solves each by `controllers.solvers.active_set.dual_active_set` and,
 whenever that returns a solution, by ProxSuite alone. Counts how the method ended, the
 worst excess of its objective over ProxSuite's (relative), and the QPs that ProxSuite
 did not solve although the method found a point that meets their KKT conditions.
@@ -14,12 +14,13 @@ import collections
 import sys
 
 import numpy as np
-from brachio.controllers.active_set import STATUS, dual_active_set
-from brachio.controllers.qp import QP, ProxQPSolver
+from brachio.controllers.qp import QP
+from brachio.controllers.solvers import ProxSuiteSolver
+from brachio.controllers.solvers.active_set import STATUS, dual_active_set
 
 trials = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
 rng = np.random.default_rng(int(sys.argv[2]) if len(sys.argv) > 2 else 0)
-proxsuite = ProxQPSolver(eps_abs=1e-10, active_set_first=False)
+proxsuite = ProxSuiteSolver(eps_abs=1e-10)
 endings, missed_by_proxsuite = collections.Counter(), collections.Counter()
 worst_excess = 0.0
 for _ in range(trials):
@@ -41,7 +42,7 @@ for _ in range(trials):
         ub[0] = np.inf
     qp = QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)
     z, w, w_box = np.empty(n), np.empty(m), np.empty(n)
-    status, _, _ = dual_active_set(H, g, C, l, u, lb, ub, 10, 1e-9, np.empty((n, n)), z, w, w_box)
+    status, _, _ = dual_active_set(H, g, C, l, u, lb, ub, 10, 1000, 1e-9, np.empty((n, n)), z, w, w_box)
     endings[STATUS[status]] += 1
     if STATUS[status] != "solved":
         continue

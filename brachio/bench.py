@@ -50,7 +50,7 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         paper_rti: Also time the paper's settings in real-time iteration mode (one QP
             per call), under the extra key ``"paper_rti"``.
         proxsuite_only: Also time the paper's settings and N = 50 with every QP sent
-            to ProxSuite (``qp_active_set_first=False``), under ``"paper_proxsuite_only"``
+            to ProxSuite (``qp_solver="proxsuite"``), under ``"paper_proxsuite_only"``
             and ``"n50_proxsuite_only"``.
 
     Returns:
@@ -80,9 +80,9 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     if paper_rti:
         result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
     if proxsuite_only:
-        only = replace(paper, qp_active_set_first=False)
+        only = replace(paper, qp_solver="proxsuite")
         result["paper_proxsuite_only"], _, _ = _time_case(case, only, robot, repeats)
-        only = replace(n50, qp_active_set_first=False)
+        only = replace(n50, qp_solver="proxsuite")
         result["n50_proxsuite_only"], _, _ = _time_case(n50_case, only, robot, repeats)
     return result
 

@@ -2,8 +2,8 @@
 
 The NMPC is built from small parts, each its own module: cost terms (``costs``),
 constraints (``constraints``), the condensed horizon problem and its QP
-(``horizon``), the QP data and its ProxSuite adapter (``qp``), and the SQP/RTI
-controller (``nmpc``).
+(``horizon``), the QP data (``qp``), the QP backends behind one interface
+(``solvers``), and the SQP/RTI controller (``nmpc``).
 """
 
 from .constraints import Constraint, JointPositionLimit, JointVelocityLimit, TorqueLimit
@@ -11,7 +11,8 @@ from .controller import Controller, ZeroTorque
 from .costs import CostTerm, HandPositionCost, HandVelocityCost, TorqueCost
 from .horizon import HorizonData, HorizonProblem
 from .nmpc import KKT, NMPC, NMPCSettings, Plan, build_problem
-from .qp import QP, ProxQPSolver, QPResult
+from .qp import QP, QPResult
+from .solvers import QPSolver, WarmStart, make_solver
 
 __all__ = [
     "Constraint",
@@ -27,11 +28,13 @@ __all__ = [
     "NMPC",
     "NMPCSettings",
     "Plan",
-    "ProxQPSolver",
     "QP",
     "QPResult",
+    "QPSolver",
     "TorqueCost",
     "TorqueLimit",
+    "WarmStart",
     "ZeroTorque",
     "build_problem",
+    "make_solver",
 ]

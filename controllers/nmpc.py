@@ -26,10 +26,10 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
 Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
 repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP). The
-QPs themselves start cold (:class:`~brachio.controllers.qp.ProxQPSolver`): those with
-few active constraints (most of the paper's have none, most at N = 50 one to three)
-are solved exactly by a dual active-set method from their unconstrained minimiser
-(``qp_active_set_first``), the others by ProxSuite from its equality-constrained
+QPs themselves start cold, by the backend ``qp_solver`` (:mod:`controllers.solvers`);
+the default chain solves those with few active constraints (most of the paper's have
+none, most at N = 50 one to three) exactly by a dual active-set method from their
+unconstrained minimiser, the others by ProxSuite from its equality-constrained
 initial guess.
 
 KKT residuals of the NLP are measured at a linearisation point with multipliers
@@ -51,7 +51,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import InitVar, asdict, dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 from typing import Any, Optional
@@ -66,7 +66,8 @@ from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
-from .qp import QP, ProxQPSolver, QPResult
+from .qp import QP, QPResult
+from .solvers import WarmStart, check_name, make_solver
 
 MODES = ("sqp", "rti")
 PRESETS = ("paper", "reach")
@@ -98,10 +99,11 @@ class NMPCSettings:
             dual guess. Off by default: measured on the paper runs and at N = 50, the
             shifted multipliers save no ProxSuite iteration at the median and now and
             then stall a QP until its cold retry (``brachio bench``'s p99).
-        qp_active_set_first: Solve each QP first by the dual active-set method
-            (Goldfarb–Idnani, :attr:`ProxQPSolver.active_set_first`), which hands the
-            QPs with many active constraints to ProxSuite; False sends every QP to
-            ProxSuite.
+        qp_solver: The QP backend (:func:`controllers.solvers.available`):
+            ``"chain"`` (the dual active-set method first, ProxSuite when it gives
+            up), ``"proxsuite"`` or ``"active_set"``.
+        qp_active_set_first: Removed (raises): ``qp_solver="proxsuite"`` is the old
+            False, ``"chain"`` the old True.
     """
 
     horizon: int = 5
@@ -123,9 +125,15 @@ class NMPCSettings:
     q_margin: float = 0.0
     v_margin: float = 0.0
     warm_duals: bool = False
-    qp_active_set_first: bool = True
+    qp_solver: str = "chain"
+    qp_active_set_first: InitVar[Any] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, qp_active_set_first: Any = None) -> None:
+        if qp_active_set_first is not None:
+            raise ParamsError(
+                "qp_active_set_first", qp_active_set_first, "was replaced by qp_solver: 'chain' for True, 'proxsuite' for False"
+            )
+        check_name(self.qp_solver, "qp_solver")
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
             raise ParamsError("horizon", self.horizon, "must be an integer >= 1 [knots]")
         for name in ("dt", "control_interval", "tolerance", "qp_eps_abs"):
@@ -159,7 +167,7 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
-        for name in ("warm_duals", "qp_active_set_first"):
+        for name in ("warm_duals",):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
 
@@ -355,7 +363,7 @@ class NMPC(Controller):
 
     Attributes:
         problem: The :class:`HorizonProblem` solved at every call.
-        solver: The :class:`ProxQPSolver` (one ProxSuite object, reused).
+        solver: The QP backend of ``settings.qp_solver`` (kept across calls for its warm state).
         plan: The last :class:`Plan`, or None after :meth:`reset`.
     """
 
@@ -363,8 +371,7 @@ class NMPC(Controller):
         self._robot = robot
         self._settings = NMPCSettings.paper() if settings is None else settings
         self.problem = build_problem(self._robot, self._settings)
-        self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
-        self.solver.active_set_first = self._settings.qp_active_set_first
+        self.solver = make_solver(self._settings.qp_solver, eps_abs=self._settings.qp_eps_abs)
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -390,9 +397,10 @@ class NMPC(Controller):
             raise ParamsError("settings", settings, "must be an NMPCSettings")
         if settings.horizon != self._settings.horizon:
             self.plan = None
+        if settings.qp_solver != self._settings.qp_solver:
+            self.solver = make_solver(settings.qp_solver, eps_abs=settings.qp_eps_abs)
         self._settings = settings
         self.solver.eps_abs = settings.qp_eps_abs
-        self.solver.active_set_first = settings.qp_active_set_first
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
@@ -590,7 +598,7 @@ class NMPC(Controller):
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
             if iterations == 0 and (w is not None or w_box is not None):
-                result = solver.solve(qp, None, None, w, w_box)
+                result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
             else:
                 result = solver.solve(qp)
             iterations += 1

@@ -2,48 +2,27 @@
 
 import numpy as np
 import pytest
-from brachio.controllers.active_set import (
+from qp_problems import assert_kkt, equality_qp
+from qp_problems import random_qp as _qp
+
+from brachio.controllers.qp import QP, QPResult
+from brachio.controllers.solvers import ActiveSetSolver, ProxSuiteSolver, WarmStart
+from brachio.controllers.solvers.active_set import (
     STATUS,
     backward,
     cholesky,
     dual_active_set,
     forward,
 )
-from brachio.controllers.qp import QP, ProxQPSolver
 
 
-def _qp(seed: int, n: int, m: int, width: float = 0.1) -> QP:
-    rng = np.random.default_rng(seed)
-    M = rng.normal(size=(n, n))
-    return QP(
-        H=M @ M.T + 0.1 * np.eye(n),
-        g=rng.normal(size=n),
-        C=rng.normal(size=(m, n)),
-        l=-np.abs(rng.normal(size=m)) * width,
-        u=np.abs(rng.normal(size=m)) * width,
-        lb=-0.2 * np.ones(n),
-        ub=0.3 * np.ones(n),
-    )
-
-
-def _solve(qp: QP, max_active: int = 20, eps: float = 1e-9):
+def _solve(qp: QP, max_active: int = 20, eps: float = 1e-9, max_steps: int = 1000):
     n, m = qp.n, qp.n_in
     z, w, w_box, L = np.empty(n), np.empty(m), np.empty(n), np.empty((n, n))
-    status, steps, active = dual_active_set(qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, max_active, eps, L, z, w, w_box)
-    return STATUS[status], steps, active, z, w, w_box
-
-
-def _assert_kkt(qp: QP, z, w, w_box, tol: float = 1e-11):
-    """Stationarity, feasibility, signed multipliers and complementarity, each to ``tol``."""
-    np.testing.assert_allclose(qp.H @ z + qp.g + qp.C.T @ w + w_box, 0.0, atol=tol)
-    cz = qp.C @ z
-    assert np.all(cz <= qp.u + tol) and np.all(cz >= qp.l - tol)
-    assert np.all(z <= qp.ub + tol) and np.all(z >= qp.lb - tol)
-    # Positive on an upper bound, negative on a lower one, zero off its bound.
-    for value, multiplier, low, high in ((cz, w, qp.l, qp.u), (z, w_box, qp.lb, qp.ub)):
-        on_upper, on_lower = multiplier > 0, multiplier < 0
-        np.testing.assert_allclose(value[on_upper], high[on_upper], atol=tol)
-        np.testing.assert_allclose(value[on_lower], low[on_lower], atol=tol)
+    status, steps, active = dual_active_set(
+        qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub, max_active, max_steps, eps, L, z, w, w_box
+    )
+    return STATUS[status], steps, active, QPResult(qp, True, z=z, w=w, w_box=w_box)
 
 
 def test_cholesky_and_triangular_solves_invert_a_positive_definite_matrix():
@@ -64,13 +43,13 @@ def test_random_qps_are_solved_exactly_and_as_by_proxsuite(seed):
     """Random QPs with rows and bounds: KKT to 1e-11, and ProxSuite's solution and multipliers."""
     rng = np.random.default_rng(1000 + seed)
     qp = _qp(seed, n=int(rng.integers(2, 12)), m=int(rng.integers(0, 16)))
-    status, steps, active, z, w, w_box = _solve(qp)
+    status, steps, active, result = _solve(qp)
     assert status == "solved"
-    assert active == np.count_nonzero(np.r_[w, w_box]) and steps >= active
-    _assert_kkt(qp, z, w, w_box)
-    reference = ProxQPSolver(eps_abs=1e-11, active_set_first=False).solve(qp)
-    np.testing.assert_allclose(z, reference.z, atol=1e-7)
-    np.testing.assert_allclose(np.r_[w, w_box], np.r_[reference.w, reference.w_box], atol=1e-6)
+    assert active == np.count_nonzero(np.r_[result.w, result.w_box]) and steps >= active
+    assert_kkt(result, 1e-11)
+    reference = ProxSuiteSolver(eps_abs=1e-11).solve(qp)
+    np.testing.assert_allclose(result.z, reference.z, atol=1e-7)
+    np.testing.assert_allclose(np.r_[result.w, result.w_box], np.r_[reference.w, reference.w_box], atol=1e-6)
 
 
 def test_some_random_qps_need_a_constraint_dropped_on_the_way():
@@ -89,10 +68,10 @@ def test_unconstrained_minimiser_is_returned_when_no_constraint_is_violated():
     """Wide bounds: no step, zero multipliers, z = −H⁻¹g."""
     qp = _qp(3, 5, 4, width=1e3)
     qp = QP(H=qp.H, g=qp.g, C=qp.C, l=qp.l, u=qp.u, lb=np.full(5, -1e3), ub=np.full(5, 1e3))
-    status, steps, active, z, w, w_box = _solve(qp, max_active=0)
+    status, steps, active, result = _solve(qp, max_active=0)
     assert (status, steps, active) == ("solved", 0, 0)
-    np.testing.assert_allclose(z, np.linalg.solve(qp.H, -qp.g), atol=1e-12)
-    assert not w.any() and not w_box.any()
+    np.testing.assert_allclose(result.z, np.linalg.solve(qp.H, -qp.g), atol=1e-12)
+    assert not result.w.any() and not result.w_box.any()
 
 
 def test_more_active_constraints_than_allowed_give_up():
@@ -138,10 +117,10 @@ def test_duplicate_rows_and_equality_rows_are_solved():
     l = np.r_[base.l, base.l[:1], 0.05]
     u = np.r_[base.u, base.u[:1], 0.05]
     qp = QP(H=base.H, g=base.g, C=C, l=l, u=u, lb=base.lb, ub=base.ub)
-    status, _, _, z, w, w_box = _solve(qp)
+    status, _, _, result = _solve(qp)
     assert status == "solved"
-    _assert_kkt(qp, z, w, w_box)
-    assert np.isclose(np.ones(4) @ z, 0.05, atol=1e-12)
+    assert_kkt(result, 1e-11)
+    assert np.isclose(np.ones(4) @ result.z, 0.05, atol=1e-12)
 
 
 def test_missing_bounds_and_missing_rows_are_accepted():
@@ -158,6 +137,7 @@ def test_missing_bounds_and_missing_rows_are_accepted():
         empty,
         empty,
         5,
+        1000,
         1e-9,
         L,
         z,
@@ -175,3 +155,29 @@ def test_a_nan_in_the_qp_is_never_reported_solved():
     g[1] = np.nan
     nan_qp = QP(H=qp.H, g=g, C=qp.C, l=qp.l, u=qp.u, lb=qp.lb, ub=qp.ub)
     assert _solve(nan_qp)[0] == "inexact"
+
+
+def test_step_limit_below_the_steps_needed_gives_up_with_max_iter():
+    """A QP that needs two steps, given one, ends with status max_iter."""
+    qp = _qp(9, 6, 8)
+    assert _solve(qp)[1] >= 2
+    assert _solve(qp, max_steps=1)[0] == "max_iter"
+
+
+def test_backend_solves_equality_rows_as_rows_with_equal_bounds():
+    """ActiveSetSolver takes A z = b as rows l = u = b; y are their multipliers, and the KKT conditions hold."""
+    qp = equality_qp(3)
+    result = ActiveSetSolver(eps_abs=1e-10).solve(qp)
+    assert result.y.shape == (2,)
+    assert_kkt(result, 1e-10)
+    np.testing.assert_allclose(qp.A @ result.z, qp.b, atol=1e-12)
+
+
+def test_backend_ignores_a_warm_start():
+    """A guess changes nothing: the method always starts from the unconstrained minimiser."""
+    qp = _qp(13, 6, 8)
+    solver = ActiveSetSolver()
+    cold = solver.solve(qp)
+    warm = solver.solve(qp, WarmStart(z=np.ones(qp.n), w=np.ones(qp.n_in)))
+    np.testing.assert_array_equal(cold.z, warm.z)
+    assert cold.iterations == warm.iterations

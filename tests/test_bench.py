@@ -18,7 +18,7 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     calls = []
 
     def fake_run(scenario, settings, robot, progress=None):
-        calls.append((settings.horizon, settings.mode, settings.qp_active_set_first))
+        calls.append((settings.horizon, settings.mode, settings.qp_solver))
         return _FakeTrajectory([0.001, 0.002, 0.003])
 
     monkeypatch.setattr(bench_module, "run_scenario", fake_run)
@@ -29,7 +29,13 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     assert result["paper"]["median_ms"] == 2.0
     assert result["paper_run_s"] >= 0.0
     # paper (SQP), N = 50 (RTI), paper (RTI), then paper and N = 50 with every QP sent to ProxSuite
-    assert calls == [(5, "sqp", True), (50, "rti", True), (5, "rti", True), (5, "sqp", False), (50, "rti", False)]
+    assert calls == [
+        (5, "sqp", "chain"),
+        (50, "rti", "chain"),
+        (5, "rti", "chain"),
+        (5, "sqp", "proxsuite"),
+        (50, "rti", "proxsuite"),
+    ]
     for key in ("paper_rti", "paper_proxsuite_only", "n50_proxsuite_only"):
         assert set(result[key]) == {"median_ms", "p99_ms"}
 

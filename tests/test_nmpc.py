@@ -215,7 +215,8 @@ def test_target_and_constraints_can_change_between_steps():
         ("Q", np.diag([1.0, -1.0])),
         ("mode", "fast"),
         ("target", (0.0,)),
-        ("qp_active_set_first", "yes"),
+        ("qp_solver", "daqp-typo"),
+        ("qp_active_set_first", False),
     ],
 )
 def test_bad_settings_raise_params_error_naming_the_field(field, value):
@@ -266,7 +267,7 @@ def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
     x0 = SCENARIOS["paper-1"].initial_state
     cold = NMPC(ROBOT, NMPCSettings.paper())
     warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True))
-    guesses = _spy(warm.solver, "solve", lambda args, kwargs, result: len(args) > 3 and args[3] is not None)
+    guesses = _spy(warm.solver, "solve", lambda args, kwargs, result: len(args) > 1 and args[1].w is not None)
     for t in (0.0, 0.02):
         u_cold, u_warm = cold(t, x0), warm(t, x0)
         np.testing.assert_allclose(u_warm, u_cold, atol=1e-6)
@@ -335,11 +336,11 @@ def test_rti_calls_use_the_prepared_point_until_the_problem_changes():
     assert given[-1] is None
 
 
-def test_active_set_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
-    """qp_active_set_first=False: every QP goes to ProxSuite, and the converged plan is the same to 1e-8."""
+def test_proxsuite_backend_sends_every_qp_to_proxsuite_with_the_same_plan():
+    """qp_solver="proxsuite": every QP goes to ProxSuite, and the converged plan is the chain's to 1e-8."""
     x0 = SCENARIOS["paper-2"].initial_state
     fast = NMPC(ROBOT, NMPCSettings.paper())
-    only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_active_set_first=False))
+    only = NMPC(ROBOT, replace(NMPCSettings.paper(), qp_solver="proxsuite"))
     methods = _spy(only.solver, "solve", lambda args, kwargs, result: result.extras["method"])
     np.testing.assert_allclose(only.solve(x0).us, fast.solve(x0).us, rtol=0, atol=1e-8)
     assert methods and set(methods) == {"proxsuite"}
@@ -349,7 +350,7 @@ def test_active_set_method_gives_proxsuites_controls_in_closed_loop_at_a_long_ho
     """N = 50 RTI from paper-1: QPs with active rows are solved by the active-set method, with ProxSuite's torques to 1e-6."""
     settings = replace(NMPCSettings.paper(), horizon=50, mode="rti")
     fast = NMPC(ROBOT, settings)
-    only = NMPC(ROBOT, replace(settings, qp_active_set_first=False))
+    only = NMPC(ROBOT, replace(settings, qp_solver="proxsuite"))
     methods = _spy(fast.solver, "solve", lambda args, kwargs, result: result.extras["method"])
     x = SCENARIOS["paper-1"].initial_state
     for k in range(12):

@@ -29,27 +29,39 @@ complementarity all hold.
 
 Each step costs two triangular solves with L and one product with C: on the NMPC's
 QPs (one to three active rows among a hundred at N = 50) the whole solve is a few
-steps after one Cholesky factorisation. It is the first try of
-:class:`controllers.qp.ProxQPSolver`, which sends the QP to ProxSuite whenever this
-method gives up: H not positive definite, more than ``max_active`` active
-constraints, a step with no bound (an infeasible QP), or a result that misses the
-solver's tolerance.
+steps after one Cholesky factorisation. The method gives up when H is not positive
+definite, with more than ``max_active`` active constraints, on a step with no bound
+(an infeasible QP), past its step limit, or with a result that misses the tolerance;
+the ``"chain"`` backend (:mod:`controllers.solvers.chain`) then hands the QP to ProxSuite.
+
+:class:`ActiveSetSolver` is the backend ``"active_set"``: the kernel
+:func:`dual_active_set` behind the :class:`~controllers.solvers.base.QPSolver`
+interface.
 """
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
-_jit = numba.njit(cache=True, nogil=True)
+from brachio.exceptions import ParamsError
 
-SOLVED, NOT_POSITIVE_DEFINITE, TOO_MANY_ACTIVE, NO_STEP, INEXACT = 0, 1, 2, 3, 4
+from ..qp import QP, QPResult
+from .base import MAX_ITER, QPSolver, WarmStart
+
+_jit = numba.njit(cache=True, nogil=True)
+_EMPTY = np.zeros(0)
+
+SOLVED, NOT_POSITIVE_DEFINITE, TOO_MANY_ACTIVE, NO_STEP, INEXACT, STEP_LIMIT = 0, 1, 2, 3, 4, 5
 STATUS = {
     SOLVED: "solved",
     NOT_POSITIVE_DEFINITE: "not_positive_definite",
     TOO_MANY_ACTIVE: "too_many_active",
     NO_STEP: "no_step",
     INEXACT: "inexact",
+    STEP_LIMIT: MAX_ITER,
 }
 
 
@@ -128,7 +140,7 @@ def _most_violated(C, l, u, lb, ub, cz, z, active, tol):  # pragma: no cover - c
 
 
 @_jit
-def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # pragma: no cover - compiled
+def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, w_box):  # pragma: no cover - compiled
     r"""Solve the QP of the module docstring by Goldfarb–Idnani steps, into z, w, w_box.
 
     Args:
@@ -137,6 +149,8 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
         lb, ub: Bounds on z (n,), or both of size 0 for none.
         max_active: Give up with more active constraints than this, or after more than
             4·max_active + 8 steps (adds and drops: a guard against cycling).
+        max_steps: Give up (:data:`STEP_LIMIT`) after more steps than this, when it is
+            below 4·max_active + 8.
         eps: Tolerance of the result, as a solver's absolute tolerance: the stationarity
             residual :math:`\|Hz + g + C^Tw + w_b\|_\infty`, every violation and every
             active constraint's distance to its bound must be at most eps (constraints
@@ -178,7 +192,7 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
     d = np.empty(n)
     k = 0
     steps = 0
-    max_steps = 4 * K + 8
+    cycle_guard = 4 * K + 8
     while True:
         p, side, s = _most_violated(C, l, u, lb, ub, cz, z, active, 1e-12)
         if p < 0:
@@ -196,8 +210,10 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
         mu_p = 0.0
         while True:  # partial steps (each drops a constraint) until the full step adds p
             steps += 1
-            if steps > max_steps:
+            if steps > cycle_guard:
                 return TOO_MANY_ACTIVE, steps, k
+            if steps > max_steps:
+                return STEP_LIMIT, steps, k
             # r = (Y Yᵀ)⁻¹ Y y_p by Cholesky of the k×k Gram matrix, then d = y_p − Yᵀr.
             for a in range(k):
                 t = 0.0
@@ -300,4 +316,69 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
     return SOLVED, steps, k
 
 
-__all__ = ["SOLVED", "STATUS", "backward", "cholesky", "dual_active_set", "forward"]
+class ActiveSetSolver(QPSolver):
+    r"""The dual active-set method as a backend (``"active_set"``): cold solves, exact to ``eps_abs``.
+
+    Equality rows :math:`Az = b` join the rows of C with :math:`l = u = b` (their
+    multipliers are then ``y``). A warm start is ignored: the method starts from the
+    unconstrained minimiser, which is what makes it exact and quick when few
+    constraints are active. An iteration is an add or a drop of a constraint.
+
+    Args:
+        eps_abs, max_iter, time_limit: As :class:`~controllers.solvers.base.QPSolver`;
+            the compiled steps cannot read a clock, so the time limit is checked on return.
+        max_active: Most active constraints before it gives up (status
+            ``"too_many_active"``); None for no limit but the problem's size.
+
+    The result's ``extras``: ``"method"`` (``"unconstrained"`` with no active
+    constraint and 0 iterations, else ``"active_set"``) and ``"active"`` (their count).
+    """
+
+    name = "active_set"
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000, time_limit: float = math.inf, max_active: int | None = None) -> None:
+        super().__init__(eps_abs, max_iter, time_limit)
+        if max_active is not None and not (isinstance(max_active, (int, np.integer)) and max_active >= 0):
+            raise ParamsError("max_active", max_active, "must be an integer >= 0, or None")
+        self.max_active = None if max_active is None else int(max_active)
+        self._work = np.empty((0, 0))  # the Cholesky factor
+
+    def solve(self, qp: QP, warm: WarmStart | None = None) -> QPResult:
+        """Solve ``qp`` from its unconstrained minimiser (``warm`` is ignored)."""
+        deadline = self.deadline()
+        n, m, p = qp.n, qp.n_in, qp.n_eq
+        if self._work.shape != (n, n):
+            self._work = np.empty((n, n))
+        C = qp.C if m else np.zeros((0, n))
+        l = qp.l if m else _EMPTY
+        u = qp.u if m else _EMPTY
+        if p:
+            C, l, u = np.vstack([C, qp.A]), np.concatenate([l, qp.b]), np.concatenate([u, qp.b])
+        box = qp.lb is not None or qp.ub is not None
+        lb = _EMPTY if not box else (np.full(n, -np.inf) if qp.lb is None else qp.lb)
+        ub = _EMPTY if not box else (np.full(n, np.inf) if qp.ub is None else qp.ub)
+        z, w, w_box = np.empty(n), np.empty(m + p), np.empty(n if box else 0)
+        max_active = n + m + p if self.max_active is None else self.max_active
+        status, steps, active = dual_active_set(
+            qp.H, qp.g, C, l, u, lb, ub, max_active, self.max_iter, self.eps_abs, self._work, z, w, w_box
+        )
+        method = "active_set" if active else "unconstrained"
+        late = self.over_time(qp, deadline, steps, active=active)
+        if late is not None:
+            return late
+        if status != SOLVED:
+            return QPResult(qp, False, iterations=steps, status=STATUS[status], extras={"method": method, "active": active})
+        return QPResult(
+            qp=qp,
+            found=True,
+            z=z,
+            y=w[m:],
+            w=w[:m],
+            w_box=w_box if box else None,
+            iterations=steps,
+            status="solved",
+            extras={"method": method, "active": active},
+        )
+
+
+__all__ = ["ActiveSetSolver", "SOLVED", "STATUS", "backward", "cholesky", "dual_active_set", "forward"]

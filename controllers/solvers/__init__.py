@@ -1,0 +1,71 @@
+"""QP backends behind one interface, and the registry that names them.
+
+Each backend is one module with one :class:`~controllers.solvers.base.QPSolver`
+subclass, ``solve(qp, warm) -> QPResult`` (:mod:`controllers.solvers.base`), registered
+below under its name. ``NMPCSettings.qp_solver`` chooses one by that name, through
+:func:`make_solver`. A new backend is one file and one :func:`register` line.
+
+==============  ===============================================================
+``"chain"``     the dual active-set method first, ProxSuite when it gives up (default)
+``"proxsuite"`` dense ProxQP, one object reused across calls
+``"active_set"`` the dual active-set method (Goldfarb–Idnani) alone
+==============  ===============================================================
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from brachio.exceptions import ParamsError
+
+from .active_set import ActiveSetSolver
+from .base import QPSolver, WarmStart
+from .chain import ChainSolver
+from .proxsuite import ProxSuiteSolver
+
+_BACKENDS: dict[str, Callable[..., QPSolver]] = {}
+
+
+def register(name: str, factory: Callable[..., QPSolver]) -> None:
+    """Make ``factory(eps_abs=..., max_iter=..., time_limit=..., **options)`` the backend ``name``."""
+    if not (isinstance(name, str) and name):
+        raise ParamsError("name", name, "must be a non-empty string")
+    _BACKENDS[name] = factory
+
+
+def available() -> tuple[str, ...]:
+    """The registered backends' names, sorted."""
+    return tuple(sorted(_BACKENDS))
+
+
+def check_name(name: Any, field: str = "qp_solver") -> None:
+    """Raise :class:`~brachio.exceptions.ParamsError` naming ``field`` unless ``name`` is a registered backend."""
+    if not (isinstance(name, str) and name in _BACKENDS):
+        raise ParamsError(field, name, f"must be one of the QP solvers {list(available())}")
+
+
+def make_solver(name: str, **options: Any) -> QPSolver:
+    """A new solver of the backend ``name``, with ``options`` (``eps_abs``, ``max_iter``, ``time_limit``, ...).
+
+    Raises:
+        ParamsError: ``name`` is not registered (the message lists those that are).
+    """
+    check_name(name, "qp_solver")
+    return _BACKENDS[name](**options)
+
+
+register("chain", ChainSolver)
+register("proxsuite", ProxSuiteSolver)
+register("active_set", ActiveSetSolver)
+
+__all__ = [
+    "ActiveSetSolver",
+    "ChainSolver",
+    "ProxSuiteSolver",
+    "QPSolver",
+    "WarmStart",
+    "available",
+    "check_name",
+    "make_solver",
+    "register",
+]
