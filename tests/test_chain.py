@@ -79,3 +79,11 @@ def test_one_sided_bounds_and_no_rows_take_the_unconstrained_shortcut_too():
     assert result.extras["method"] == "unconstrained" and result.w.shape == (0,)
     np.testing.assert_array_equal(result.w_box, np.zeros(qp.n))
     np.testing.assert_allclose(result.z, np.linalg.solve(qp.H, -qp.g), rtol=0, atol=1e-12)
+
+
+def test_a_limit_set_on_the_chain_reaches_both_stages():
+    """Setting eps_abs or max_iter on the chain sets it on the active-set stage and on ProxSuite."""
+    solver = ChainSolver()
+    solver.eps_abs, solver.max_iter = 1e-7, 17
+    for stage in (solver.active_set, solver.proxsuite):
+        assert (stage.eps_abs, stage.max_iter) == (1e-7, 17)

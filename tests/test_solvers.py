@@ -76,3 +76,10 @@ def test_bad_limits_are_refused_with_the_field_named(field, value):
         with pytest.raises(ParamsError) as info:
             make_solver(name, **{field: value})
         assert info.value.field == field
+
+
+def test_an_optional_backend_not_installed_says_what_to_install(monkeypatch):
+    """Without the daqp package, asking for 'daqp' raises ParamsError that names the pip install."""
+    monkeypatch.delitem(solvers._BACKENDS, "daqp", raising=False)
+    with pytest.raises(ParamsError, match="pip install daqp"):
+        make_solver("daqp")

@@ -9,11 +9,15 @@ below under its name. ``NMPCSettings.qp_solver`` chooses one by that name, throu
 ``"chain"``     the dual active-set method first, ProxSuite when it gives up (default)
 ``"proxsuite"`` dense ProxQP, one object reused across calls
 ``"active_set"`` the dual active-set method (Goldfarb–Idnani) alone
+``"daqp"``      DAQP, a dual active-set solver in C (when ``daqp`` is installed)
 ==============  ===============================================================
+
+The comparison that chose the default is in ``docs/qp-solvers.md``.
 """
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Any, Callable
 
 from brachio.exceptions import ParamsError
@@ -24,6 +28,7 @@ from .chain import ChainSolver
 from .proxsuite import ProxSuiteSolver
 
 _BACKENDS: dict[str, Callable[..., QPSolver]] = {}
+_OPTIONAL = {"daqp": "daqp"}  # backend -> the package it needs, when that is not installed
 
 
 def register(name: str, factory: Callable[..., QPSolver]) -> None:
@@ -41,7 +46,8 @@ def available() -> tuple[str, ...]:
 def check_name(name: Any, field: str = "qp_solver") -> None:
     """Raise :class:`~brachio.exceptions.ParamsError` naming ``field`` unless ``name`` is a registered backend."""
     if not (isinstance(name, str) and name in _BACKENDS):
-        raise ParamsError(field, name, f"must be one of the QP solvers {list(available())}")
+        hint = f" (for {name!r}: pip install {_OPTIONAL[name]})" if name in _OPTIONAL else ""
+        raise ParamsError(field, name, f"must be one of the QP solvers {list(available())}{hint}")
 
 
 def make_solver(name: str, **options: Any) -> QPSolver:
@@ -57,6 +63,16 @@ def make_solver(name: str, **options: Any) -> QPSolver:
 register("chain", ChainSolver)
 register("proxsuite", ProxSuiteSolver)
 register("active_set", ActiveSetSolver)
+
+
+def _daqp(**options: Any) -> QPSolver:
+    from .daqp import DAQPSolver  # imported on use: daqp is an optional dependency
+
+    return DAQPSolver(**options)
+
+
+if importlib.util.find_spec("daqp") is not None:
+    register("daqp", _daqp)
 
 __all__ = [
     "ActiveSetSolver",

@@ -328,7 +328,8 @@ class ActiveSetSolver(QPSolver):
         eps_abs, max_iter, time_limit: As :class:`~controllers.solvers.base.QPSolver`;
             the compiled steps cannot read a clock, so the time limit is checked on return.
         max_active: Most active constraints before it gives up (status
-            ``"too_many_active"``); None for no limit but the problem's size.
+            ``"too_many_active"``); None for n, the most linearly independent
+            normals there can be (the method never adds a dependent one).
 
     The result's ``extras``: ``"method"`` (``"unconstrained"`` with no active
     constraint and 0 iterations, else ``"active_set"``) and ``"active"`` (their count).
@@ -358,7 +359,7 @@ class ActiveSetSolver(QPSolver):
         lb = _EMPTY if not box else (np.full(n, -np.inf) if qp.lb is None else qp.lb)
         ub = _EMPTY if not box else (np.full(n, np.inf) if qp.ub is None else qp.ub)
         z, w, w_box = np.empty(n), np.empty(m + p), np.empty(n if box else 0)
-        max_active = n + m + p if self.max_active is None else self.max_active
+        max_active = n if self.max_active is None else self.max_active
         status, steps, active = dual_active_set(
             qp.H, qp.g, C, l, u, lb, ub, max_active, self.max_iter, self.eps_abs, self._work, z, w, w_box
         )

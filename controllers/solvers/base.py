@@ -102,12 +102,13 @@ class QPSolver(abc.ABC):
         """Forget what past solves predict of the next one (nothing, unless a backend says so)."""
 
     def deadline(self) -> float:
-        """The ``time.perf_counter()`` [s] by which a solve started now must end."""
-        return time.perf_counter() + self.time_limit
+        """The ``time.perf_counter()`` [s] by which a solve started now must end (inf without a time limit)."""
+        limit = self.time_limit
+        return limit if limit == math.inf else time.perf_counter() + limit
 
     def over_time(self, qp: QP, deadline: float, iterations: int = 0, **extras) -> QPResult | None:
         """A ``"time_limit"`` result when ``deadline`` has passed, else None."""
-        if time.perf_counter() <= deadline:
+        if deadline == math.inf or time.perf_counter() <= deadline:
             return None
         return QPResult(qp, False, iterations=iterations, status=TIME_LIMIT, extras={"method": self.name, **extras})
 

@@ -26,7 +26,7 @@ from brachio.exceptions import ParamsError
 
 from ..qp import QP, QPResult
 from .active_set import ActiveSetSolver
-from .base import QPSolver, WarmStart, is_warm
+from .base import QPSolver, WarmStart
 from .proxsuite import ProxSuiteSolver
 
 
@@ -50,12 +50,19 @@ class ChainSolver(QPSolver):
     def __init__(
         self, eps_abs: float = 1e-9, max_iter: int = 1000, time_limit: float = math.inf, active_set_max: int = 10, **proxsuite
     ) -> None:
-        super().__init__(eps_abs, max_iter, time_limit)
         if not (isinstance(active_set_max, int) and active_set_max >= 0):
             raise ParamsError("active_set_max", active_set_max, "must be an integer >= 0")
         self.active_set = ActiveSetSolver(eps_abs, max_iter, time_limit, max_active=active_set_max)
         self.proxsuite = ProxSuiteSolver(eps_abs, max_iter, time_limit, **proxsuite)
+        super().__init__(eps_abs, max_iter, time_limit)
         self._last_active = 0  # active constraints of the last QP ProxSuite solved
+
+    def __setattr__(self, name: str, value) -> None:
+        """Setting a limit sets it for both stages too."""
+        super().__setattr__(name, value)
+        if name in ("eps_abs", "max_iter"):
+            setattr(self.active_set, name, value)
+            setattr(self.proxsuite, name, value)
 
     def reset(self) -> None:
         """Forget what past solves predict of the next QP (the active-set method's go-ahead); keeps ProxSuite's object."""
@@ -64,10 +71,8 @@ class ChainSolver(QPSolver):
     def solve(self, qp: QP, warm: WarmStart | None = None) -> QPResult:
         """Solve ``qp`` by the first stage that succeeds (module docstring)."""
         deadline = self.deadline()
-        for stage in (self.active_set, self.proxsuite):
-            stage.eps_abs, stage.max_iter = self.eps_abs, self.max_iter
         stage = self.active_set
-        if self._last_active <= stage.max_active and not is_warm(warm) and not qp.n_eq:
+        if self._last_active <= stage.max_active and (warm is None or warm.empty) and not qp.n_eq:
             stage.time_limit = self.time_limit
             result = stage.solve(qp)
             if result.found:
