@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Sequence
 
 
+from .compile_notice import compile_notice
 from .params import RobotParams
 from .robot import Robot
 from .scenarios import SCENARIOS
@@ -177,7 +178,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with compile_notice():
+            return args.func(args)
     except (ValueError, OSError) as error:  # bad input or a missing file: one clear line
         print(f"brachio: error: {error}", file=sys.stderr)
         return 2
