@@ -32,7 +32,7 @@ POSITION, VELOCITY, TORQUE = 0, 1, 2
 # A row whose entries are all at most this in magnitude is constant (no decision moves it).
 FREE_ROW = 1e-14
 
-_jit = numba.njit(cache=True, nogil=True)
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")  # no zero-division checks: less code to compile (docs/first-run.md)
 # No compiled helpers inside the loops: a call between compiled functions that pass
 # arrays costs about 80 ns, inlined or not (measured: the paper's cost took 2.8 µs
 # through a per-row helper, 0.7 µs written out).
@@ -422,7 +422,7 @@ def rollout_kkt(kind, first, size, L, target, cols, lower, upper, starts, A, B, 
     return kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation)
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)  # reassociated sums: vectorised; the margin dwarfs their rounding
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")  # reassociated sums: vectorised; the margin dwarfs their rounding
 def row_ranges_reach_bounds(C, l, u, lb, ub, needed):  # pragma: no cover - compiled
     r"""Flag the rows of C whose range over the box :math:`l_b \le z \le u_b` reaches a bound.
 

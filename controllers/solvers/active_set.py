@@ -51,7 +51,7 @@ from brachio.exceptions import ParamsError
 from ..qp import QP, QPResult
 from .base import MAX_ITER, QPSolver, WarmStart
 
-_jit = numba.njit(cache=True, nogil=True)
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")  # no zero-division checks: less code to compile (docs/first-run.md)
 _EMPTY = np.zeros(0)
 
 SOLVED, NOT_POSITIVE_DEFINITE, TOO_MANY_ACTIVE, NO_STEP, INEXACT, STEP_LIMIT = 0, 1, 2, 3, 4, 5
@@ -184,8 +184,10 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
     mu = np.empty(K)
     Y = np.empty((K, n))  # row a: L^{-1} n_a
     active = np.zeros(m + nb, dtype=np.bool_)
-    M = np.empty((K, K))
-    F = np.empty((K, K))
+    # The k×k Gram matrix and its factor live in flat buffers, viewed as C-contiguous
+    # k×k arrays: slices M[:k, :k] would compile a second copy of each triangular kernel.
+    M_flat = np.empty(K * K)
+    F_flat = np.empty(K * K)
     r = np.empty(K)
     normal = np.empty(n)
     yp = np.empty(n)
@@ -215,6 +217,8 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
             if steps > max_steps:
                 return STEP_LIMIT, steps, k
             # r = (Y Yᵀ)⁻¹ Y y_p by Cholesky of the k×k Gram matrix, then d = y_p − Yᵀr.
+            M = M_flat[: k * k].reshape((k, k))
+            F = F_flat[: k * k].reshape((k, k))
             for a in range(k):
                 t = 0.0
                 for i in range(n):
@@ -225,15 +229,15 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
                     for i in range(n):
                         t += Y[a, i] * Y[b, i]
                     M[a, b] = t
-            if k and not cholesky(M[:k, :k], F[:k, :k]):
+            if k and not cholesky(M, F):
                 return (
                     NO_STEP,
                     steps,
                     k,
                 )  # dependent active normals: leave it to ProxSuite
             if k:
-                forward(F[:k, :k], r[:k], r[:k])
-                backward(F[:k, :k], r[:k], r[:k])
+                forward(F, r[:k], r[:k])
+                backward(F, r[:k], r[:k])
             dd = 0.0
             for i in range(n):
                 t = yp[i]
