@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .controllers import NMPC, NMPCSettings
 from .experiments import run_scenario
 from .robot import Robot
 from .scenarios import SCENARIOS
@@ -58,8 +59,6 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
         when asked, ``"paper_rti"``, ``"paper_proxsuite_only"`` and ``"n50_proxsuite_only"``.
     """
-    from brachio.controllers import NMPC, NMPCSettings
-
     robot = Robot()
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()

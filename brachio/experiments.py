@@ -13,6 +13,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .controllers import NMPC, NMPCSettings
 from .robot import Robot
 from .scenarios import SCENARIOS, Scenario
 from .simulate import simulate
@@ -36,8 +37,6 @@ def run_scenario(
     the settings' prediction step and horizon drive the controller. The trajectory's
     ``meta`` records the scenario, the target and the preset's horizon.
     """
-    from brachio.controllers import NMPC, NMPCSettings
-
     scenario = SCENARIOS[scenario] if isinstance(scenario, str) else scenario
     robot = Robot() if robot is None else robot
     settings = NMPCSettings.paper() if settings is None else settings
@@ -154,8 +153,6 @@ def reproduce(
     Returns:
         ``{"summaries": {scenario: summary}, "figures": [paths], "table": markdown}``.
     """
-    from brachio.controllers import NMPCSettings
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     settings = NMPCSettings.paper()
