@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .controllers import NMPC, NMPCSettings
 from .experiments import run_scenario
 from .robot import Robot
 from .scenarios import SCENARIOS
@@ -50,7 +51,7 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         paper_rti: Also time the paper's settings in real-time iteration mode (one QP
             per call), under the extra key ``"paper_rti"``.
         proxsuite_only: Also time the paper's settings and N = 50 with every QP sent
-            to ProxSuite (``qp_active_set_first=False``), under ``"paper_proxsuite_only"``
+            to ProxSuite (``qp_solver="proxsuite"``), under ``"paper_proxsuite_only"``
             and ``"n50_proxsuite_only"``.
 
     Returns:
@@ -58,8 +59,6 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
         when asked, ``"paper_rti"``, ``"paper_proxsuite_only"`` and ``"n50_proxsuite_only"``.
     """
-    from brachio.controllers import NMPC, NMPCSettings
-
     robot = Robot()
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()
@@ -80,9 +79,9 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     if paper_rti:
         result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
     if proxsuite_only:
-        only = replace(paper, qp_active_set_first=False)
+        only = replace(paper, qp_solver="proxsuite")
         result["paper_proxsuite_only"], _, _ = _time_case(case, only, robot, repeats)
-        only = replace(n50, qp_active_set_first=False)
+        only = replace(n50, qp_solver="proxsuite")
         result["n50_proxsuite_only"], _, _ = _time_case(n50_case, only, robot, repeats)
     return result
 
