@@ -29,7 +29,8 @@ from .exceptions import ParamsError
 LINK_NAMES = ("support_arm", "swing_arm", "body")
 """Default names of the three links, in order."""
 
-_LINK_KEYS = ("name", "mass", "length", "damping", "com", "inertia")
+_LINK_KEYS = ("name", "mass", "length", "damping", "com", "inertia", "radius")
+_LINK_DEFAULTS = {"damping": 0.0, "radius": 0.03}
 _LIMIT_KEYS = ("q_max", "v_max", "tau_max")
 _TOP_KEYS = ("gravity", "links", "limits")
 
@@ -57,6 +58,8 @@ class LinkParams:
             link, in [0, l]. Defaults to :math:`l / 2`.
         inertia: Moment of inertia in [kg·m²] about the centre of mass and about the
             joint axis, ≥ 0. Defaults to :math:`m l^2 / 12` (uniform slender rod).
+        radius: Radius in [m], > 0, of the link's collision capsule (the segment from
+            the joint to the tip, swept by a ball of this radius). Defaults to 3 cm.
     """
 
     name: str
@@ -65,6 +68,7 @@ class LinkParams:
     damping: float = 0.0
     com: float | None = None
     inertia: float | None = None
+    radius: float = 0.03
 
     def __post_init__(self) -> None:
         self._validate("link")
@@ -94,12 +98,16 @@ class LinkParams:
         )
         if inertia < 0.0:
             raise ParamsError(f"{where}.inertia", self.inertia, "must be >= 0 [kg·m²]")
+        radius = _number(f"{where}.radius", self.radius)
+        if radius <= 0.0:
+            raise ParamsError(f"{where}.radius", self.radius, "must be > 0 [m]")
         for name, value in (
             ("mass", mass),
             ("length", length),
             ("damping", damping),
             ("com", com),
             ("inertia", inertia),
+            ("radius", radius),
         ):
             object.__setattr__(self, name, value)
 
@@ -193,7 +201,7 @@ class RobotParams:
 
         Args:
             data: Mapping with a ``links`` list of three tables (``name``, ``mass``,
-                ``length``, ``damping``, optional ``com`` and ``inertia``), an optional
+                ``length``, ``damping``, optional ``com``, ``inertia`` and ``radius``), an optional
                 ``gravity`` and an optional ``limits`` table (``q_max``, ``v_max``,
                 ``tau_max``).
 
@@ -220,7 +228,7 @@ class RobotParams:
             _check_keys(where, raw, required=("name", "mass", "length"), allowed=_LINK_KEYS)
             link = LinkParams.__new__(LinkParams)
             for key in _LINK_KEYS:
-                object.__setattr__(link, key, raw.get(key, 0.0 if key == "damping" else None))
+                object.__setattr__(link, key, raw.get(key, _LINK_DEFAULTS.get(key)))
             link._validate(where)
             links.append(link)
         limits = Limits()

@@ -111,7 +111,16 @@ def build_robot(params: RobotParams) -> yourdfpy.Robot:
             ),
             material=_material(f"{link.name}_color", LINK_COLORS[i]),
         )
-        links.append(yourdfpy.Link(name=link.name, inertial=inertial, visuals=[visual]))
+        # The collision shape: a cylinder along the link, read as a capsule of the
+        # link's radius by brachio.collision (the URDF has no capsule element).
+        collision = yourdfpy.Collision(
+            name=f"{link.name}_collision",
+            origin=_along_x_cylinder(link.length),
+            geometry=yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=link.radius, length=link.length)),
+        )
+        links.append(
+            yourdfpy.Link(name=link.name, inertial=inertial, visuals=[visual], collisions=[collision])
+        )
         joints.append(
             yourdfpy.Joint(
                 name=JOINT_NAMES[i],

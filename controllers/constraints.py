@@ -140,7 +140,22 @@ class TorqueLimit(Constraint):
         return None, self._eye
 
 
-class _StateBox(Constraint):
+class FixedBounds(Constraint):
+    """A constraint whose bounds are arrays fixed at construction, ``_lower`` and ``_upper``."""
+
+    _lower: np.ndarray
+    _upper: np.ndarray
+
+    @property
+    def lower(self) -> np.ndarray:
+        return self._lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self._upper
+
+
+class _StateBox(FixedBounds):
     """Bounds on some of the state's coordinates, at every knot."""
 
     def __init__(self, lower, upper, offset: int, size: int) -> None:
@@ -166,14 +181,6 @@ class _StateBox(Constraint):
 
     def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._compiled
-
-    @property
-    def lower(self) -> np.ndarray:
-        return self._lower
-
-    @property
-    def upper(self) -> np.ndarray:
-        return self._upper
 
     def value(self, data: "HorizonData") -> np.ndarray:
         return data.xs[1:, self._columns]

@@ -16,6 +16,12 @@
         <color rgba="0.12 0.47 0.71 1.0"/>
       </material>
     </visual>
+    <collision name="support_arm_collision">
+      <geometry>
+        <cylinder radius="0.03" length="1.0"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="swing_arm">
     <inertial>
@@ -32,6 +38,12 @@
         <color rgba="0.84 0.15 0.16 1.0"/>
       </material>
     </visual>
+    <collision name="swing_arm_collision">
+      <geometry>
+        <cylinder radius="0.03" length="1.0"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="body">
     <inertial>
@@ -48,6 +60,12 @@
         <color rgba="0.17 0.63 0.17 1.0"/>
       </material>
     </visual>
+    <collision name="body_collision">
+      <geometry>
+        <cylinder radius="0.03" length="1.5"/>
+      </geometry>
+      <origin xyz="0.75 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+    </collision>
   </link>
   <link name="support_hand">
     <visual name="support_hand_visual">

@@ -1,0 +1,192 @@
+r"""Clearance between the robot's links and spheres on the line, with its gradient in θ.
+
+Each link's collision shape is a *capsule*: the segment :math:`[a, b]` from the link's
+joint to its tip, swept by a ball of radius :math:`r_c`. The URDF (``brachio.urdf``)
+writes it as a ``<collision>`` cylinder of that radius along the link, since URDF has no
+capsule element; :func:`capsules` reads Pinocchio's collision ``GeometryModel`` and takes
+each cylinder's axis as the segment (the capsule holds the cylinder, so a clearance
+measured to it is on the safe side by at most the end caps).
+
+An obstacle is a :class:`Sphere` of centre :math:`c` and radius :math:`r_s` in the
+robot's plane. The signed clearance of capsule and sphere, in the plane (both centre
+lines lie in it), is
+
+.. math::
+
+    d(\theta) = \lVert p^*(\theta) - c \rVert - r_c - r_s, \qquad
+    p^* = a + t^*(b - a), \quad
+    t^* = \operatorname{clip}\!\left(\frac{(c - a)\cdot(b - a)}{\lVert b - a\rVert^2}, 0, 1\right),
+
+and, as :math:`t^*` minimises the distance over the segment (its own derivative drops
+out at an interior minimum, and it is constant where clipped),
+
+.. math::
+
+    \frac{\partial d}{\partial\theta} = n^T\left((1 - t^*)J_a + t^* J_b\right), \qquad
+    n = \frac{p^* - c}{\lVert p^* - c\rVert},
+
+with :math:`J_a, J_b` the planar Jacobians of the segment's end points, from
+Pinocchio's joint Jacobians: a point p fixed to joint i moves with
+:math:`J_p = J_v - [p - o_i]_\times J_\omega` (LOCAL_WORLD_ALIGNED, at the joint's
+origin :math:`o_i`). The gradient is undefined where :math:`p^* = c` (the sphere's centre
+on the link's axis, far inside it); there it is taken as zero.
+
+Positions are planar (x, y) = (world x, world z) in [m], as everywhere in brachio
+(``docs/design.md``), in the frame of the robot's model (its grip at the origin).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import ParamsError, URDFError
+from .robot import Robot
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere in the robot's plane: an aircraft warning sphere, for instance.
+
+    Attributes:
+        x, y: Centre [m] (the line is y = 0).
+        radius: Radius [m], > 0.
+    """
+
+    x: float
+    y: float = 0.0
+    radius: float = 0.455
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "radius"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParamsError(f"sphere.{name}", value, "must be a finite number [m]")
+            object.__setattr__(self, name, float(value))
+        if self.radius <= 0.0:
+            raise ParamsError("sphere.radius", self.radius, "must be > 0 [m]")
+
+    @property
+    def center(self) -> np.ndarray:
+        """Centre (x, y) [m], shape (2,)."""
+        return np.array([self.x, self.y])
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A link's collision capsule, fixed to one joint of the model.
+
+    Attributes:
+        name: The geometry's name in the collision model (e.g. ``"body_0"``).
+        joint: Index of the Pinocchio joint that carries it.
+        a, b: End points of its segment in that joint's frame [m], shape (3,).
+        radius: Radius of the swept ball [m].
+    """
+
+    name: str
+    joint: int
+    a: np.ndarray
+    b: np.ndarray
+    radius: float
+
+
+def capsules(robot: Robot) -> tuple[Capsule, ...]:
+    """The collision capsules of ``robot``, from its URDF's ``<collision>`` cylinders.
+
+    Raises:
+        URDFError: A collision geometry is not a cylinder or a capsule.
+    """
+    geometry = pin.buildGeomFromUrdfString(
+        robot.model, robot.urdf, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
+    )
+    found = []
+    for item in geometry.geometryObjects:
+        shape = item.geometry
+        if not hasattr(shape, "halfLength"):
+            raise URDFError(
+                f"collision geometry {item.name!r} is a {type(shape).__name__}: brachio.collision "
+                "reads cylinders (or capsules) along the links"
+            )
+        axis = item.placement.rotation[:, 2] * shape.halfLength
+        centre = item.placement.translation
+        found.append(Capsule(item.name, int(item.parentJoint), centre - axis, centre + axis, float(shape.radius)))
+    return tuple(found)
+
+
+class Clearance:
+    r"""Signed clearances :math:`d_{ks}(\theta)` of every capsule k to every sphere s.
+
+    Rows are capsule-major: row ``k * len(spheres) + s``.
+
+    Args:
+        robot: The robot; its collision capsules are read once (:func:`capsules`).
+        spheres: The obstacles, in the robot model's frame.
+    """
+
+    def __init__(self, robot: Robot, spheres: Sequence[Sphere]) -> None:
+        self.robot = robot
+        self.capsules = capsules(robot)
+        self.spheres = tuple(spheres)
+        self._centres = np.array([s.center for s in self.spheres]).reshape(-1, 2)
+        self._radii = np.array([[c.radius + s.radius for s in self.spheres] for c in self.capsules])
+        self._data = robot.model.createData()
+
+    @property
+    def size(self) -> int:
+        """Number of rows: capsules × spheres."""
+        return len(self.capsules) * len(self.spheres)
+
+    def _end_points(self, q: np.ndarray, jacobians: bool):
+        """Planar end points (K, 2, 2) and, if asked, their Jacobians (K, 2, 2, nq)."""
+        model, data, plane = self.robot.model, self._data, self.robot.plane
+        if jacobians:
+            pin.computeJointJacobians(model, data, q)
+        else:
+            pin.forwardKinematics(model, data, q)
+        points = np.empty((len(self.capsules), 2, 2))
+        jac = np.empty((len(self.capsules), 2, 2, model.nv)) if jacobians else None
+        for k, capsule in enumerate(self.capsules):
+            placement = data.oMi[capsule.joint]
+            if jacobians:
+                J = pin.getJointJacobian(model, data, capsule.joint, _LWA)
+            for e, local in enumerate((capsule.a, capsule.b)):
+                arm = placement.rotation @ local  # p − o_i, world axes
+                points[k, e] = plane @ (placement.translation + arm)
+                if jacobians:
+                    jac[k, e] = plane @ (J[:3] - pin.skew(arm) @ J[3:])
+        return points, jac
+
+    def _closest(self, points: np.ndarray):
+        """Segment parameters t* (K, S), offsets p* − c (K, S, 2) and their norms (K, S)."""
+        a, b = points[:, 0, None, :], points[:, 1, None, :]
+        axis = b - a
+        length2 = np.maximum(np.sum(axis * axis, axis=-1), 1e-300)
+        t = np.clip(np.sum((self._centres[None] - a) * axis, axis=-1) / length2, 0.0, 1.0)
+        offset = a + t[..., None] * axis - self._centres[None]
+        return t, offset, np.linalg.norm(offset, axis=-1)
+
+    def distances(self, q: np.ndarray) -> np.ndarray:
+        """Signed clearances [m] at the angles ``q``, shape (capsules·spheres,)."""
+        points, _ = self._end_points(np.asarray(q, dtype=float), jacobians=False)
+        _, _, norm = self._closest(points)
+        return (norm - self._radii).reshape(-1)
+
+    def distances_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""Signed clearances [m], shape (r,), and :math:`\partial d/\partial\theta` [m/rad], (r, nq)."""
+        points, jac = self._end_points(np.asarray(q, dtype=float), jacobians=True)
+        t, offset, norm = self._closest(points)
+        safe = np.where(norm > 0.0, norm, 1.0)
+        normal = np.where(norm[..., None] > 0.0, offset / safe[..., None], 0.0)  # (K, S, 2)
+        # J_{p*} = (1 − t) J_a + t J_b, per capsule and sphere: (K, S, 2, nq)
+        jp = (1.0 - t)[..., None, None] * jac[:, None, 0] + t[..., None, None] * jac[:, None, 1]
+        gradient = np.einsum("ksi,ksij->ksj", normal, jp)
+        return (norm - self._radii).reshape(-1), gradient.reshape(self.size, -1)
+
+
+__all__ = ["Capsule", "Clearance", "Sphere", "capsules"]
