@@ -27,6 +27,7 @@ targets and weights can be changed between control steps.
 from __future__ import annotations
 
 import abc
+import copy
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
@@ -73,13 +74,10 @@ class CostTerm(abc.ABC):
 
     name: str = "cost"
     size: int = 2
-    # Bumped by every change of any term's weight or target: a cheap "has anything
-    # changed" for the packed copies of HorizonProblem.compiled.
-    changes: int = 0
 
     def __init__(self, weight, terminal: bool = False) -> None:
         self._terminal = bool(terminal)
-        self.weight = weight
+        self._set_weight(weight)
 
     @property
     def terminal(self) -> bool:
@@ -88,11 +86,25 @@ class CostTerm(abc.ABC):
 
     @property
     def weight(self) -> np.ndarray:
-        """:math:`W`, validated when set."""
+        """:math:`W`, read-only: a term is immutable, :meth:`replaced` makes a changed copy."""
         return self._weight
 
-    @weight.setter
-    def weight(self, value) -> None:
+    def replaced(self, **changes) -> "CostTerm":
+        """A copy of this term with some fields changed and validated, e.g. ``weight=5.0``
+        or, for a term with a target, ``target=(0.4, 0.0)``.
+
+        Raises:
+            ParamsError: A field this term does not have, or a refused value.
+        """
+        term = copy.copy(self)
+        for key, value in changes.items():
+            setter = getattr(term, f"_set_{key}", None)
+            if setter is None:
+                raise ParamsError(f"{self.name}.{key}", value, f"is not a field of {type(self).__name__}")
+            setter(value)
+        return term
+
+    def _set_weight(self, value) -> None:
         field = f"{self.name}{'_terminal' if self.terminal else ''}.weight"
         weight = weight_matrix(field, value, self.size)
         eigenvalues, vectors = np.linalg.eigh(weight)
@@ -100,9 +112,8 @@ class CostTerm(abc.ABC):
         # L with W = LᵀL; the residual scaled by L makes every term a plain sum of squares.
         self._sqrt = np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None] * vectors.T
         for array in (self._weight, self._sqrt):
-            array.setflags(write=False)  # replaced, never changed in place: the caches below hold
+            array.setflags(write=False)  # never changed in place: the caches below hold
         self._compiled: tuple | None = None
-        CostTerm.changes += 1
         # Rows E of a term of the controls only with a constant ∂r/∂u: built once per
         # (horizon, L, ∂r/∂u), see gauss_newton.
         self._constant_rows: tuple | None = None
@@ -112,8 +123,8 @@ class CostTerm(abc.ABC):
     def compiled(self) -> tuple | None:
         """``(kind, terminal, L, target)`` for the compiled path (:mod:`controllers.kernels`), or None.
 
-        The same tuple object while the term is unchanged: setting the weight or the
-        target makes a new one, which is how :class:`HorizonProblem` knows to repack.
+        A term is immutable, so its tuple never changes: :class:`HorizonProblem` repacks
+        only when its lists of terms do.
         """
         if self.kind is None:
             return None
@@ -212,22 +223,20 @@ class HandPositionCost(CostTerm):
 
     def __init__(self, weight, target=(0.0, 0.0), terminal: bool = False) -> None:
         super().__init__(weight, terminal)
-        self.target = target
+        self._set_target(target)
 
     @property
     def target(self) -> np.ndarray:
-        """:math:`X_{ref}` (x, y) [m]."""
+        """:math:`X_{ref}` (x, y) [m], read-only (:meth:`replaced` or :meth:`HorizonProblem.set_target`)."""
         return self._target
 
-    @target.setter
-    def target(self, value) -> None:
+    def _set_target(self, value) -> None:
         target = np.asarray(value, dtype=float).reshape(-1)
         if target.shape != (2,) or not np.all(np.isfinite(target)):
             raise ParamsError("target", np.asarray(value).tolist(), "must be two finite numbers (x, y) [m]")
         target.setflags(write=False)
         self._target = target
         self._compiled = None
-        CostTerm.changes += 1
 
     def residual(self, data: "HorizonData") -> np.ndarray:
         return data.X[self.knots(data)] - self._target

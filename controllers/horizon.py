@@ -212,11 +212,11 @@ class HorizonProblem:
     def compiled(self) -> _Packed | None:
         """The terms packed for :mod:`controllers.kernels`, or None when one has no compiled form.
 
-        Repacked only when the lists of terms, the horizon, or any term's weight or
-        target (:attr:`CostTerm.changes`) change; the check is a few comparisons, as
-        it runs at every rollout's cost and linearisation.
+        Terms are immutable, so the packing is redone only when the lists of terms or
+        the horizon change (a few comparisons, as it runs at every rollout's cost and
+        linearisation).
         """
-        key = (CostTerm.changes, self.horizon, self.nu)
+        key = (self.horizon, self.nu)
         cached = self.__dict__.get("_packed")
         if cached is not None and cached[0] == key and cached[1] == self.costs and cached[2] == self.constraints:
             return cached[3]
@@ -228,6 +228,26 @@ class HorizonProblem:
         # Shallow copies of the lists: an appended or removed term shows as a difference.
         self.__dict__["_packed"] = (key, list(self.costs), list(self.constraints), packed)
         return packed
+
+    def set_target(self, target) -> None:
+        """Give every cost term that has a target (the hand's position) the new ``target`` [m].
+
+        The terms are replaced, not changed: the problem owns the change.
+        """
+        self.costs = [term.replaced(target=target) if hasattr(term, "_set_target") else term for term in self.costs]
+
+    def replace_term(self, old: CostTerm | Constraint, new: CostTerm | Constraint) -> None:
+        """Put ``new`` in the place of ``old`` among the costs or the constraints.
+
+        Raises:
+            ParamsError: ``old`` is not a term of this problem.
+        """
+        for terms in (self.costs, self.constraints):
+            for i, term in enumerate(terms):
+                if term is old:
+                    terms[i] = new
+                    return
+        raise ParamsError("term", repr(old), "is not a term of this problem")
 
     # Values -------------------------------------------------------------------------
 

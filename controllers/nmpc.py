@@ -396,8 +396,15 @@ class NMPC(Controller):
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
-        """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip)."""
-        self.settings = replace(self._settings, target=tuple(target))
+        """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip).
+
+        The settings record it and the problem replaces its position terms; any other
+        term (an obstacle's clearance, say) stays. The RTI's prepared point is dropped.
+        """
+        settings = replace(self._settings, target=tuple(target))  # validates
+        self.problem.set_target(settings.target)
+        self._settings = settings
+        self._prepared_by = (None, None)
 
     def warm_up(self) -> float:
         """Run two control calls from the neutral state and forget them, before a real-time loop.

@@ -163,13 +163,13 @@ def test_kkt_residuals_in_one_call_are_those_of_the_qp(integrator):
 
 
 def test_changing_a_term_repacks_the_compiled_problem():
-    """A new target or weight reaches the kernels at the next call; a term without a compiled form turns them off."""
+    """A new target or a replaced term reaches the kernels at the next call; a term without a compiled form turns them off."""
     problem = _problem()
     x0, us = _point(4, problem.horizon)
     data = problem.rollout(x0, us)
     before = problem.cost(data)
-    problem.costs[0].target = (0.3, -0.1)
-    problem.costs[2].weight = 5.0
+    problem.set_target((0.3, -0.1))
+    problem.replace_term(problem.costs[2], problem.costs[2].replaced(weight=5.0))
     expected = sum(term.value(data) for term in problem.costs)
     assert problem.cost(data) == pytest.approx(expected, rel=1e-12)
     assert problem.cost(data) != pytest.approx(before)
@@ -221,3 +221,21 @@ def test_embedding_moves_the_rollout_to_a_new_initial_state_to_first_order(integ
     assert 3.0 < errors[0] / errors[1] < 5.0  # halving δ quarters the error: second order
     np.testing.assert_array_equal(moved.us, us)
     assert moved.A is data.A and moved.J is data.J  # the derivatives are shared, not recomputed
+
+
+def test_terms_are_immutable_and_the_problem_owns_changes():
+    """A term's weight and target cannot be set; replaced() validates a copy; replace_term refuses a stranger."""
+    problem = _problem()
+    term = problem.costs[0]
+    with pytest.raises(AttributeError):
+        term.target = (1.0, 0.0)
+    with pytest.raises(AttributeError):
+        term.weight = 1.0
+    moved = term.replaced(target=(0.5, 0.0))
+    assert moved.target.tolist() == [0.5, 0.0] and term.target.tolist() != [0.5, 0.0]
+    with pytest.raises(ParamsError, match="target"):
+        term.replaced(target=(np.nan, 0.0))
+    with pytest.raises(ParamsError, match=r"Q\.speed"):
+        term.replaced(speed=1.0)
+    with pytest.raises(ParamsError, match="term"):
+        problem.replace_term(moved, term)

@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import minimize, nnls
 
 from brachio import ParamsError, Robot, SolveFailed, simulate
-from brachio.controllers import NMPC, NMPCSettings, Plan
+from brachio.controllers import NMPC, JointVelocityLimit, NMPCSettings, Plan
 from brachio.controllers.qp import QPResult
 from brachio.scenarios import SCENARIOS
 
@@ -357,3 +357,14 @@ def test_active_set_method_gives_proxsuites_controls_in_closed_loop_at_a_long_ho
         np.testing.assert_allclose(u_fast, u_only, rtol=0, atol=1e-6)
         x = ROBOT.rk4_step(x, u_fast, 0.02)
     assert "active_set" in methods
+
+
+def test_set_target_keeps_the_other_terms_and_the_settings_in_step():
+    """set_target replaces the position terms only: an added constraint stays, settings.target follows."""
+    nmpc = NMPC(ROBOT)
+    extra = JointVelocityLimit(np.full(3, 5.0))
+    nmpc.problem.constraints.append(extra)
+    nmpc.set_target((0.4, 0.0))
+    assert extra in nmpc.problem.constraints
+    assert nmpc.settings.target == (0.4, 0.0)
+    assert [c.target.tolist() for c in nmpc.problem.costs if hasattr(c, "target")] == [[0.4, 0.0]]
