@@ -1,0 +1,210 @@
+r"""The overhead line the robot travels along: its height, its grasp points, the gripper.
+
+A :class:`Line` is plain data: the height :math:`y` [m] of the line in the plane of
+motion and the increasing x positions [m] of the points where a hand may grip it. A
+:class:`Gripper` says when a hand that comes to a grasp point holds it: when it is
+within ``capture_radius`` of the point with a speed relative to it of at most
+``capture_speed`` (the line does not move, so that is the hand's own speed). A hand
+that arrives faster or farther off does not catch, and the swing goes on.
+
+From TOML (the robot's parameters stay in their own file, ``docs/design.md``)::
+
+    [line]
+    y = 0.0
+    grasps = [0.0, 1.0, 2.1, 2.9, 4.2]   # x of each grasp point [m], increasing
+
+    [gripper]                            # optional
+    capture_radius = 0.02                # [m]
+    capture_speed = 0.3                  # [m/s]
+
+Obstacles (spheres along the line) will be a further field of :class:`Line`; the
+TOML table ``[line]`` refuses unknown keys, so a file written for them today fails
+loudly rather than being silently ignored.
+
+This module knows nothing of Pinocchio: it is plain data, checked on construction.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from os import PathLike
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .exceptions import ParamsError
+from .params import RobotParams, _check_keys, _number
+
+_LINE_KEYS = ("y", "grasps")
+_GRIPPER_KEYS = ("capture_radius", "capture_speed")
+
+
+@dataclass(frozen=True)
+class Gripper:
+    """When a hand holds a grasp point it comes to.
+
+    Attributes:
+        capture_radius: Largest distance [m] from the grasp point at which the hand
+            closes, > 0.
+        capture_speed: Largest speed [m/s] of the hand relative to the line at which
+            the closing hand holds, > 0.
+    """
+
+    capture_radius: float = 0.02
+    capture_speed: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in _GRIPPER_KEYS:
+            value = _number(f"gripper.{name}", getattr(self, name))
+            if value <= 0.0:
+                raise ParamsError(f"gripper.{name}", value, "must be > 0")
+            object.__setattr__(self, name, value)
+
+    def holds(self, distance: float, speed: float) -> bool:
+        """True when a hand at ``distance`` [m] from a grasp point, moving at ``speed`` [m/s], holds it."""
+        return distance <= self.capture_radius and speed <= self.capture_speed
+
+
+@dataclass(frozen=True)
+class Line:
+    """A horizontal line with grasp points.
+
+    Attributes:
+        grasps: x positions [m] of the grasp points, strictly increasing, at least two.
+        y: Height [m] of the line in the plane of motion (the robot's y axis).
+    """
+
+    grasps: tuple[float, ...]
+    y: float = 0.0
+
+    def __post_init__(self) -> None:
+        raw = self.grasps
+        if isinstance(raw, (str, bytes)) or not isinstance(raw, (Sequence, np.ndarray)):
+            raise ParamsError("line.grasps", raw, "must be a list of x positions [m]")
+        grasps = tuple(_number(f"line.grasps[{i}]", value) for i, value in enumerate(raw))
+        if len(grasps) < 2:
+            raise ParamsError("line.grasps", list(grasps), "must hold at least two grasp points")
+        for i in range(1, len(grasps)):
+            if not grasps[i] > grasps[i - 1]:
+                raise ParamsError(
+                    f"line.grasps[{i}]", grasps[i], f"must be > line.grasps[{i - 1}] = {grasps[i - 1]} (increasing)"
+                )
+        object.__setattr__(self, "grasps", grasps)
+        object.__setattr__(self, "y", _number("line.y", self.y))
+
+    # Constructors -----------------------------------------------------------------
+
+    @classmethod
+    def regular(cls, spacing: float, count: int, y: float = 0.0) -> "Line":
+        """``count`` grasp points ``spacing`` [m] apart from x = 0."""
+        spacing = _number("spacing", spacing)
+        if spacing <= 0.0:
+            raise ParamsError("spacing", spacing, "must be > 0 [m]")
+        if not (isinstance(count, int) and count >= 2):
+            raise ParamsError("count", count, "must be an integer >= 2")
+        return cls(tuple(spacing * i for i in range(count)), y)
+
+    @classmethod
+    def irregular(cls, seed: int, count: int, low: float = 0.5, high: float = 1.7, y: float = 0.0) -> "Line":
+        """``count`` grasp points from x = 0 with spacings drawn uniformly in [low, high] [m].
+
+        The draw is numpy's ``default_rng(seed)``, so a seed names one line for ever.
+        """
+        low, high = _number("low", low), _number("high", high)
+        if not 0.0 < low <= high:
+            raise ParamsError("low", low, f"must satisfy 0 < low <= high = {high} [m]")
+        if not (isinstance(count, int) and count >= 2):
+            raise ParamsError("count", count, "must be an integer >= 2")
+        spacings = np.random.default_rng(seed).uniform(low, high, count - 1)
+        return cls(tuple(np.concatenate([[0.0], np.cumsum(spacings)]).tolist()), y)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Line":
+        """A line from the ``[line]`` table's mapping (keys ``y``, ``grasps``).
+
+        Raises:
+            ParamsError: A key is missing or unknown, or a value is refused.
+        """
+        if not isinstance(data, Mapping):
+            raise ParamsError("line", data, "must be a table")
+        _check_keys("line", data, required=("grasps",), allowed=_LINE_KEYS)
+        return cls(grasps=data["grasps"], y=data.get("y", 0.0))
+
+    @classmethod
+    def from_toml(cls, path: str | PathLike) -> "Line":
+        """The ``[line]`` table of a TOML file (see :func:`load_toml` for the gripper too)."""
+        return load_toml(path)[0]
+
+    # Geometry ---------------------------------------------------------------------
+
+    @property
+    def count(self) -> int:
+        """Number of grasp points."""
+        return len(self.grasps)
+
+    @property
+    def spacings(self) -> np.ndarray:
+        """Distances [m] between neighbouring grasp points, shape (count − 1,)."""
+        return np.diff(self.grasps)
+
+    @property
+    def length(self) -> float:
+        """Distance [m] from the first grasp point to the last."""
+        return self.grasps[-1] - self.grasps[0]
+
+    def point(self, index: int) -> np.ndarray:
+        """Planar position (x, y) [m] of grasp point ``index``."""
+        return np.array([self.grasps[index], self.y])
+
+    def check_reachable(self, params: RobotParams) -> None:
+        """Check that the robot's two arms can span every spacing of the line.
+
+        Both hands on the line with the shoulder between them need
+        :math:`|l_1 - l_2| \\le d \\le l_1 + l_2` for every spacing :math:`d`.
+
+        Raises:
+            ParamsError: A spacing is out of that range; the message names the index,
+                the spacing and both arm lengths.
+        """
+        l1, l2 = params.links[0].length, params.links[1].length
+        low, high = abs(l1 - l2), l1 + l2
+        for i, spacing in enumerate(self.spacings):
+            if not low < spacing < high:
+                raise ParamsError(
+                    f"line.grasps[{i + 1}]",
+                    self.grasps[i + 1],
+                    f"spacing {spacing:.6g} m from line.grasps[{i}] cannot be spanned by arms of "
+                    f"{l1:.6g} m and {l2:.6g} m (needs {low:.6g} < spacing < {high:.6g} m)",
+                )
+
+    def to_toml_string(self, gripper: Gripper | None = None) -> str:
+        """The TOML text of the line (and of the gripper, when given) that :func:`load_toml` reads back."""
+        lines = ["[line]", f"y = {self.y!r}", "grasps = [" + ", ".join(repr(g) for g in self.grasps) + "]"]
+        if gripper is not None:
+            lines += ["", "[gripper]"] + [f"{name} = {getattr(gripper, name)!r}" for name in _GRIPPER_KEYS]
+        return "\n".join(lines) + "\n"
+
+
+def load_toml(path: str | PathLike) -> tuple[Line, Gripper]:
+    """Read ``[line]`` and the optional ``[gripper]`` of a TOML file.
+
+    Raises:
+        ParamsError: The file is not valid TOML, has other top-level tables, or a value
+            is refused.
+    """
+    with open(path, "rb") as file:
+        try:
+            data = tomllib.load(file)
+        except tomllib.TOMLDecodeError as error:
+            raise ParamsError(str(path), "<file>", f"is not valid TOML: {error}") from None
+    _check_keys("<root>", data, required=("line",), allowed=("line", "gripper"))
+    gripper = data.get("gripper", {})
+    if not isinstance(gripper, Mapping):
+        raise ParamsError("gripper", gripper, "must be a table")
+    _check_keys("gripper", gripper, required=(), allowed=_GRIPPER_KEYS)
+    return Line.from_dict(data["line"]), Gripper(**gripper)
+
+
+__all__ = ["Gripper", "Line", "load_toml"]
