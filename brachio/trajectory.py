@@ -32,6 +32,13 @@ class Trajectory:
             ``fallback`` (bool) and ``clipped`` (bool: the plant saturated the torque).
         status: ``"ok"``, or why the run stopped early (``"diverged: ..."``).
         meta: Plain settings of the run (dt, control interval, substeps, ...).
+        grip: Travel runs only (:func:`brachio.travel.travel`): world (x, y) [m] of the
+            holding grip per sample, shape (K+1, 2); None otherwise.
+        grasp: Index of the held grasp point per sample, shape (K+1,); or None.
+        hand: Which hand holds per sample (0: the support hand of the parameters), shape
+            (K+1,); or None.
+        events: Catches and misses in time order, each a mapping with ``kind``, ``time``
+            [s], ``grasp``, ``hand``, ``hand_speed`` [m/s] and ``energy_lost`` [J].
     """
 
     t: np.ndarray
@@ -44,8 +51,13 @@ class Trajectory:
     stats: dict[str, np.ndarray] = field(default_factory=dict)
     status: str = "ok"
     meta: dict[str, Any] = field(default_factory=dict)
+    grip: np.ndarray | None = None
+    grasp: np.ndarray | None = None
+    hand: np.ndarray | None = None
+    events: list[dict[str, Any]] = field(default_factory=list)
 
     _ARRAYS = ("t", "q", "v", "u", "ee", "ee_vel", "control_t")
+    _OPTIONAL = ("grip", "grasp", "hand")  # absent from files written before travel runs
 
     @property
     def x(self) -> np.ndarray:
@@ -78,11 +90,14 @@ class Trajectory:
         """
         path = Path(path)
         arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        arrays.update({name: getattr(self, name) for name in self._OPTIONAL if getattr(self, name) is not None})
         clash = set(arrays) & set(self.stats)
         if clash:
             raise BrachioError(f"stats {sorted(clash)} would overwrite trajectory arrays")
         arrays.update(self.stats)
         header = {"status": self.status, "meta": self.meta, "stats": sorted(self.stats)}
+        if self.events:
+            header["events"] = self.events
         arrays["header"] = np.array(json.dumps(header))
         with open(path, "wb") as file:  # np.savez would append .npz to other suffixes
             np.savez(file, **arrays)
@@ -90,11 +105,15 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | PathLike) -> "Trajectory":
-        """Read a trajectory written by :meth:`save`."""
+        """Read a trajectory written by :meth:`save` (files without the travel fields too)."""
         with np.load(path, allow_pickle=False) as data:
             if "header" not in data:
                 raise BrachioError(f"{path} is not a brachio trajectory: no 'header' array")
             header = json.loads(str(data["header"]))
             arrays = {name: data[name] for name in cls._ARRAYS}
             stats = {name: data[name] for name in header["stats"]}
-        return cls(**arrays, stats=stats, status=header["status"], meta=header["meta"])
+            optional = {name: data[name] for name in cls._OPTIONAL if name in data.files}
+        return cls(
+            **arrays, **optional, stats=stats, status=header["status"], meta=header["meta"],
+            events=header.get("events", []),
+        )

@@ -1,0 +1,319 @@
+r"""The hybrid simulation of travel along a line: swing, catch, impact, re-root, swing on.
+
+The plant is always the robot rooted at the hand that holds the line (``docs/design.md``
+angles), with that grip's planar world position :math:`g` carried alongside: the world
+pose of every body is the local pose translated by :math:`g`. Two robots are built from
+the parameters, one per holding hand (:func:`brachio.reroot.swapped_params`; for Table 1
+the same model twice).
+
+Between control calls the torque is held (eq. 18) and the plant integrates RK4
+substeps, as :func:`brachio.simulate` does. After each substep the free hand's world
+position is compared with the grasp points (all but the held one): when it *enters* the
+capture circle of one, the time of entry is located inside the substep by the Illinois
+variant of regula falsi on :math:`\|X(s) - X_g\| - r` over the RK4 step length
+:math:`s`, to :data:`EVENT_TOLERANCE`. If the hand's speed there is within the
+gripper's, the catch happens then (:class:`brachio.impact.FloatingRobot`): the velocity
+jumps, the plant is re-rooted at the new grip, the rest of the substep is integrated
+on the new root, and the controller is told (``on_grip``) and called at the next
+sample. A faster hand is a *miss*: recorded, and the swing goes on.
+
+Actuation convention: joint 2 always turns the swing arm relative to the support arm
+and joint 3 the body relative to the support arm, whichever hand holds (the two
+shoulder motors are read in the current root's coordinates). The torque held over the
+rest of the substep of a catch is mapped by :math:`\tau' = P^T\tau`, the same
+generalised force, clipped to the limits.
+
+A failed controller call is the previous torque held and recorded, as in
+:func:`brachio.simulate`; only a non-finite state ends the run early.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from .exceptions import ParamsError
+from .impact import FloatingRobot
+from .line import Gripper, Line
+from .params import RobotParams
+from .reroot import P, swapped_params
+from .robot import Robot
+from .simulate import _as_array, _control, _record, _steps
+from .trajectory import Trajectory
+
+EVENT_TOLERANCE = 1e-6
+"""Width [s] of the bracket of a located catch time."""
+
+
+@dataclass(frozen=True)
+class Grip:
+    """Which hand holds which grasp, told to the controller at the start and after each catch.
+
+    Attributes:
+        robot: The plant rooted at the holding hand.
+        hand: 0 for the hand that is the support hand of ``RobotParams`` (hand A), 1 for the other.
+        grasp: Index of the held grasp point on the line.
+        position: World planar position (x, y) [m] of the grip.
+        line: The line.
+    """
+
+    robot: Robot
+    hand: int
+    grasp: int
+    position: np.ndarray
+    line: Line
+
+    def local(self, point: np.ndarray) -> np.ndarray:
+        """A world planar point [m] in the robot's local frame (the grip at the origin)."""
+        return np.asarray(point, dtype=float) - self.position
+
+    def target(self, grasp: int) -> np.ndarray:
+        """Grasp point ``grasp`` in the robot's local frame [m]."""
+        return self.local(self.line.point(grasp))
+
+
+def start_state(params: RobotParams, line: Line, grasp: int = 1) -> np.ndarray:
+    r"""Hanging from ``grasp`` by the support hand, the other hand on ``grasp − 1``, the body straight down, at rest.
+
+    The shoulder is the lower intersection of the circles of radius :math:`l_1` about
+    the grip and :math:`l_2` about the rear grasp point.
+
+    Raises:
+        ParamsError: ``grasp`` has no grasp point behind it, or the arms cannot span the spacing.
+    """
+    if not 1 <= grasp < line.count:
+        raise ParamsError("grasp", grasp, f"must be in [1, {line.count - 1}]: a grasp point behind it is needed")
+    line.check_reachable(params)
+    l1, l2 = params.links[0].length, params.links[1].length
+    d = line.grasps[grasp] - line.grasps[grasp - 1]
+    a = (l1**2 - l2**2 + d**2) / (2 * d)  # along the line from the grip towards the rear point
+    h = math.sqrt(max(l1**2 - a**2, 0.0))
+    shoulder = np.array([-a, -h])
+    theta1 = math.atan2(shoulder[1], shoulder[0])
+    rear = np.array([-d, 0.0]) - shoulder
+    theta2 = math.atan2(rear[1], rear[0]) - theta1
+    theta3 = -math.pi / 2 - theta1
+    q = (np.array([theta1, theta2, theta3]) + math.pi) % (2 * math.pi) - math.pi
+    return np.concatenate([q, np.zeros(3)])
+
+
+def _locate(f: Callable[[float], float], f0: float, f1: float, h: float) -> float:
+    """The root in (0, h] of ``f`` with f(0) = f0 > 0 ≥ f1 = f(h): Illinois regula falsi."""
+    a, b, fa, fb = 0.0, h, f0, f1
+    side = 0
+    while b - a > EVENT_TOLERANCE:
+        s = (a * fb - b * fa) / (fb - fa)
+        s = min(max(s, a + 0.1 * EVENT_TOLERANCE), b - 0.1 * EVENT_TOLERANCE)
+        fs = f(s)
+        if fs > 0:
+            a, fa = s, fs
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = s, fs
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    return b
+
+
+class _Plant:
+    """The two roots, the current grip, and the event checks (one travel's mutable state)."""
+
+    def __init__(self, params: RobotParams, line: Line, gripper: Gripper, grasp: int) -> None:
+        first = Robot(params)
+        swapped = swapped_params(params)
+        second = first if swapped == params else Robot(swapped)
+        self.robots = (first, second)
+        self.floating = (FloatingRobot(first), FloatingRobot(second))
+        self.line, self.gripper = line, gripper
+        self.grasps = np.asarray(line.grasps)
+        self.hand, self.grasp = 0, grasp
+        self.position = line.point(grasp)
+
+    @property
+    def robot(self) -> Robot:
+        return self.robots[self.hand]
+
+    def grip(self) -> Grip:
+        return Grip(self.robot, self.hand, self.grasp, self.position.copy(), self.line)
+
+    def hand_world(self, x: np.ndarray) -> np.ndarray:
+        return self.position + self.robot.end_effector(x[:3])
+
+    def nearest(self, x: np.ndarray) -> tuple[int, float]:
+        """The nearest grasp point other than the held one, and the hand's distance to it [m]."""
+        hand = self.hand_world(x)
+        distance = np.hypot(self.grasps - hand[0], self.line.y - hand[1])
+        distance[self.grasp] = math.inf
+        i = int(np.argmin(distance))
+        return i, float(distance[i])
+
+    def catch(self, x: np.ndarray, grasp: int) -> tuple[np.ndarray, dict[str, Any]]:
+        """Impact and re-root at ``grasp``; returns the new local state and the event."""
+        hand_position = self.hand_world(x)
+        impact = self.floating[self.hand].catch(x[:3], x[3:])
+        event = {
+            "kind": "catch",
+            "grasp": grasp,
+            "hand": 1 - self.hand,
+            "hand_speed": impact.hand_speed,
+            "energy_lost": impact.energy_lost,
+            "distance": float(np.hypot(*(hand_position - self.line.point(grasp)))),
+        }
+        self.hand, self.grasp, self.position = 1 - self.hand, grasp, hand_position
+        return impact.x_after, event
+
+
+def travel(
+    params: RobotParams,
+    line: Line,
+    controller: Any,
+    duration: float,
+    gripper: Gripper | None = None,
+    start_grasp: int = 1,
+    x0: np.ndarray | None = None,
+    dt: float = 0.01,
+    control_interval: float = 0.02,
+    substeps: int = 4,
+    progress: Callable[[int, int], None] | None = None,
+) -> Trajectory:
+    r"""Simulate ``controller`` travelling along ``line`` for ``duration`` seconds.
+
+    Args:
+        params: The robot; the two roots are built from them.
+        line: The line and its grasp points.
+        controller: Called as ``controller(t, x) -> u`` [N·m] with the local state of the
+            current root; ``reset(x0)``, ``step_info()`` and ``on_grip(grip)`` (a
+            :class:`Grip`, at the start and after each catch) are called when it has them.
+        duration: Simulated time [s].
+        gripper: Capture radius and speed (:class:`Gripper` defaults when omitted).
+        start_grasp: The grasp held at the start, the other hand on the one behind it.
+        x0: Initial local state; :func:`start_state` when omitted.
+        dt, control_interval, substeps: As in :func:`brachio.simulate`.
+        progress: Optional ``progress(done, total)``, once per sample.
+
+    Returns:
+        The :class:`Trajectory`: ``q``, ``v`` in the current root's coordinates, ``ee`` and
+        ``ee_vel`` the free hand's *world* position and velocity, and per sample ``grip``
+        (world (x, y) [m]), ``grasp`` and ``hand``; ``events`` lists each catch and miss
+        (time [s], grasp, hand, hand speed [m/s], energy lost [J]).
+
+    Raises:
+        ParamsError: A time is not positive or not a multiple of ``dt``, or the line
+            cannot be spanned by the arms.
+    """
+    gripper = Gripper() if gripper is None else gripper
+    line.check_reachable(params)
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ParamsError("duration", duration, "must be a positive number of seconds")
+    hold = _steps("control_interval", control_interval, dt)
+    samples = max(int(round(duration / dt)), 1)
+    plant = _Plant(params, line, gripper, start_grasp)
+    x = start_state(params, line, start_grasp) if x0 is None else np.array(x0, dtype=float).reshape(6)
+    h = dt / substeps
+
+    t = dt * np.arange(samples + 1)
+    xs, us = np.empty((samples + 1, 6)), np.empty((samples, 2))
+    grips, grasps, hands = np.empty((samples + 1, 2)), np.empty(samples + 1, dtype=int), np.empty(samples + 1, dtype=int)
+    ee, ee_vel = np.empty((samples + 1, 2)), np.empty((samples + 1, 2))
+    events: list[dict[str, Any]] = []
+    stats: dict[str, list[Any]] = {}
+    control_t: list[float] = []
+    status = "ok"
+
+    def record(k: int) -> None:
+        robot = plant.robot
+        xs[k], grips[k], grasps[k], hands[k] = x, plant.position, plant.grasp, plant.hand
+        ee[k] = plant.position + robot.end_effector(x[:3])
+        ee_vel[k] = robot.end_effector_velocity(x[:3], x[3:])
+
+    for name in ("reset", "on_grip"):
+        method = getattr(controller, name, None)
+        if callable(method):
+            method(x.copy() if name == "reset" else plant.grip())
+    step_info = getattr(controller, "step_info", None)
+    u = np.zeros(2)
+    record(0)
+    since_call = 0
+    for k in range(samples):
+        if k == 0 or since_call >= hold:
+            u, info = _control(controller, t[k], x, u, step_info)
+            clipped = np.clip(u, -plant.robot.tau_max, plant.robot.tau_max)
+            info["clipped"] = bool(np.any(clipped != u))
+            u = clipped
+            _record(stats, info, len(control_t))
+            control_t.append(t[k])
+            since_call = 0
+        us[k] = u
+        caught = False
+        for j in range(substeps):
+            x, u, event = _substep(plant, x, u, h, t[k] + j * h)
+            if event is not None:
+                events.append(event)
+                if event["kind"] == "catch":
+                    caught = True
+                    on_grip = getattr(controller, "on_grip", None)
+                    if callable(on_grip):
+                        on_grip(plant.grip())
+        since_call = hold if caught else since_call + 1
+        if not np.all(np.isfinite(x)):
+            status = f"diverged: non-finite state at t = {t[k + 1]:.3f} s"
+            samples = k
+            break
+        record(k + 1)
+        if progress is not None:
+            progress(k + 1, len(t) - 1)
+
+    n = samples + 1
+    return Trajectory(
+        t=t[:n], q=xs[:n, :3].copy(), v=xs[:n, 3:].copy(), u=us[:samples], ee=ee[:n], ee_vel=ee_vel[:n],
+        control_t=np.asarray(control_t),
+        stats={name: _as_array(values) for name, values in stats.items()},
+        status=status,
+        meta={
+            "dt": dt, "control_interval": control_interval, "substeps": substeps, "duration": float(t[n - 1]),
+            "saturate": True, "line": {"y": line.y, "grasps": list(line.grasps)},
+            "gripper": {"capture_radius": gripper.capture_radius, "capture_speed": gripper.capture_speed},
+            "ee_frame": "world",
+        },
+        grip=grips[:n].copy(), grasp=grasps[:n].copy(), hand=hands[:n].copy(), events=events,
+    )  # fmt: skip
+
+
+def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float):
+    """One RK4 substep with event location; returns (x, u, event or None)."""
+    robot, radius = plant.robot, plant.gripper.capture_radius
+    grasp, before = plant.nearest(x)
+    x_new = robot.rk4_step(x, u, h)
+    if not np.all(np.isfinite(x_new)):
+        return x_new, u, None
+    grasp_new, after = plant.nearest(x_new)
+    if not (after <= radius < before):
+        return x_new, u, None
+    point = plant.line.point(grasp_new)
+
+    def gap(s: float) -> float:
+        return float(np.hypot(*(plant.hand_world(robot.rk4_step(x, u, s)) - point))) - radius
+
+    s = _locate(gap, before - radius, after - radius, h)
+    x_event = robot.rk4_step(x, u, s)
+    speed = float(np.linalg.norm(robot.end_effector_velocity(x_event[:3], x_event[3:])))
+    if not plant.gripper.holds(radius, speed):
+        event = {"kind": "miss", "grasp": grasp_new, "hand": 1 - plant.hand, "hand_speed": speed,
+                 "energy_lost": 0.0, "distance": radius, "time": t0 + s}  # fmt: skip
+        return x_new, u, event
+    x_after, event = plant.catch(x_event, grasp_new)
+    event["time"] = t0 + s
+    robot = plant.robot
+    u_after = np.clip((P.T @ np.concatenate([[0.0], u]))[1:], -robot.tau_max, robot.tau_max)
+    if h - s > 0:
+        x_after = robot.rk4_step(x_after, u_after, h - s)
+    return x_after, u_after, event
+
+
+__all__ = ["EVENT_TOLERANCE", "Grip", "start_state", "travel"]
