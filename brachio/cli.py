@@ -15,6 +15,7 @@ from typing import Sequence
 
 from .params import RobotParams
 from .robot import Robot
+from .line_runs import LINE_SCENARIOS
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS
 from .trajectory import Trajectory
@@ -30,6 +31,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """``brachio simulate SCENARIO``: the NMPC in closed loop; trajectory.npz, summary.json."""
     from brachio.controllers import NMPCSettings
 
+    if args.scenario in LINE_SCENARIOS:
+        from .line_cli import simulate_line
+
+        return simulate_line(args, show)
     scenario = SCENARIOS[args.scenario]
     settings = NMPCSettings.preset(args.preset)
     robot = _robot(args)
@@ -155,10 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="brachio", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("simulate", help="run a scenario in closed loop")
-    p.add_argument("scenario", choices=sorted(SCENARIOS))
+    p.add_argument("scenario", choices=sorted(SCENARIOS) + list(LINE_SCENARIOS))
     p.add_argument("--preset", default="paper", choices=PRESETS, help="NMPC settings (default: paper)")
     p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
+    p.add_argument("--line", metavar="FILE.toml", help="line and gripper of the 'line' scenario")
+    p.add_argument("--seed", type=int, default=0, help="seed of line-irregular's spacings (default: 0)")
+    p.add_argument("--duration", type=float, help="simulated time of a line scenario [s]")
     add_viz_options(p)
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser("reproduce", help="the paper's two runs, its figures 4-10 and a summary")
