@@ -7,7 +7,7 @@ capsule element; :func:`capsules` reads Pinocchio's collision ``GeometryModel`` 
 each cylinder's axis as the segment (the capsule holds the cylinder, so a clearance
 measured to it is on the safe side by at most the end caps).
 
-An obstacle is a :class:`Sphere` of centre :math:`c` and radius :math:`r_s` in the
+An obstacle is a :class:`brachio.line.Sphere` of centre :math:`c` and radius :math:`r_s` in the
 robot's plane. The signed clearance of capsule and sphere, in the plane (both centre
 lines lie in it), is
 
@@ -37,45 +37,17 @@ Positions are planar (x, y) = (world x, world z) in [m], as everywhere in brachi
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ParamsError, URDFError
+from .exceptions import URDFError
+from .line import Sphere, closest_on_segment
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True)
-class Sphere:
-    """A sphere in the robot's plane: an aircraft warning sphere, for instance.
-
-    Attributes:
-        x, y: Centre [m] (the line is y = 0).
-        radius: Radius [m], > 0.
-    """
-
-    x: float
-    y: float = 0.0
-    radius: float = 0.455
-
-    def __post_init__(self) -> None:
-        for name in ("x", "y", "radius"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ParamsError(f"sphere.{name}", value, "must be a finite number [m]")
-            object.__setattr__(self, name, float(value))
-        if self.radius <= 0.0:
-            raise ParamsError("sphere.radius", self.radius, "must be > 0 [m]")
-
-    @property
-    def center(self) -> np.ndarray:
-        """Centre (x, y) [m], shape (2,)."""
-        return np.array([self.x, self.y])
 
 
 @dataclass(frozen=True)
@@ -164,11 +136,7 @@ class Clearance:
 
     def _closest(self, points: np.ndarray):
         """Segment parameters t* (K, S), offsets p* − c (K, S, 2) and their norms (K, S)."""
-        a, b = points[:, 0, None, :], points[:, 1, None, :]
-        axis = b - a
-        length2 = np.maximum(np.sum(axis * axis, axis=-1), 1e-300)
-        t = np.clip(np.sum((self._centres[None] - a) * axis, axis=-1) / length2, 0.0, 1.0)
-        offset = a + t[..., None] * axis - self._centres[None]
+        t, offset = closest_on_segment(points[:, 0, None, :], points[:, 1, None, :], self._centres[None])
         return t, offset, np.linalg.norm(offset, axis=-1)
 
     def distances(self, q: np.ndarray) -> np.ndarray:
@@ -189,4 +157,4 @@ class Clearance:
         return (norm - self._radii).reshape(-1), gradient.reshape(self.size, -1)
 
 
-__all__ = ["Capsule", "Clearance", "Sphere", "capsules"]
+__all__ = ["Capsule", "Clearance", "capsules"]

@@ -17,9 +17,12 @@ From TOML (the robot's parameters stay in their own file, ``docs/design.md``)::
     capture_radius = 0.02                # [m]
     capture_speed = 0.3                  # [m/s]
 
-Obstacles (spheres along the line) will be a further field of :class:`Line`; the
-TOML table ``[line]`` refuses unknown keys, so a file written for them today fails
-loudly rather than being silently ignored.
+Obstacles are spheres centred on the line (aircraft warning spheres), one
+``[[obstacles]]`` table each::
+
+    [[obstacles]]
+    x = 5.0                              # centre [m]
+    radius = 0.455                       # [m]
 
 This module knows nothing of Pinocchio: it is plain data, checked on construction.
 """
@@ -38,6 +41,10 @@ from .exceptions import ParamsError
 from .params import RobotParams, _check_keys, _number
 
 _LINE_KEYS = ("y", "grasps")
+_OBSTACLE_KEYS = ("x", "radius")
+
+GRASP_GAP = 0.05
+"""Room [m] a hand needs between a grasp point and the surface of a sphere on the line."""
 _GRIPPER_KEYS = ("capture_radius", "capture_speed")
 
 
@@ -68,16 +75,45 @@ class Gripper:
 
 
 @dataclass(frozen=True)
+class Sphere:
+    """A sphere in the robot's plane: an aircraft warning sphere, for instance.
+
+    Attributes:
+        x, y: Centre [m] (the line is y = 0).
+        radius: Radius [m], > 0.
+    """
+
+    x: float
+    y: float = 0.0
+    radius: float = 0.455
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "radius"):
+            object.__setattr__(self, name, _number(f"sphere.{name}", getattr(self, name)))
+        if self.radius <= 0.0:
+            raise ParamsError("sphere.radius", self.radius, "must be > 0 [m]")
+
+    @property
+    def center(self) -> np.ndarray:
+        """Centre (x, y) [m], shape (2,)."""
+        return np.array([self.x, self.y])
+
+
+@dataclass(frozen=True)
 class Line:
     """A horizontal line with grasp points.
 
     Attributes:
         grasps: x positions [m] of the grasp points, strictly increasing, at least two.
         y: Height [m] of the line in the plane of motion (the robot's y axis).
+        obstacles: Spheres centred on the line (their ``y`` is the line's), e.g.
+            aircraft warning spheres of 0.51 m or 0.91 m diameter. No grasp point may lie
+            within :data:`GRASP_GAP` of a sphere's surface.
     """
 
     grasps: tuple[float, ...]
     y: float = 0.0
+    obstacles: tuple[Sphere, ...] = ()
 
     def __post_init__(self) -> None:
         raw = self.grasps
@@ -93,6 +129,21 @@ class Line:
                 )
         object.__setattr__(self, "grasps", grasps)
         object.__setattr__(self, "y", _number("line.y", self.y))
+        obstacles = []
+        for k, sphere in enumerate(self.obstacles):
+            if not isinstance(sphere, Sphere):
+                raise ParamsError(f"obstacles[{k}]", sphere, "must be a Sphere")
+            obstacles.append(Sphere(sphere.x, self.y, sphere.radius))  # centred on the line
+            for i, x in enumerate(grasps):
+                if abs(x - sphere.x) < sphere.radius + GRASP_GAP:
+                    raise ParamsError(
+                        f"line.grasps[{i}]",
+                        x,
+                        f"is {abs(x - sphere.x):.6g} m from the centre of obstacles[{k}] (x = {sphere.x:.6g} m, "
+                        f"radius {sphere.radius:.6g} m): a grasp point needs {sphere.radius + GRASP_GAP:.6g} m "
+                        f"(the radius and {GRASP_GAP} m for the hand)",
+                    )
+        object.__setattr__(self, "obstacles", tuple(obstacles))
 
     # Constructors -----------------------------------------------------------------
 
@@ -121,8 +172,9 @@ class Line:
         return cls(tuple(np.concatenate([[0.0], np.cumsum(spacings)]).tolist()), y)
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Line":
-        """A line from the ``[line]`` table's mapping (keys ``y``, ``grasps``).
+    def from_dict(cls, data: Mapping[str, Any], obstacles: Sequence[Mapping[str, Any]] = ()) -> "Line":
+        """A line from the ``[line]`` table's mapping (keys ``y``, ``grasps``) and the
+        ``[[obstacles]]`` tables (keys ``x``, ``radius``).
 
         Raises:
             ParamsError: A key is missing or unknown, or a value is refused.
@@ -130,7 +182,7 @@ class Line:
         if not isinstance(data, Mapping):
             raise ParamsError("line", data, "must be a table")
         _check_keys("line", data, required=("grasps",), allowed=_LINE_KEYS)
-        return cls(grasps=data["grasps"], y=data.get("y", 0.0))
+        return cls(grasps=data["grasps"], y=data.get("y", 0.0), obstacles=_spheres(obstacles))
 
     @classmethod
     def from_toml(cls, path: str | PathLike) -> "Line":
@@ -179,12 +231,87 @@ class Line:
                     f"{l1:.6g} m and {l2:.6g} m (needs {low:.6g} < spacing < {high:.6g} m)",
                 )
 
+    def check_passable(self, params: RobotParams, margin: float = 0.02) -> None:
+        r"""Check that the robot can hold the two grasp points either side of each sphere.
+
+        Hand over hand from the start (the support arm on grasp 1, the swing arm on
+        grasp 0), the swing arm holds the even grasps and the support arm the odd ones.
+        At the catch beyond a sphere both hands are on the line, on the grasps
+        :math:`g_a < x_s < g_b` either side of it, and the shoulder is where the arms
+        meet below the line; each arm's capsule must then keep ``margin`` [m] from the
+        sphere. This is necessary, not sufficient: the swing around the sphere is the
+        controller's to find.
+
+        Raises:
+            ParamsError: A sphere's two grasp points cannot both be held; the message
+                names the sphere, the grasps, and the clearance against the one needed.
+        """
+        links = params.links
+        for k, sphere in enumerate(self.obstacles):
+            b = int(np.searchsorted(self.grasps, sphere.x))
+            if b == 0 or b == self.count:
+                continue  # before the first grasp or past the last: never passed
+            held = {b: links[0 if b % 2 else 1], b - 1: links[1 if b % 2 else 0]}
+            ga, gb = self.point(b - 1), self.point(b)
+            la, lb = held[b - 1].length, held[b].length
+            d = gb[0] - ga[0]
+            along = (d * d + la * la - lb * lb) / (2 * d)
+            depth = la * la - along * along
+            if depth <= 0.0:
+                continue  # the spacing itself is refused by check_reachable
+            shoulder = ga + np.array([along, -math.sqrt(depth)])
+            for grasp, link in ((b - 1, held[b - 1]), (b, held[b])):
+                _, offset = closest_on_segment(self.point(grasp), shoulder, sphere.center)
+                clearance = float(np.linalg.norm(offset)) - sphere.radius - link.radius
+                if clearance < margin:
+                    raise ParamsError(
+                        f"obstacles[{k}]",
+                        f"x = {sphere.x:.6g} m, radius {sphere.radius:.6g} m",
+                        f"cannot be passed by this robot: holding grasps {b - 1} and {b} "
+                        f"(x = {ga[0]:.6g} and {gb[0]:.6g} m) puts {link.name} {clearance:.3g} m from it, "
+                        f"where {margin:.3g} m is needed (arms of {la:.6g} and {lb:.6g} m)",
+                    )
+
     def to_toml_string(self, gripper: Gripper | None = None) -> str:
         """The TOML text of the line (and of the gripper, when given) that :func:`load_toml` reads back."""
         lines = ["[line]", f"y = {self.y!r}", "grasps = [" + ", ".join(repr(g) for g in self.grasps) + "]"]
+        for sphere in self.obstacles:
+            lines += ["", "[[obstacles]]", f"x = {sphere.x!r}", f"radius = {sphere.radius!r}"]
         if gripper is not None:
             lines += ["", "[gripper]"] + [f"{name} = {getattr(gripper, name)!r}" for name in _GRIPPER_KEYS]
         return "\n".join(lines) + "\n"
+
+
+def closest_on_segment(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    r"""The point of each segment :math:`[a, b]` closest to :math:`c`: its parameter and offset.
+
+    :math:`t^* = \operatorname{clip}((c - a)\cdot(b - a) / \lVert b - a\rVert^2, 0, 1)` and
+    :math:`p^* - c` with :math:`p^* = a + t^*(b - a)`; every argument broadcasts over its
+    leading axes, the last one is the plane's (2).
+
+    Returns:
+        ``(t, offset)`` of shapes (...,) and (..., 2).
+    """
+    axis = b - a
+    length2 = np.maximum(np.sum(axis * axis, axis=-1), 1e-300)
+    t = np.clip(np.sum((c - a) * axis, axis=-1) / length2, 0.0, 1.0)
+    return t, a + t[..., None] * axis - c
+
+
+def _spheres(tables: Sequence[Mapping[str, Any]]) -> tuple[Sphere, ...]:
+    """Spheres from ``[[obstacles]]`` tables (``x``, ``radius``), checked key by key."""
+    if isinstance(tables, Mapping) or isinstance(tables, (str, bytes)) or not isinstance(tables, Sequence):
+        raise ParamsError("obstacles", tables, "must be an array of tables ([[obstacles]])")
+    spheres = []
+    for k, table in enumerate(tables):
+        if not isinstance(table, Mapping):
+            raise ParamsError(f"obstacles[{k}]", table, "must be a table")
+        _check_keys(f"obstacles[{k}]", table, required=_OBSTACLE_KEYS, allowed=_OBSTACLE_KEYS)
+        x, radius = (_number(f"obstacles[{k}].{key}", table[key]) for key in _OBSTACLE_KEYS)
+        if radius <= 0.0:
+            raise ParamsError(f"obstacles[{k}].radius", radius, "must be > 0 [m]")
+        spheres.append(Sphere(x, 0.0, radius))
+    return tuple(spheres)
 
 
 def load_toml(path: str | PathLike) -> tuple[Line, Gripper]:
@@ -199,12 +326,12 @@ def load_toml(path: str | PathLike) -> tuple[Line, Gripper]:
             data = tomllib.load(file)
         except tomllib.TOMLDecodeError as error:
             raise ParamsError(str(path), "<file>", f"is not valid TOML: {error}") from None
-    _check_keys("<root>", data, required=("line",), allowed=("line", "gripper"))
+    _check_keys("<root>", data, required=("line",), allowed=("line", "gripper", "obstacles"))
     gripper = data.get("gripper", {})
     if not isinstance(gripper, Mapping):
         raise ParamsError("gripper", gripper, "must be a table")
     _check_keys("gripper", gripper, required=(), allowed=_GRIPPER_KEYS)
-    return Line.from_dict(data["line"]), Gripper(**gripper)
+    return Line.from_dict(data["line"], data.get("obstacles", ())), Gripper(**gripper)
 
 
-__all__ = ["Gripper", "Line", "load_toml"]
+__all__ = ["GRASP_GAP", "Gripper", "Line", "Sphere", "closest_on_segment", "load_toml"]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, RobotParams
-from brachio.line import Gripper, Line, load_toml
+from brachio.line import Gripper, Line, Sphere, load_toml
 
 
 def test_line_holds_its_grasps_and_height():
@@ -95,3 +95,51 @@ def test_irregular_lines_are_seeded_and_within_range():
     assert line != Line.irregular(seed=1, count=25)
     assert np.all((line.spacings >= 0.5) & (line.spacings <= 1.7))
     assert Line.regular(1.0, 25).grasps[-1] == 24.0
+
+
+def test_obstacles_sit_on_the_line_and_round_trip_through_toml(tmp_path):
+    """[[obstacles]] tables give spheres centred on the line, and the TOML round trip is exact."""
+    line = Line([0.0, 1.0, 2.4, 3.4], y=0.2, obstacles=(Sphere(1.7, radius=0.455),))
+    assert line.obstacles == (Sphere(1.7, 0.2, 0.455),)
+    path = tmp_path / "line.toml"
+    path.write_text(line.to_toml_string())
+    assert Line.from_toml(path) == line
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("[[obstacles]]\nx = 1.0\n", "obstacles[0].radius"),
+        ("[[obstacles]]\nx = 1.0\nradius = -0.2\n", "obstacles[0].radius"),
+        ("[[obstacles]]\nx = 1.0\nradius = 0.2\nheight = 3\n", "obstacles[0].height"),
+        ("obstacles = 3\n", "obstacles"),
+    ],
+)
+def test_bad_obstacle_tables_name_the_field(tmp_path, text, field):
+    """A missing, refused or unknown key of an obstacle is a ParamsError naming it."""
+    path = tmp_path / "line.toml"
+    path.write_text(text + "\n[line]\ngrasps = [0.0, 2.0]\n")
+    with pytest.raises(ParamsError) as error:
+        load_toml(path)
+    assert error.value.field == field
+
+
+def test_a_grasp_too_close_to_a_sphere_is_refused_naming_both():
+    """A grasp point within the sphere's radius plus the hand's room is a ParamsError naming the grasp and the sphere."""
+    with pytest.raises(ParamsError, match=r"obstacles\[0\]") as error:
+        Line([0.0, 1.0, 1.5], obstacles=(Sphere(1.2, radius=0.255),))
+    assert error.value.field == "line.grasps[1]"
+
+
+def test_a_sphere_the_arms_cannot_hold_around_is_refused_with_the_numbers():
+    """Table 1 cannot hold grasps 0.51 m either side of a 0.91 m sphere (an arm crosses it); 0.7 m either
+    side it keeps 1.5 cm, the most its 1 m arms and 3 cm capsules allow."""
+    params = RobotParams.paper()
+    tight = Line([0.0, 0.99, 2.01, 3.0], obstacles=(Sphere(1.5, radius=0.455),))
+    with pytest.raises(ParamsError, match=r"cannot be passed.*grasps 1 and 2") as error:
+        tight.check_passable(params)
+    assert error.value.field == "obstacles[0]"
+    wide = Line([0.0, 1.0, 2.4, 3.4], obstacles=(Sphere(1.7, radius=0.455),))
+    wide.check_passable(params, margin=0.01)  # 1.5 cm at best: a·√(1 − a²) ≤ 0.5 m for arms of 1 m
+    with pytest.raises(ParamsError, match="0.0149 m from it, where 0.02 m"):
+        wide.check_passable(params, margin=0.02)
