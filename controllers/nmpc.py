@@ -59,9 +59,11 @@ from typing import Any, Optional
 import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
+from brachio.line import Sphere
 from brachio.robot import Robot
 
 from . import kernels
+from .clearance import ClearanceLimit
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
@@ -102,6 +104,10 @@ class NMPCSettings:
             (Goldfarb–Idnani, :attr:`ProxQPSolver.active_set_first`), which hands the
             QPs with many active constraints to ProxSuite; False sends every QP to
             ProxSuite.
+        obstacles: Spheres (:class:`brachio.line.Sphere`, in the prediction model's frame)
+            that every link keeps ``clearance_margin`` [m] from, at every knot
+            (:class:`~brachio.controllers.clearance.ClearanceLimit`); give only those near.
+        clearance_margin: :math:`d_{min}` of the clearance rows [m].
     """
 
     horizon: int = 5
@@ -124,6 +130,8 @@ class NMPCSettings:
     v_margin: float = 0.0
     warm_duals: bool = False
     qp_active_set_first: bool = True
+    obstacles: tuple = ()
+    clearance_margin: float = 0.02
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -159,6 +167,13 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
+        obstacles = tuple(self.obstacles)
+        for k, sphere in enumerate(obstacles):
+            if not isinstance(sphere, Sphere):
+                raise ParamsError(f"obstacles[{k}]", sphere, "must be a brachio.line.Sphere")
+        object.__setattr__(self, "obstacles", obstacles)
+        if not (isinstance(self.clearance_margin, (int, float)) and math.isfinite(self.clearance_margin) and self.clearance_margin >= 0):
+            raise ParamsError("clearance_margin", self.clearance_margin, "must be >= 0 [m]")
         for name in ("warm_duals", "qp_active_set_first"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
@@ -296,7 +311,8 @@ class Plan:
 
 
 def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
-    """The horizon problem of the settings on ``robot``: eq. (20) costs, eq. (8)–(9) limits."""
+    """The horizon problem of the settings on ``robot``: eq. (20) costs, eq. (8)–(9) limits, and the
+    links' clearance from the settings' obstacles."""
     costs = [
         HandPositionCost(settings.Q, settings.target),
         HandVelocityCost(settings.R),
@@ -313,6 +329,8 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
         constraints.append(JointPositionLimit(q_lower, q_upper))
     if np.any(np.isfinite(robot.v_max)):
         constraints.append(JointVelocityLimit(np.maximum(robot.v_max - settings.v_margin, 1e-6)))
+    if settings.obstacles:
+        constraints.append(ClearanceLimit(robot, settings.obstacles, settings.clearance_margin))
     return HorizonProblem(
         robot=robot,
         horizon=settings.horizon,

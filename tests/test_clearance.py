@@ -1,11 +1,14 @@
 """Specification of controllers.clearance: link-to-sphere clearance as rows of the horizon."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 import brachio
 from brachio import ParamsError
-from brachio.collision import Clearance, Sphere
+from brachio.collision import Clearance
+from brachio.line import Sphere
 from brachio.controllers import NMPC, NMPCSettings, build_problem
 from brachio.controllers.clearance import ClearanceLimit
 
@@ -47,13 +50,23 @@ def test_the_nmpc_keeps_every_link_off_the_sphere_in_closed_loop(robot):
     clearance = Clearance(robot, [SPHERE])
     closest = {}
     for use in (False, True):
-        controller = NMPC(robot, NMPCSettings.reach())
-        if use:
-            controller.problem.constraints.append(ClearanceLimit(robot, [SPHERE], margin=0.02))
+        settings = replace(NMPCSettings.reach(), obstacles=(SPHERE,) if use else ())
+        controller = NMPC(robot, settings)
         run = brachio.simulate(robot, PAPER_2, controller, duration=3.0, dt=0.01, control_interval=0.02, substeps=4)
         closest[use] = min(clearance.distances(q).min() for q in run.q)
     assert closest[False] < 0.0
     assert closest[True] >= 0.01
+
+
+def test_settings_obstacles_build_the_rows_and_survive_a_new_target(robot):
+    """NMPCSettings.obstacles puts a ClearanceLimit in the problem; set_target keeps it; a non-sphere is refused."""
+    nmpc = NMPC(robot, replace(NMPCSettings.reach(), obstacles=(SPHERE,), clearance_margin=0.03))
+    (limit,) = [c for c in nmpc.problem.constraints if isinstance(c, ClearanceLimit)]
+    assert limit.margin == 0.03 and limit.clearance.spheres == (SPHERE,)
+    nmpc.set_target((0.5, 0.0))
+    assert limit in nmpc.problem.constraints
+    with pytest.raises(ParamsError, match=r"obstacles\[0\]"):
+        NMPCSettings(obstacles=((0.0, 0.0, 0.2),))
 
 
 def test_a_bad_margin_is_refused(robot):

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from brachio import LinkParams, ParamsError, Robot, RobotParams
-from brachio.collision import Clearance, Sphere, capsules
+from brachio.collision import Clearance, capsules
+from brachio.line import Sphere
 
 
 @pytest.fixture(scope="module")
