@@ -74,9 +74,7 @@ def capsules(robot: Robot) -> tuple[Capsule, ...]:
     Raises:
         URDFError: A collision geometry is not a cylinder or a capsule.
     """
-    geometry = pin.buildGeomFromUrdfString(
-        robot.model, robot.urdf, pin.GeometryType.COLLISION, package_dirs=robot.package_dirs
-    )
+    geometry = robot.collision_model()
     found = []
     for item in geometry.geometryObjects:
         shape = item.geometry

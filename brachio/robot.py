@@ -715,10 +715,19 @@ class Robot:
         Raises:
             URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
         """
+        return self._geometry(pin.GeometryType.VISUAL)
+
+    def collision_model(self) -> pin.GeometryModel:
+        """The URDF's collision geometry on this model (the links' capsules, :mod:`brachio.collision`).
+
+        Raises:
+            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
+        """
+        return self._geometry(pin.GeometryType.COLLISION)
+
+    def _geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
         try:
-            return pin.buildGeomFromUrdfString(
-                self.model, self.urdf, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
-            )
+            return pin.buildGeomFromUrdfString(self.model, self.urdf, kind, package_dirs=self.package_dirs)
         except ValueError as error:  # Pinocchio's word for a mesh it cannot find
             raise URDFError(
                 f"{error} (looked in package_dirs = {self.package_dirs}; pass "

@@ -257,3 +257,22 @@ def test_frame_indices_decimate_to_the_frame_rate_and_keep_the_ends():
     assert np.all(np.diff(picks)[:-1] == 3)
     with pytest.raises(ValueError, match="fps"):
         viewer_module.frame_indices(t, 0.0)
+
+
+def test_obstacle_spheres_are_drawn_where_they_project(tmp_path, robot):
+    """In a real browser, a warning sphere's orange fills its projected disc and nothing far from it."""
+    from brachio.line import Sphere
+
+    sphere = Sphere(1.2, 0.0, 0.3)
+    viewer = Viewer(robot, live=False, obstacles=[sphere], collisions=True)
+    viewer.frame(np.array([[-2.5, -2.5], [2.5, 0.5]]))
+    viewer.display(np.array([-np.pi / 2, 0.0, 0.0]))
+    path = tmp_path / "sphere.html"
+    path.write_text(viewer.static_html(), encoding="utf-8")
+    image = _screenshot(path.as_uri(), tmp_path, "sphere")
+    mask = _colour_mask(image, [c / 255 for c in viewer_module.SPHERE_COLOR.to_bytes(3, "big")])
+    col, row = _pixels(viewer, sphere.center)[0].round().astype(int)
+    assert mask[row - 3 : row + 4, col - 3 : col + 4].all(), "no sphere at its centre"
+    radius_px = _pixels(viewer, sphere.center + [sphere.radius, 0.0])[0][0] - col
+    far = ~_near_segment(mask.shape, np.array([col, row], float), np.array([col, row], float), 1.6 * radius_px)
+    assert mask[far].sum() < 0.02 * mask.sum(), "sphere colour far from the sphere"

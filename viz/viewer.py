@@ -73,6 +73,9 @@ TARGET_RADIUS = 0.07
 PATH_COLOR = 0x333333
 """Colour of the swing hand's path."""
 
+SPHERE_COLOR = 0xFF4F00
+"""Colour of the obstacles on the line: the aviation orange of aircraft warning spheres."""
+
 FOV = 75.0
 """Vertical field of view of meshcat's default perspective camera [deg]."""
 
@@ -327,6 +330,8 @@ class Viewer:
         live: bool = True,
         zmq_url: str | None = None,
         start_timeout: float = 15.0,
+        obstacles: Sequence[Any] = (),
+        collisions: bool = False,
     ) -> None:
         """Build the scene, starting or joining a Meshcat server when ``live``.
 
@@ -338,6 +343,9 @@ class Viewer:
             zmq_url: ZMQ address of a running ``meshcat-server`` to join instead of
                 starting one, e.g. ``tcp://127.0.0.1:6000``.
             start_timeout: Time allowed to the server to start or answer [s].
+            obstacles: Spheres (:class:`brachio.line.Sphere`) to draw, in the plane.
+            collisions: Also draw the links' collision shapes (the URDF's
+                ``<collision>`` geometry), translucent over the visuals.
 
         Raises:
             ViewerError: The server could not be started or did not answer.
@@ -371,12 +379,16 @@ class Viewer:
         self.meshcat = meshcat.Visualizer(window=window)
 
         model = self.robot.model
-        self.visualizer = MeshcatVisualizer(model, None, visual_model)
+        collision_model = self.robot.collision_model() if collisions else None
+        self.visualizer = MeshcatVisualizer(model, collision_model, visual_model)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # meshcat 0.3 has get_image; no need to say
             self.visualizer.initViewer(viewer=self.meshcat)
         self.visualizer.loadViewerModel(rootNodeName=_ROBOT_NODE)
+        if collisions:
+            self.visualizer.displayCollisions(True)
         self._build_scene()
+        self.draw_spheres(obstacles)
         self.frame(np.array([[-self._reach(), -self._reach()], [self._reach(), 0.0]]))
         self.display(np.zeros(model.nq))
 
@@ -515,6 +527,18 @@ class Viewer:
                 mg.LineBasicMaterial(color=PATH_COLOR),
             )
         )
+
+    def draw_spheres(self, spheres: Sequence[Any]) -> None:
+        """Draw the obstacles ``spheres`` (:class:`brachio.line.Sphere`: centre (x, y), radius [m])."""
+        import meshcat.geometry as mg
+        import meshcat.transformations as tf
+
+        node = self.meshcat[_SCENE_NODE]["obstacles"]
+        node.delete()
+        for k, sphere in enumerate(spheres):
+            item = node[f"sphere{k}"]
+            item.set_object(mg.Sphere(float(sphere.radius)), mg.MeshLambertMaterial(color=SPHERE_COLOR))
+            item.set_transform(tf.translation_matrix(self._world(np.array([sphere.x, sphere.y]))))
 
     # Playback -------------------------------------------------------------------------
 
