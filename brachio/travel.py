@@ -134,6 +134,9 @@ class _Plant:
         self.grasps = np.asarray(line.grasps)
         self.hand, self.grasp = 0, grasp
         self.position = line.point(grasp)
+        self._inside = False
+        self._last = (grasp - 1, 0.0)
+        self.released: int | None = grasp - 1  # the free hand starts there: not a catch
 
     @property
     def robot(self) -> Robot:
@@ -142,20 +145,50 @@ class _Plant:
     def grip(self) -> Grip:
         return Grip(self.robot, self.hand, self.grasp, self.position.copy(), self.line)
 
-    def hand_world(self, x: np.ndarray) -> np.ndarray:
-        return self.position + self.robot.end_effector(x[:3])
+    def capture_gap(self, x: np.ndarray, grasp: int | None = None) -> tuple[int, float]:
+        r"""The nearest grasp point other than the held one (or ``grasp``), and the capture gap there.
 
-    def nearest(self, x: np.ndarray) -> tuple[int, float]:
-        """The nearest grasp point other than the held one, and the hand's distance to it [m]."""
-        hand = self.hand_world(x)
-        distance = np.hypot(self.grasps - hand[0], self.line.y - hand[1])
-        distance[self.grasp] = math.inf
-        i = int(np.argmin(distance))
-        return i, float(distance[i])
+        The gap :math:`\max(d - r,\ (\|\dot X\| - v_c)\,r / v_c)` is ≤ 0 exactly when the
+        gripper holds (distance d within the radius r and speed within v_c), and is
+        continuous in the state, so that a root finder can locate the catch.
+        """
+        robot, gripper = self.robot, self.gripper
+        hand = self.position + robot.end_effector(x[:3])
+        if grasp is None:
+            distance = np.hypot(self.grasps - hand[0], self.line.y - hand[1])
+            distance[self.grasp] = math.inf
+            if self.released is not None:
+                if distance[self.released] > 2.0 * gripper.capture_radius:
+                    self.released = None  # the hand is away from the point it let go
+                else:
+                    distance[self.released] = math.inf
+            grasp = int(np.argmin(distance))
+            d = float(distance[grasp])
+        else:
+            d = float(np.hypot(*(hand - self.line.point(grasp))))
+        if d > 2.0 * gripper.capture_radius:  # far off: the speed does not matter
+            return grasp, d - gripper.capture_radius
+        speed = float(np.linalg.norm(robot.end_effector_velocity(x[:3], x[3:])))
+        over = (speed - gripper.capture_speed) * gripper.capture_radius / gripper.capture_speed
+        self._inside = self._inside or d <= gripper.capture_radius
+        self._last = (grasp, speed)
+        return grasp, max(d - gripper.capture_radius, over)
+
+    def left_circle(self, x: np.ndarray, t: float) -> dict[str, Any] | None:
+        """A miss when the hand has just left a capture circle it entered too fast, else None."""
+        if not self._inside:
+            return None
+        grasp, speed = self._last
+        hand = self.position + self.robot.end_effector(x[:3])
+        if float(np.hypot(*(hand - self.line.point(grasp)))) <= self.gripper.capture_radius:
+            return None
+        self._inside = False
+        return {"kind": "miss", "grasp": grasp, "hand": 1 - self.hand, "hand_speed": speed, "energy_lost": 0.0,
+                "time": t}  # fmt: skip
 
     def catch(self, x: np.ndarray, grasp: int) -> tuple[np.ndarray, dict[str, Any]]:
         """Impact and re-root at ``grasp``; returns the new local state and the event."""
-        hand_position = self.hand_world(x)
+        hand_position = self.position + self.robot.end_effector(x[:3])
         impact = self.floating[self.hand].catch(x[:3], x[3:])
         event = {
             "kind": "catch",
@@ -165,7 +198,10 @@ class _Plant:
             "energy_lost": impact.energy_lost,
             "distance": float(np.hypot(*(hand_position - self.line.point(grasp)))),
         }
+        released = self.grasp  # the new free hand leaves it
         self.hand, self.grasp, self.position = 1 - self.hand, grasp, hand_position
+        self._inside = False
+        self.released = released
         return impact.x_after, event
 
 
@@ -287,26 +323,20 @@ def travel(
 
 def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float):
     """One RK4 substep with event location; returns (x, u, event or None)."""
-    robot, radius = plant.robot, plant.gripper.capture_radius
-    grasp, before = plant.nearest(x)
+    robot = plant.robot
+    grasp, before = plant.capture_gap(x)
     x_new = robot.rk4_step(x, u, h)
     if not np.all(np.isfinite(x_new)):
         return x_new, u, None
-    grasp_new, after = plant.nearest(x_new)
-    if not (after <= radius < before):
-        return x_new, u, None
-    point = plant.line.point(grasp_new)
+    grasp_new, after = plant.capture_gap(x_new)
+    if not after <= 0.0 < before:
+        return x_new, u, plant.left_circle(x_new, t0 + h)
 
     def gap(s: float) -> float:
-        return float(np.hypot(*(plant.hand_world(robot.rk4_step(x, u, s)) - point))) - radius
+        return plant.capture_gap(robot.rk4_step(x, u, s), grasp_new)[1]
 
-    s = _locate(gap, before - radius, after - radius, h)
+    s = _locate(gap, before, after, h)
     x_event = robot.rk4_step(x, u, s)
-    speed = float(np.linalg.norm(robot.end_effector_velocity(x_event[:3], x_event[3:])))
-    if not plant.gripper.holds(radius, speed):
-        event = {"kind": "miss", "grasp": grasp_new, "hand": 1 - plant.hand, "hand_speed": speed,
-                 "energy_lost": 0.0, "distance": radius, "time": t0 + s}  # fmt: skip
-        return x_new, u, event
     x_after, event = plant.catch(x_event, grasp_new)
     event["time"] = t0 + s
     robot = plant.robot

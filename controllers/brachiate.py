@@ -1,24 +1,26 @@
-r"""The gait layer: hand over hand along a line, one long-horizon NMPC swing at a time.
+r"""The gait layer: hand over hand along a line, one planned swing at a time.
 
 :class:`Brachiate` is one ``controller(t, x)`` for :func:`brachio.travel.travel`. It
-knows the line, and after each catch (``on_grip``) it takes the new root's robot as its
+knows the line; after each catch (``on_grip``) it takes the new root's robot as its
 prediction model and the next grasp point ahead, in the new root's local frame, as the
 hand's target.
 
-Each swing is the :meth:`NMPCSettings.reach` NMPC (RTI, N = 30 knots of 20 ms, RK4
-prediction, terminal weights asking for the hand at the target at rest) in two phases:
+Each swing is a **shrinking-horizon NMPC**: at the swing's first call the horizon
+problem is solved to convergence by SQP over the whole swing, ``swing_time`` seconds
+(N = swing_time / dt knots), from the state the catch left: terminal weights on the
+hand's position at the grasp point and on its speed, small running weights. That plan
+uses the momentum the robot has; the robot is not brought to rest first. Each later call
+re-solves the *remaining* knots (N − k) from the measured state, warm-started with the
+plan shifted, with a few SQP iterations, so the arrival time stays fixed and the
+horizon shrinks to it. Why this and not the receding reach NMPC (:meth:`NMPCSettings.reach`):
+aimed at a grasp point ahead that the robot cannot hold statically, a receding 0.6 s
+horizon settles with the hand about 0.3 m short, or folds the swing arm onto the
+support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arrival sees the
+whole swing.
 
-1. ``"down"``: the hand's target is a *via point* below the grip, ``via_depth`` times
-   the reach of the two arms down. A receding horizon of 0.6 s aimed straight at the
-   grasp point ahead folds the swing arm onto the support arm and stops at the joint
-   limit θ2 = ±π (seen: Table 1, 1 m spacing, hand 1 m short for ever); through the via
-   point the swing arm goes under, as a pendulum, and carries the momentum forward.
-2. ``"reach"``: once the hand is ahead of the grip by ``switch_ahead`` of the spacing,
-   the target is the grasp point.
-
-A swing that has not caught after ``timeout`` seconds is a miss: the layer starts the
-swing again from phase 1 (it swings back and tries again), for ever, and counts the
-retries. Past the last grasp point the hand is held at the via point.
+When the horizon has run out without a catch the swing is planned again from where the
+robot is (it swings back and tries again), for ever, and the retries are counted. Past
+the last grasp point the layer applies no torque.
 """
 
 from __future__ import annotations
@@ -29,11 +31,25 @@ from typing import Any
 
 import numpy as np
 
-from brachio.exceptions import ParamsError
+from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line
 
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
+
+
+def _swing_settings() -> NMPCSettings:
+    """The swing's NMPC: RK4 prediction at 20 ms, terminal weights on the hand, converged SQP."""
+    return replace(
+        NMPCSettings.reach(),
+        Q=(1e-3, 1e-3),
+        R=(1e-3, 1e-3),
+        S=1e-3,
+        Q_terminal=(1000.0, 1000.0),
+        R_terminal=(30.0, 30.0),
+        mode="sqp",
+        max_iterations=30,
+    )
 
 
 @dataclass(frozen=True)
@@ -41,42 +57,41 @@ class BrachiateSettings:
     """Settings of the gait layer.
 
     Attributes:
-        nmpc: The swing's NMPC (:meth:`NMPCSettings.reach` by default); its target is set here.
-        via_depth: Depth of the via point below the grip, as a fraction of :math:`l_1 + l_2`.
-        switch_ahead: The hand's x ahead of the grip, as a fraction of the spacing, at
-            which the target becomes the grasp point.
-        timeout: Time [s] after which a swing without a catch is started again.
+        nmpc: The swing's NMPC settings; its horizon and target are set here.
+        swing_time: Duration [s] of a planned swing, from its first call to the arrival.
+        tracking_iterations: SQP iterations of each call after the swing's first.
+        min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
+        qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
-    approach: NMPCSettings = None  # type: ignore[assignment]
-    via_depth: float = 0.9
-    switch_ahead: float = -0.2
-    timeout: float = 4.0
-    forward_depth: float = 0.8
-    reach_ahead: float = 0.6
+    swing_time: float = 1.0
+    tracking_iterations: int = 2
+    min_horizon: int = 3
     qp_max_iter: int = 100
 
     def __post_init__(self) -> None:
         if self.nmpc is None:
-            object.__setattr__(self, "nmpc", NMPCSettings.reach())
-        if self.approach is None:
-            # Through the via points the hand is not asked to stop: no velocity weight,
-            # so the swing keeps its momentum for the reach.
-            object.__setattr__(self, "approach", replace(self.nmpc, R=(1e-4, 1e-4), R_terminal=None))
-        for name in ("nmpc", "approach"):
-            if not isinstance(getattr(self, name), NMPCSettings):
-                raise ParamsError(name, getattr(self, name), "must be an NMPCSettings")
-        for name, low, high in (("via_depth", 0.0, 1.0), ("switch_ahead", -1.0, 1.0)):
+            object.__setattr__(self, "nmpc", _swing_settings())
+        if not isinstance(self.nmpc, NMPCSettings):
+            raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
+            raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
+        if self.swing_time < 2 * self.nmpc.dt:
+            raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
+        for name in ("tracking_iterations", "min_horizon", "qp_max_iter"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and low <= value <= high):
-                raise ParamsError(name, value, f"must be in [{low}, {high}]")
-        if not (isinstance(self.timeout, (int, float)) and math.isfinite(self.timeout) and self.timeout > 0):
-            raise ParamsError("timeout", self.timeout, "must be > 0 [s]")
+            if not (isinstance(value, int) and value >= 1):
+                raise ParamsError(name, value, "must be an integer >= 1")
+
+    @property
+    def knots(self) -> int:
+        """Knots of a whole swing, N = swing_time / dt."""
+        return max(int(round(self.swing_time / self.nmpc.dt)), 2)
 
 
 class Brachiate(Controller):
-    """Travel along ``line``: pick the next grasp, swing to it, re-target after each catch.
+    """Travel along ``line``: pick the next grasp, plan a swing to it, track it, re-target after each catch.
 
     Args:
         line: The line.
@@ -84,8 +99,8 @@ class Brachiate(Controller):
 
     Attributes:
         nmpc: The swing NMPC, built at the first ``on_grip``.
-        phase: ``"down"``, ``"reach"`` or ``"hold"`` (no grasp ahead).
-        retries: Swings started again after a timeout.
+        grip: The current :class:`brachio.travel.Grip`.
+        retries: Swings planned again after a horizon ran out without a catch.
     """
 
     def __init__(self, line: Line, settings: BrachiateSettings | None = None) -> None:
@@ -93,47 +108,30 @@ class Brachiate(Controller):
         self.settings = BrachiateSettings() if settings is None else settings
         self.nmpc: NMPC | None = None
         self.grip = None
-        self.phase = "down"
         self.retries = 0
-        self._swing_start = 0.0
-        self._t = 0.0
+        self._us: np.ndarray | None = None  # the swing's remaining torques
+        self._plan_now = True
         self._info: dict[str, Any] = {}
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing and the retries."""
         self.retries = 0
-        self._swing_start = 0.0
-        self._t = 0.0
-        if self.nmpc is not None:
-            self.nmpc.reset()
+        self._us = None
+        self._plan_now = True
 
     def on_grip(self, grip) -> None:
-        """A new grip (:class:`brachio.travel.Grip`): new prediction model, next grasp ahead."""
+        """A new grip (:class:`brachio.travel.Grip`): new prediction model, next grasp ahead, a new swing."""
         self.grip = grip
         if self.nmpc is None:
             self.nmpc = NMPC(grip.robot, self.settings.nmpc)
-            # A QP made infeasible by the ratchet can keep ProxSuite busy for minutes at
-            # its default limit (seen): past this many iterations it is a failed call,
-            # met by the NMPC's fallback and recorded.
+            # A QP made ill-conditioned by the weights kept ProxSuite busy for minutes at
+            # its default limits (seen, docs/line.md): past this it is a failed call.
             self.nmpc.solver.max_iter = self.settings.qp_max_iter
+            self.nmpc.solver.infeasibility_solving = False
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
-        self._start_swing(self._t)
-
-    def _start_swing(self, t: float) -> None:
-        self.phase = "down" if self.grip.grasp + 1 < self.line.count else "hold"
-        self._swing_start = t
-        self.nmpc.reset()
-        self.nmpc.settings = replace(self.settings.approach, target=tuple(self._via()))
-
-    def _forward(self, spacing: float) -> np.ndarray:
-        params = self.grip.robot.params
-        return np.array([spacing, -self.settings.forward_depth * params.links[1].length])
-
-    def _via(self) -> np.ndarray:
-        params = self.grip.robot.params
-        reach = params.links[0].length + params.links[1].length
-        return np.array([0.0, -self.settings.via_depth * reach])
+        self._us = None
+        self._plan_now = True
 
     @property
     def target_grasp(self) -> int | None:
@@ -142,31 +140,51 @@ class Brachiate(Controller):
         return nxt if nxt < self.line.count else None
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Torques [N·m] of the swing NMPC at the local state ``x``, after the phase logic."""
-        self._t = t
+        """Torques [N·m]: the swing's plan re-solved over its remaining knots from ``x``."""
         if self.grip is None:
             raise ParamsError("grip", None, "Brachiate needs on_grip(grip) before its first call")
-        robot, nxt = self.grip.robot, self.target_grasp
-        if nxt is not None:
-            if t - self._swing_start > self.settings.timeout:
+        nxt = self.target_grasp
+        if nxt is None:
+            self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
+            return np.zeros(self.grip.robot.nu)
+        if self._us is None or self._us.shape[0] < 1:
+            if not self._plan_now:
                 self.retries += 1
-                self._start_swing(t)
-            spacing = self.line.grasps[nxt] - self.line.grasps[self.grip.grasp]
-            hand_x = robot.end_effector(x[:3])[0]
-            if self.phase == "down" and hand_x > self.settings.switch_ahead * spacing:
-                self.phase = "forward"
-                self.nmpc.set_target(self._forward(spacing))
-            if self.phase == "forward" and hand_x > self.settings.reach_ahead * spacing:
-                self.phase = "reach"
-                self.nmpc.settings = replace(self.settings.nmpc, target=tuple(self.grip.target(nxt)))
-        u = self.nmpc(t, x)
-        self._info = dict(self.nmpc.step_info())
-        self._info["phase"] = self.phase
-        self._info["retries"] = self.retries
+            self._plan_now = False
+            self._us = None
+            return self._solve(x, nxt, self.settings.knots, self.settings.nmpc.max_iterations, "plan")
+        remaining = self._us.shape[0]
+        if remaining < self.settings.min_horizon:
+            u = self._us[0]
+            self._us = self._us[self.settings.nmpc.shift :]
+            self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
+            return u
+        return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track")
+
+    def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str) -> np.ndarray:
+        settings = replace(
+            self.settings.nmpc, horizon=horizon, max_iterations=iterations, target=tuple(self.grip.target(grasp))
+        )
+        self.nmpc.settings = settings
+        guess = None if self._us is None else self._us
+        try:
+            plan = self.nmpc.solve(x, guess)
+            us, status, cost = plan.us, plan.status, plan.cost
+        except SolveFailed as failure:  # the plan so far, or nothing: recorded, never raised
+            us = np.zeros((horizon, self.grip.robot.nu)) if guess is None else guess
+            status, cost = f"fallback: {str(failure)[:80]}", math.nan
+        lo, hi = self.nmpc.problem.control_bounds()
+        u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
+        shift = settings.shift
+        self._us = us[shift:] if us.shape[0] > shift else us[:0]
+        self._info = {
+            "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
+            "fallback": status.startswith("fallback"),
+        }  # fmt: skip
         return u
 
     def step_info(self) -> dict[str, Any]:
-        """The swing NMPC's step info, with the phase and the number of retries."""
+        """The last call's phase (plan, track, open_loop, hold), status, cost, horizon and retries."""
         return dict(self._info)
 
 
