@@ -42,6 +42,11 @@ class LineRun:
     duration: float
 
 
+def travel_duration(line: Line) -> float:
+    """Default simulated time [s] of a travel: 1.5 s per swing (a planned swing is 1 s) and 2 s more."""
+    return 1.5 * (line.count - 1) + 2.0
+
+
 def line_run(
     name: str,
     seed: int = 0,
@@ -61,7 +66,7 @@ def line_run(
 
         raise ParamsError("line", None, "the 'line' scenario needs --line FILE.toml")
     line.check_reachable(params)
-    duration = 4.0 * (line.count - 1) if duration is None else duration
+    duration = travel_duration(line) if duration is None else duration
     return LineRun(name, params, line, Gripper() if gripper is None else gripper, duration)
 
 
@@ -76,4 +81,4 @@ def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -
     return trajectory, summarize_travel(trajectory, run.params)
 
 
-__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line"]
+__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "travel_duration"]

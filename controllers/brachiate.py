@@ -170,9 +170,15 @@ class Brachiate(Controller):
         try:
             plan = self.nmpc.solve(x, guess)
             us, status, cost = plan.us, plan.status, plan.cost
-        except SolveFailed as failure:  # the plan so far, or nothing: recorded, never raised
-            us = np.zeros((horizon, self.grip.robot.nu)) if guess is None else guess
-            status, cost = f"fallback: {str(failure)[:80]}", math.nan
+        except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
+            # A failed plan: no torque (the robot swings on under gravity and friction)
+            # and a new plan at the next call; a failed re-solve: the plan so far.
+            if guess is None:
+                self._plan_now = True
+                self._info = {"phase": phase, "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
+                              "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
+                return np.zeros(self.grip.robot.nu)
+            us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
