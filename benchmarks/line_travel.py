@@ -1,6 +1,7 @@
 """Travel benchmark: line-regular, line-irregular seeds 0-9, and random robots on their own lines.
 
-Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--json FILE]``. Prints one
+Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--json FILE]`` (or split
+it: ``--seeds 5`` and ``--no-regular --first-seed 5 --seeds 5``). Prints one
 row per run (catches, misses, consecutive catches, distance, cot, fallbacks, the tracking
 calls' median and p99 times) and writes the figures as JSON. The figures and the date are
 in docs/line.md.
@@ -61,12 +62,15 @@ def measure(run: LineRun) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=10, help="line-irregular seeds from --first-seed")
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--no-regular", action="store_true", help="skip line-regular")
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--json", default="line_travel.json")
     args = parser.parse_args()
-    runs = [line_run("line-regular")]
-    runs += [replace(line_run("line-irregular", seed=s), name=f"line-irregular-{s}") for s in range(args.seeds)]
+    runs = [] if args.no_regular else [line_run("line-regular")]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    runs += [replace(line_run("line-irregular", seed=s), name=f"line-irregular-{s}") for s in seeds]
     runs += [random_robot_run(s) for s in range(args.robots)]
     rows = []
     print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks track med/p99 [ms]  plan med [ms]")

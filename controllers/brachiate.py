@@ -19,8 +19,9 @@ support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arriva
 whole swing.
 
 When the horizon has run out without a catch the swing is planned again from where the
-robot is (it swings back and tries again), for ever, and the retries are counted. Past
-the last grasp point the layer applies no torque.
+robot is (it swings back and tries again), for ever, and the retries are counted. When
+no plan can be found (the state outside the prediction's bounds), joint damping slows
+the robot until one is. Past the last grasp point the layer applies no torque.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line
+from brachio.reroot import wrap
 
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
@@ -62,19 +64,23 @@ class BrachiateSettings:
         tracking_iterations: SQP iterations of each call after the swing's first.
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
         qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
+        recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
     swing_time: float = 1.0
     tracking_iterations: int = 2
     min_horizon: int = 3
-    qp_max_iter: int = 100
+    qp_max_iter: int = 300
+    recover_gain: float = 2.0
 
     def __post_init__(self) -> None:
         if self.nmpc is None:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        if not (isinstance(self.recover_gain, (int, float)) and self.recover_gain >= 0):
+            raise ParamsError("recover_gain", self.recover_gain, "must be >= 0 [N·m·s/rad]")
         if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
@@ -162,6 +168,7 @@ class Brachiate(Controller):
         return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track")
 
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str) -> np.ndarray:
+        x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
         settings = replace(
             self.settings.nmpc, horizon=horizon, max_iterations=iterations, target=tuple(self.grip.target(grasp))
         )
@@ -175,9 +182,9 @@ class Brachiate(Controller):
             # and a new plan at the next call; a failed re-solve: the plan so far.
             if guess is None:
                 self._plan_now = True
-                self._info = {"phase": phase, "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
+                self._info = {"phase": "recover", "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
                               "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
-                return np.zeros(self.grip.robot.nu)
+                return self._recover(x)
             us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
@@ -188,6 +195,16 @@ class Brachiate(Controller):
             "fallback": status.startswith("fallback"),
         }  # fmt: skip
         return u
+
+    def _recover(self, x: np.ndarray) -> np.ndarray:
+        """Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
+
+        A plan fails when the measured state is outside the prediction's bounds (a speed
+        over the margin, say): the robot is slowed down until one is found again.
+        """
+        robot = self.grip.robot
+        u = -self.settings.recover_gain * x[robot.nq :][robot.actuated]
+        return np.clip(u, -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, open_loop, hold), status, cost, horizon and retries."""
