@@ -197,7 +197,7 @@ class Brachiate(Controller):
         return u
 
     def _recover(self, x: np.ndarray) -> np.ndarray:
-        """Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
+        r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
 
         A plan fails when the measured state is outside the prediction's bounds (a speed
         over the margin, say): the robot is slowed down until one is found again.
