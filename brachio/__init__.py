@@ -8,6 +8,7 @@ from .exceptions import (
     URDFError,
     ViewerError,
 )
+from .line import Gripper, Line
 from .params import LinkParams, Limits, RobotParams
 from .robot import Robot
 from .simulate import simulate
@@ -16,6 +17,8 @@ from .trajectory import Trajectory
 __all__ = [
     "BrachioError",
     "FrameNotFound",
+    "Gripper",
+    "Line",
     "LinkParams",
     "Limits",
     "ParamsError",

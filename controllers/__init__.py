@@ -6,6 +6,7 @@ constraints (``constraints``), the condensed horizon problem and its QP
 controller (``nmpc``).
 """
 
+from .brachiate import Brachiate, BrachiateSettings
 from .constraints import Constraint, JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller, ZeroTorque
 from .costs import CostTerm, HandPositionCost, HandVelocityCost, TorqueCost
@@ -14,6 +15,8 @@ from .nmpc import KKT, NMPC, NMPCSettings, Plan, build_problem
 from .qp import QP, ProxQPSolver, QPResult
 
 __all__ = [
+    "Brachiate",
+    "BrachiateSettings",
     "Constraint",
     "Controller",
     "CostTerm",
