@@ -74,6 +74,9 @@ def capsules(robot: Robot) -> tuple[Capsule, ...]:
     Raises:
         URDFError: A collision geometry is not a cylinder or a capsule.
     """
+    cached = robot.__dict__.get("_capsules")
+    if cached is not None and cached[0] is robot.model:
+        return cached[1]
     geometry = robot.collision_model()
     found = []
     for item in geometry.geometryObjects:
@@ -86,6 +89,7 @@ def capsules(robot: Robot) -> tuple[Capsule, ...]:
         axis = item.placement.rotation[:, 2] * shape.halfLength
         centre = item.placement.translation
         found.append(Capsule(item.name, int(item.parentJoint), centre - axis, centre + axis, float(shape.radius)))
+    robot.__dict__["_capsules"] = (robot.model, tuple(found))  # read once per model: a control call builds rows
     return tuple(found)
 
 
@@ -132,15 +136,19 @@ class Clearance:
                     jac[k, e] = plane @ (J[:3] - pin.skew(arm) @ J[3:])
         return points, jac
 
-    def _closest(self, points: np.ndarray):
+    def _closest(self, points: np.ndarray, origin: np.ndarray | None = None):
         """Segment parameters t* (K, S), offsets p* − c (K, S, 2) and their norms (K, S)."""
-        t, offset = closest_on_segment(points[:, 0, None, :], points[:, 1, None, :], self._centres[None])
+        centres = self._centres if origin is None else self._centres - origin
+        t, offset = closest_on_segment(points[:, 0, None, :], points[:, 1, None, :], centres[None])
         return t, offset, np.linalg.norm(offset, axis=-1)
 
-    def distances(self, q: np.ndarray) -> np.ndarray:
-        """Signed clearances [m] at the angles ``q``, shape (capsules·spheres,)."""
+    def distances(self, q: np.ndarray, origin: np.ndarray | None = None) -> np.ndarray:
+        """Signed clearances [m] at the angles ``q``, shape (capsules·spheres,).
+
+        ``origin``: where the model's root is in the spheres' frame [m] (a travel's grip), if not at (0, 0).
+        """
         points, _ = self._end_points(np.asarray(q, dtype=float), jacobians=False)
-        _, _, norm = self._closest(points)
+        _, _, norm = self._closest(points, None if origin is None else np.asarray(origin, dtype=float))
         return (norm - self._radii).reshape(-1)
 
     def distances_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -155,4 +163,25 @@ class Clearance:
         return (norm - self._radii).reshape(-1), gradient.reshape(self.size, -1)
 
 
-__all__ = ["Capsule", "Clearance", "capsules"]
+def trajectory_clearance(trajectory, robots: Sequence[Robot], spheres: Sequence[Sphere]) -> np.ndarray:
+    """The smallest clearance [m] of any link to any sphere at each sample of a travel run.
+
+    Args:
+        trajectory: A run of :func:`brachio.travel.travel` (its ``grip`` and ``hand`` per
+            sample say which root the angles are of and where it hangs).
+        robots: The robot rooted at each hand (index by ``trajectory.hand``).
+        spheres: The obstacles, in world coordinates.
+
+    Returns:
+        Shape (K+1,); inf where there is no sphere.
+    """
+    out = np.full(len(trajectory.q), np.inf)
+    if not spheres:
+        return out
+    clearances = [Clearance(robot, spheres) for robot in robots]
+    for k, (q, hand, grip) in enumerate(zip(trajectory.q, trajectory.hand, trajectory.grip)):
+        out[k] = clearances[int(hand)].distances(q, origin=grip).min()
+    return out
+
+
+__all__ = ["Capsule", "Clearance", "capsules", "trajectory_clearance"]

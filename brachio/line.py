@@ -38,7 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .exceptions import ParamsError
-from .params import RobotParams, _check_keys, _number
+from .params import LinkParams, RobotParams, _check_keys, _number
 
 _LINE_KEYS = ("y", "grasps")
 _OBSTACLE_KEYS = ("x", "radius")
@@ -251,26 +251,16 @@ class Line:
             b = int(np.searchsorted(self.grasps, sphere.x))
             if b == 0 or b == self.count:
                 continue  # before the first grasp or past the last: never passed
-            held = {b: links[0 if b % 2 else 1], b - 1: links[1 if b % 2 else 0]}
-            ga, gb = self.point(b - 1), self.point(b)
-            la, lb = held[b - 1].length, held[b].length
-            d = gb[0] - ga[0]
-            along = (d * d + la * la - lb * lb) / (2 * d)
-            depth = la * la - along * along
-            if depth <= 0.0:
-                continue  # the spacing itself is refused by check_reachable
-            shoulder = ga + np.array([along, -math.sqrt(depth)])
-            for grasp, link in ((b - 1, held[b - 1]), (b, held[b])):
-                _, offset = closest_on_segment(self.point(grasp), shoulder, sphere.center)
-                clearance = float(np.linalg.norm(offset)) - sphere.radius - link.radius
-                if clearance < margin:
-                    raise ParamsError(
-                        f"obstacles[{k}]",
-                        f"x = {sphere.x:.6g} m, radius {sphere.radius:.6g} m",
-                        f"cannot be passed by this robot: holding grasps {b - 1} and {b} "
-                        f"(x = {ga[0]:.6g} and {gb[0]:.6g} m) puts {link.name} {clearance:.3g} m from it, "
-                        f"where {margin:.3g} m is needed (arms of {la:.6g} and {lb:.6g} m)",
-                    )
+            rear, front = (links[1], links[0]) if b % 2 else (links[0], links[1])
+            clearance, name = catch_clearance(rear, front, self.grasps[b - 1], self.grasps[b], sphere)
+            if clearance < margin:
+                raise ParamsError(
+                    f"obstacles[{k}]",
+                    f"x = {sphere.x:.6g} m, radius {sphere.radius:.6g} m",
+                    f"cannot be passed by this robot: holding grasps {b - 1} and {b} "
+                    f"(x = {self.grasps[b - 1]:.6g} and {self.grasps[b]:.6g} m) puts {name} {clearance:.3g} m "
+                    f"from it, where {margin:.3g} m is needed (arms of {rear.length:.6g} and {front.length:.6g} m)",
+                )
 
     def to_toml_string(self, gripper: Gripper | None = None) -> str:
         """The TOML text of the line (and of the gripper, when given) that :func:`load_toml` reads back."""
@@ -296,6 +286,30 @@ def closest_on_segment(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.
     length2 = np.maximum(np.sum(axis * axis, axis=-1), 1e-300)
     t = np.clip(np.sum((c - a) * axis, axis=-1) / length2, 0.0, 1.0)
     return t, a + t[..., None] * axis - c
+
+
+def catch_clearance(
+    rear: LinkParams, front: LinkParams, rear_x: float, front_x: float, sphere: Sphere
+) -> tuple[float, str]:
+    """The arms' clearance [m] from ``sphere`` at a catch: ``rear``'s hand on the line at
+    ``rear_x``, ``front``'s at ``front_x`` [m], the shoulder where the arms meet below.
+
+    Returns:
+        The smaller of the two capsules' clearances and that arm's name; ``-inf`` (and
+        ``""``) when the arms cannot span the spacing.
+    """
+    d, la, lb = front_x - rear_x, rear.length, front.length
+    along = (d * d + la * la - lb * lb) / (2 * d)
+    depth = la * la - along * along
+    if depth <= 0.0:
+        return -math.inf, ""
+    ga, gb = np.array([rear_x, sphere.y]), np.array([front_x, sphere.y])
+    shoulder = ga + np.array([along, -math.sqrt(depth)])
+    worst = (math.inf, "")
+    for grip, link in ((ga, rear), (gb, front)):
+        _, offset = closest_on_segment(grip, shoulder, sphere.center)
+        worst = min(worst, (float(np.linalg.norm(offset)) - sphere.radius - link.radius, link.name))
+    return worst
 
 
 def _spheres(tables: Sequence[Mapping[str, Any]]) -> tuple[Sphere, ...]:
@@ -334,4 +348,4 @@ def load_toml(path: str | PathLike) -> tuple[Line, Gripper]:
     return Line.from_dict(data["line"], data.get("obstacles", ())), Gripper(**gripper)
 
 
-__all__ = ["GRASP_GAP", "Gripper", "Line", "Sphere", "closest_on_segment", "load_toml"]
+__all__ = ["GRASP_GAP", "Gripper", "Line", "Sphere", "catch_clearance", "closest_on_segment", "load_toml"]

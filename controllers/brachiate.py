@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
-from brachio.line import Line
+from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 
 from .controller import Controller
@@ -170,7 +170,11 @@ class Brachiate(Controller):
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str) -> np.ndarray:
         x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
         settings = replace(
-            self.settings.nmpc, horizon=horizon, max_iterations=iterations, target=tuple(self.grip.target(grasp))
+            self.settings.nmpc,
+            horizon=horizon,
+            max_iterations=iterations,
+            target=tuple(self.grip.target(grasp)),
+            obstacles=self.near_obstacles(),
         )
         self.nmpc.settings = settings
         guess = None if self._us is None else self._us
@@ -195,6 +199,20 @@ class Brachiate(Controller):
             "fallback": status.startswith("fallback"),
         }  # fmt: skip
         return u
+
+    def near_obstacles(self) -> tuple[Sphere, ...]:
+        """The line's spheres within the robot's reach of the grip, in the robot's local frame [m].
+
+        Only these enter the swing's QP, as clearance rows (``NMPCSettings.obstacles``).
+        """
+        params = self.grip.robot.params
+        reach = sum(link.length for link in params.links[:2]) + max(link.radius for link in params.links)
+        near = []
+        for sphere in self.line.obstacles:
+            centre = self.grip.local(sphere.center)
+            if np.hypot(*centre) < reach + sphere.radius:
+                near.append(Sphere(float(centre[0]), float(centre[1]), sphere.radius))
+        return tuple(near)
 
     def _recover(self, x: np.ndarray) -> np.ndarray:
         r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.

@@ -99,3 +99,11 @@ def test_link_radius_is_checked_and_read_from_toml(tmp_path):
     path = tmp_path / "robot.toml"
     path.write_text(text)
     assert RobotParams.from_toml(path).links[0].radius == 0.05
+
+
+def test_distances_from_a_moved_root_are_those_of_the_spheres_moved_back(robot):
+    """With the root at g, the clearance to a sphere at c is that of the root at 0 to c − g."""
+    q = np.array([-2.0, 0.4, 0.6])
+    g = np.array([1.3, 0.0])
+    moved = Clearance(robot, [Sphere(2.0, 0.0, 0.3)]).distances(q, origin=g)
+    np.testing.assert_allclose(moved, Clearance(robot, [Sphere(0.7, 0.0, 0.3)]).distances(q), atol=1e-14)
