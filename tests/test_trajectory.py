@@ -59,3 +59,12 @@ def test_loading_a_foreign_npz_is_a_clear_error(tmp_path):
     np.savez(path, a=np.zeros(3))
     with pytest.raises(BrachioError, match="other.npz"):
         Trajectory.load(path)
+
+
+def test_a_file_without_the_travel_fields_loads_with_none_and_no_events(trajectory, tmp_path):
+    """A run of simulate (no grip, grasp, hand or events, as every file before travel) loads back so."""
+    path = trajectory.save(tmp_path / "old.npz")
+    with np.load(path) as data:
+        assert not {"grip", "grasp", "hand"} & set(data.files)
+    loaded = Trajectory.load(path)
+    assert loaded.grip is None and loaded.grasp is None and loaded.hand is None and loaded.events == []
