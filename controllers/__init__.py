@@ -6,6 +6,7 @@ constraints (``constraints``), the condensed horizon problem and its QP
 (``solvers``), and the SQP/RTI controller (``nmpc``).
 """
 
+from .brachiate import Brachiate, BrachiateSettings
 from .constraints import Constraint, JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller, ZeroTorque
 from .costs import CostTerm, HandPositionCost, HandVelocityCost, TorqueCost
@@ -15,6 +16,8 @@ from .qp import QP, QPResult
 from .solvers import QPSolver, WarmStart, make_solver
 
 __all__ = [
+    "Brachiate",
+    "BrachiateSettings",
     "Constraint",
     "Controller",
     "CostTerm",

@@ -59,9 +59,11 @@ from typing import Any, Optional
 import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
+from brachio.line import Sphere
 from brachio.robot import Robot
 
 from . import kernels
+from .clearance import ClearanceLimit
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
@@ -104,6 +106,10 @@ class NMPCSettings:
             up), ``"proxsuite"`` or ``"active_set"``.
         qp_active_set_first: Removed (raises): ``qp_solver="proxsuite"`` is the old
             False, ``"chain"`` the old True.
+        obstacles: Spheres (:class:`brachio.line.Sphere`, in the prediction model's frame)
+            that every link keeps ``clearance_margin`` [m] from, at every knot
+            (:class:`~brachio.controllers.clearance.ClearanceLimit`); give only those near.
+        clearance_margin: :math:`d_{min}` of the clearance rows [m].
     """
 
     horizon: int = 5
@@ -127,6 +133,8 @@ class NMPCSettings:
     warm_duals: bool = False
     qp_solver: str = "chain"
     qp_active_set_first: InitVar[Any] = None
+    obstacles: tuple = ()
+    clearance_margin: float = 0.02
 
     def __post_init__(self, qp_active_set_first: Any = None) -> None:
         if qp_active_set_first is not None:
@@ -167,6 +175,13 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
+        obstacles = tuple(self.obstacles)
+        for k, sphere in enumerate(obstacles):
+            if not isinstance(sphere, Sphere):
+                raise ParamsError(f"obstacles[{k}]", sphere, "must be a brachio.line.Sphere")
+        object.__setattr__(self, "obstacles", obstacles)
+        if not (isinstance(self.clearance_margin, (int, float)) and math.isfinite(self.clearance_margin) and self.clearance_margin >= 0):
+            raise ParamsError("clearance_margin", self.clearance_margin, "must be >= 0 [m]")
         for name in ("warm_duals",):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
@@ -304,7 +319,8 @@ class Plan:
 
 
 def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
-    """The horizon problem of the settings on ``robot``: eq. (20) costs, eq. (8)–(9) limits."""
+    """The horizon problem of the settings on ``robot``: eq. (20) costs, eq. (8)–(9) limits, and the
+    links' clearance from the settings' obstacles."""
     costs = [
         HandPositionCost(settings.Q, settings.target),
         HandVelocityCost(settings.R),
@@ -321,6 +337,8 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
         constraints.append(JointPositionLimit(q_lower, q_upper))
     if np.any(np.isfinite(robot.v_max)):
         constraints.append(JointVelocityLimit(np.maximum(robot.v_max - settings.v_margin, 1e-6)))
+    if settings.obstacles:
+        constraints.append(ClearanceLimit(robot, settings.obstacles, settings.clearance_margin))
     return HorizonProblem(
         robot=robot,
         horizon=settings.horizon,
@@ -404,8 +422,15 @@ class NMPC(Controller):
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
-        """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip)."""
-        self.settings = replace(self._settings, target=tuple(target))
+        """Move the hand's target :math:`X_{ref}` [m] (e.g. the next grip).
+
+        The settings record it and the problem replaces its position terms; any other
+        term (an obstacle's clearance, say) stays. The RTI's prepared point is dropped.
+        """
+        settings = replace(self._settings, target=tuple(target))  # validates
+        self.problem.set_target(settings.target)
+        self._settings = settings
+        self._prepared_by = (None, None)
 
     def warm_up(self) -> float:
         """Run two control calls from the neutral state and forget them, before a real-time loop.

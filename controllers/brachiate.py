@@ -1,0 +1,232 @@
+r"""The gait layer: hand over hand along a line, one planned swing at a time.
+
+:class:`Brachiate` is one ``controller(t, x)`` for :func:`brachio.travel.travel`. It
+knows the line; after each catch (``on_grip``) it takes the new root's robot as its
+prediction model and the next grasp point ahead, in the new root's local frame, as the
+hand's target.
+
+Each swing is a **shrinking-horizon NMPC**: at the swing's first call the horizon
+problem is solved to convergence by SQP over the whole swing, ``swing_time`` seconds
+(N = swing_time / dt knots), from the state the catch left: terminal weights on the
+hand's position at the grasp point and on its speed, small running weights. That plan
+uses the momentum the robot has; the robot is not brought to rest first. Each later call
+re-solves the *remaining* knots (N − k) from the measured state, warm-started with the
+plan shifted, with a few SQP iterations, so the arrival time stays fixed and the
+horizon shrinks to it. Why this and not the receding reach NMPC (:meth:`NMPCSettings.reach`):
+aimed at a grasp point ahead that the robot cannot hold statically, a receding 0.6 s
+horizon settles with the hand about 0.3 m short, or folds the swing arm onto the
+support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arrival sees the
+whole swing.
+
+When the horizon has run out without a catch the swing is planned again from where the
+robot is (it swings back and tries again), for ever, and the retries are counted. When
+no plan can be found (the state outside the prediction's bounds), joint damping slows
+the robot until one is. Past the last grasp point the layer applies no torque.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from brachio.exceptions import ParamsError, SolveFailed
+from brachio.line import Line, Sphere
+from brachio.reroot import wrap
+
+from .controller import Controller
+from .nmpc import NMPC, NMPCSettings
+
+
+def _swing_settings() -> NMPCSettings:
+    """The swing's NMPC: RK4 prediction at 20 ms, terminal weights on the hand, converged SQP."""
+    return replace(
+        NMPCSettings.reach(),
+        Q=(1e-3, 1e-3),
+        R=(1e-3, 1e-3),
+        S=1e-3,
+        Q_terminal=(1000.0, 1000.0),
+        R_terminal=(30.0, 30.0),
+        mode="sqp",
+        max_iterations=30,
+    )
+
+
+@dataclass(frozen=True)
+class BrachiateSettings:
+    """Settings of the gait layer.
+
+    Attributes:
+        nmpc: The swing's NMPC settings; its horizon and target are set here.
+        swing_time: Duration [s] of a planned swing, from its first call to the arrival.
+        tracking_iterations: SQP iterations of each call after the swing's first.
+        min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
+        qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
+        recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
+    """
+
+    nmpc: NMPCSettings = None  # type: ignore[assignment]
+    swing_time: float = 1.0
+    tracking_iterations: int = 2
+    min_horizon: int = 3
+    qp_max_iter: int = 300
+    recover_gain: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.nmpc is None:
+            object.__setattr__(self, "nmpc", _swing_settings())
+        if not isinstance(self.nmpc, NMPCSettings):
+            raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        if not (isinstance(self.recover_gain, (int, float)) and self.recover_gain >= 0):
+            raise ParamsError("recover_gain", self.recover_gain, "must be >= 0 [N·m·s/rad]")
+        if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
+            raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
+        if self.swing_time < 2 * self.nmpc.dt:
+            raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
+        for name in ("tracking_iterations", "min_horizon", "qp_max_iter"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ParamsError(name, value, "must be an integer >= 1")
+
+    @property
+    def knots(self) -> int:
+        """Knots of a whole swing, N = swing_time / dt."""
+        return max(int(round(self.swing_time / self.nmpc.dt)), 2)
+
+
+class Brachiate(Controller):
+    """Travel along ``line``: pick the next grasp, plan a swing to it, track it, re-target after each catch.
+
+    Args:
+        line: The line.
+        settings: :class:`BrachiateSettings` (defaults when omitted).
+
+    Attributes:
+        nmpc: The swing NMPC, built at the first ``on_grip``.
+        grip: The current :class:`brachio.travel.Grip`.
+        retries: Swings planned again after a horizon ran out without a catch.
+    """
+
+    def __init__(self, line: Line, settings: BrachiateSettings | None = None) -> None:
+        self.line = line
+        self.settings = BrachiateSettings() if settings is None else settings
+        self.nmpc: NMPC | None = None
+        self.grip = None
+        self.retries = 0
+        self._us: np.ndarray | None = None  # the swing's remaining torques
+        self._plan_now = True
+        self._info: dict[str, Any] = {}
+
+    def reset(self, x0: np.ndarray | None = None) -> None:
+        """Forget the swing and the retries."""
+        self.retries = 0
+        self._us = None
+        self._plan_now = True
+
+    def on_grip(self, grip) -> None:
+        """A new grip (:class:`brachio.travel.Grip`): new prediction model, next grasp ahead, a new swing."""
+        self.grip = grip
+        if self.nmpc is None:
+            self.nmpc = NMPC(grip.robot, self.settings.nmpc)
+            # A QP made ill-conditioned by the weights kept ProxSuite busy for minutes at
+            # its default limits (seen, docs/line.md): past this it is a failed call.
+            self.nmpc.solver.max_iter = self.settings.qp_max_iter
+            self.nmpc.solver.infeasibility_solving = False
+        elif self.nmpc.robot is not grip.robot:
+            self.nmpc.robot = grip.robot
+        self._us = None
+        self._plan_now = True
+
+    @property
+    def target_grasp(self) -> int | None:
+        """Index of the grasp point the swing goes to, or None past the last."""
+        nxt = self.grip.grasp + 1
+        return nxt if nxt < self.line.count else None
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Torques [N·m]: the swing's plan re-solved over its remaining knots from ``x``."""
+        if self.grip is None:
+            raise ParamsError("grip", None, "Brachiate needs on_grip(grip) before its first call")
+        nxt = self.target_grasp
+        if nxt is None:
+            self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
+            return np.zeros(self.grip.robot.nu)
+        if self._us is None or self._us.shape[0] < 1:
+            if not self._plan_now:
+                self.retries += 1
+            self._plan_now = False
+            self._us = None
+            return self._solve(x, nxt, self.settings.knots, self.settings.nmpc.max_iterations, "plan")
+        remaining = self._us.shape[0]
+        if remaining < self.settings.min_horizon:
+            u = self._us[0]
+            self._us = self._us[self.settings.nmpc.shift :]
+            self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
+            return u
+        return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track")
+
+    def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str) -> np.ndarray:
+        x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
+        settings = replace(
+            self.settings.nmpc,
+            horizon=horizon,
+            max_iterations=iterations,
+            target=tuple(self.grip.target(grasp)),
+            obstacles=self.near_obstacles(),
+        )
+        self.nmpc.settings = settings
+        guess = None if self._us is None else self._us
+        try:
+            plan = self.nmpc.solve(x, guess)
+            us, status, cost = plan.us, plan.status, plan.cost
+        except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
+            # A failed plan: no torque (the robot swings on under gravity and friction)
+            # and a new plan at the next call; a failed re-solve: the plan so far.
+            if guess is None:
+                self._plan_now = True
+                self._info = {"phase": "recover", "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
+                              "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
+                return self._recover(x)
+            us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
+        lo, hi = self.nmpc.problem.control_bounds()
+        u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
+        shift = settings.shift
+        self._us = us[shift:] if us.shape[0] > shift else us[:0]
+        self._info = {
+            "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
+            "fallback": status.startswith("fallback"),
+        }  # fmt: skip
+        return u
+
+    def near_obstacles(self) -> tuple[Sphere, ...]:
+        """The line's spheres within the robot's reach of the grip, in the robot's local frame [m].
+
+        Only these enter the swing's QP, as clearance rows (``NMPCSettings.obstacles``).
+        """
+        params = self.grip.robot.params
+        reach = sum(link.length for link in params.links[:2]) + max(link.radius for link in params.links)
+        near = []
+        for sphere in self.line.obstacles:
+            centre = self.grip.local(sphere.center)
+            if np.hypot(*centre) < reach + sphere.radius:
+                near.append(Sphere(float(centre[0]), float(centre[1]), sphere.radius))
+        return tuple(near)
+
+    def _recover(self, x: np.ndarray) -> np.ndarray:
+        r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
+
+        A plan fails when the measured state is outside the prediction's bounds (a speed
+        over the margin, say): the robot is slowed down until one is found again.
+        """
+        robot = self.grip.robot
+        u = -self.settings.recover_gain * x[robot.nq :][robot.actuated]
+        return np.clip(u, -robot.tau_max, robot.tau_max)
+
+    def step_info(self) -> dict[str, Any]:
+        """The last call's phase (plan, track, open_loop, hold), status, cost, horizon and retries."""
+        return dict(self._info)
+
+
+__all__ = ["Brachiate", "BrachiateSettings"]
