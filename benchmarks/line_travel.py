@@ -1,6 +1,6 @@
 """Travel benchmark: line-regular, line-irregular seeds 0-9, and random robots on their own lines.
 
-Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--json FILE]`` (or split
+Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--spheres 10] [--json FILE]`` (or split
 it: ``--seeds 5`` and ``--no-regular --first-seed 5 --seeds 5``). Prints one
 row per run (catches, misses, consecutive catches, distance, cot, fallbacks, the tracking
 calls' median and p99 times) and writes the figures as JSON. The figures and the date are
@@ -66,21 +66,25 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--no-regular", action="store_true", help="skip line-regular")
     parser.add_argument("--robots", type=int, default=3)
+    parser.add_argument("--spheres", type=int, default=0, help="line-sphere and line-spheres seeds 0..N-1 (issue: 10)")
     parser.add_argument("--json", default="line_travel.json")
     args = parser.parse_args()
     runs = [] if args.no_regular else [line_run("line-regular")]
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     runs += [replace(line_run("line-irregular", seed=s), name=f"line-irregular-{s}") for s in seeds]
     runs += [random_robot_run(s) for s in range(args.robots)]
+    if args.spheres:
+        runs += [line_run("line-sphere")]
+        runs += [replace(line_run("line-spheres", seed=s), name=f"line-spheres-{s}") for s in range(args.spheres)]
     rows = []
-    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks track med/p99 [ms]  plan med [ms]")
+    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks track med/p99 [ms]  plan med [ms]  clearance [m]")
     for run in runs:
         r = measure(run)
         rows.append(r)
         print(
             f"{r['name']:24s} {r['catches']:7d} {r['misses']:6d} {r['consecutive_catches']:6d} {r['distance']:8.2f} "
             f"{r['cot']:5.3f} {r['fallbacks']:9d} {r['track_median_ms'] or 0:8.1f}/{r['track_p99_ms'] or 0:6.1f} "
-            f"{r['plan_median_ms'] or 0:10.0f}",
+            f"{r['plan_median_ms'] or 0:10.0f}  {r.get('min_clearance', float('inf')):.4f}",
             flush=True,
         )
     meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform()}
