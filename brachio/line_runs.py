@@ -8,15 +8,19 @@ any line from TOML files. Each runs :class:`brachio.controllers.Brachiate` in
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
+from .collision import trajectory_clearance
 from .line import Gripper, Line
+from .reroot import swapped_params
+from .robot import Robot
+from .sphere_lines import SPHERE_MARGIN, sphere_line, spheres_line
 from .line_metrics import summarize_travel
 from .params import RobotParams
 from .trajectory import Trajectory
 
-LINE_SCENARIOS = ("line-regular", "line-irregular", "line")
+LINE_SCENARIOS = ("line-regular", "line-irregular", "line-sphere", "line-spheres", "line")
 """Scenario names of the ``brachio simulate`` command that travel along a line."""
 
 GRASPS = 25
@@ -33,6 +37,7 @@ class LineRun:
         line: The line.
         gripper: Capture radius and speed.
         duration: Simulated time [s].
+        margin: Clearance [m] the swing keeps from the line's spheres.
     """
 
     name: str
@@ -40,6 +45,7 @@ class LineRun:
     line: Line
     gripper: Gripper
     duration: float
+    margin: float = 0.02
 
 
 def travel_duration(line: Line) -> float:
@@ -61,24 +67,37 @@ def line_run(
         line = Line.regular(1.0, GRASPS)
     elif name == "line-irregular":
         line = Line.irregular(seed, GRASPS)
+    elif name == "line-sphere":
+        line = sphere_line(params, GRASPS)
+    elif name == "line-spheres":
+        line = spheres_line(seed, params, GRASPS)
     elif line is None:
         from .exceptions import ParamsError
 
         raise ParamsError("line", None, "the 'line' scenario needs --line FILE.toml")
     line.check_reachable(params)
+    margin = SPHERE_MARGIN if name in ("line-sphere", "line-spheres") else 0.02
+    line.check_passable(params, margin=margin)  # says so at the start, with the numbers
     duration = travel_duration(line) if duration is None else duration
-    return LineRun(name, params, line, Gripper() if gripper is None else gripper, duration)
+    return LineRun(name, params, line, Gripper() if gripper is None else gripper, duration, margin)
 
 
 def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -> tuple[Trajectory, dict[str, Any]]:
     """Travel ``run`` with the gait layer; returns the trajectory and its summary."""
-    from .controllers.brachiate import Brachiate
+    from .controllers.brachiate import Brachiate, BrachiateSettings
     from .travel import travel
 
-    controller = Brachiate(run.line)
+    settings = BrachiateSettings()
+    controller = Brachiate(run.line, replace(settings, nmpc=replace(settings.nmpc, clearance_margin=run.margin)))
     trajectory = travel(run.params, run.line, controller, run.duration, gripper=run.gripper, progress=progress)
-    trajectory.meta["swings"] = summarize_travel(trajectory, run.params)["swings"]
-    return trajectory, summarize_travel(trajectory, run.params)
+    summary = summarize_travel(trajectory, run.params)
+    trajectory.meta["swings"] = summary["swings"]
+    if run.line.obstacles:
+        robots = (Robot(run.params), Robot(swapped_params(run.params)))
+        clearance = trajectory_clearance(trajectory, robots, run.line.obstacles)
+        summary["min_clearance"] = float(clearance.min())
+        trajectory.meta["min_clearance"] = summary["min_clearance"]
+    return trajectory, summary
 
 
 __all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "travel_duration"]

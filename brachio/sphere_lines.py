@@ -18,7 +18,7 @@ import numpy as np
 from .line import GRASP_GAP, Line, Sphere, catch_clearance
 from .params import RobotParams
 
-SPHERE_MARGIN = 0.01
+SPHERE_MARGIN = 0.0125
 """Clearance [m] the controller keeps from the spheres in these scenarios."""
 
 LARGE, SMALL = 0.455, 0.255
