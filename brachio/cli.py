@@ -10,7 +10,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 
 from .compile_notice import compile_notice
@@ -108,15 +108,18 @@ def show(
     args: argparse.Namespace,
     robot: Robot | None = None,
     target: Sequence[float] | None = None,
+    line: Any = None,
 ) -> None:
     """Write ``--html`` and play ``--viz`` as asked; nothing starts a server without --viz.
+
+    ``line``: the :class:`brachio.Line` of a travel run, drawn with its grasps and spheres.
 
     A viewer that cannot start is reported on stderr and the run goes on.
     """
     if getattr(args, "html", None):
         from brachio.viz.viewer import export_html
 
-        print(f"wrote {export_html(trajectory, args.html, robot, target=target)}")
+        print(f"wrote {export_html(trajectory, args.html, robot, target=target, line=line)}")
     if not getattr(args, "viz", False):
         return
     from brachio.viz.viewer import ViewerError, play
@@ -124,7 +127,7 @@ def show(
     interactive = sys.stdin.isatty()
     viewer = None
     try:
-        viewer = play(trajectory, robot, args.speed, target=target, wait=interactive)
+        viewer = play(trajectory, robot, args.speed, target=target, wait=interactive, line=line)
         if interactive:
             input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
     except ViewerError as error:

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-import sys
 from typing import Callable
 
 from .line import load_toml
 from .line_runs import line_run, run_line
 from .params import RobotParams
+from .robot import Robot
 
 
 def simulate_line(args: argparse.Namespace, show: Callable) -> int:
@@ -30,8 +30,5 @@ def simulate_line(args: argparse.Namespace, show: Callable) -> int:
     for key, value in brief.items():
         print(f"  {key:20s} {value:.4g}" if isinstance(value, float) else f"  {key:20s} {value}")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
-    if getattr(args, "html", None) or getattr(args, "viz", False):
-        # The viewer animates a robot fixed at the origin; a travel re-roots it at every
-        # catch, which it does not show yet: better no animation than a wrong one.
-        print("brachio: --html and --viz do not show line runs yet (the root moves at each catch)", file=sys.stderr)
+    show(trajectory, args, Robot(params), line=run.line)
     return 0

@@ -39,7 +39,7 @@ from .exceptions import ParamsError
 from .impact import FloatingRobot
 from .line import Gripper, Line
 from .params import RobotParams
-from .reroot import P, swapped_params
+from .reroot import P, reroot_angles, swapped_params
 from .robot import Robot
 from .simulate import _as_array, _control, _record, _steps
 from .trajectory import Trajectory
@@ -346,4 +346,21 @@ def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float):
     return x_after, u_after, event
 
 
-__all__ = ["EVENT_TOLERANCE", "Grip", "start_state", "travel"]
+def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """A travel run as the robot rooted at hand A (the parameters' support hand) throughout.
+
+    Where hand B holds, the angles are mapped back (:func:`brachio.reroot.reroot_angles`,
+    an involution up to 2π) and hand A is the free hand, at the run's ``ee``.
+
+    Returns:
+        The angles [rad], shape (K+1, 3), and hand A's planar world position [m], (K+1, 2).
+    """
+    q = np.asarray(trajectory.q, dtype=float).copy()
+    root = np.asarray(trajectory.grip, dtype=float).copy()
+    other = np.asarray(trajectory.hand) == 1
+    q[other] = np.array([reroot_angles(angles) for angles in q[other]]).reshape(-1, 3)
+    root[other] = np.asarray(trajectory.ee, dtype=float)[other]
+    return q, root
+
+
+__all__ = ["EVENT_TOLERANCE", "Grip", "canonical_poses", "start_state", "travel"]

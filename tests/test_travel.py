@@ -100,3 +100,23 @@ def test_a_line_the_arms_cannot_span_is_refused():
     """travel checks the line against the robot before it starts."""
     with pytest.raises(ParamsError, match=r"line.grasps\[2\]"):
         travel(RobotParams.paper(), Line([0.0, 1.0, 3.5]), ZeroTorque(), 0.1)
+
+
+@pytest.mark.parametrize("params", [RobotParams.paper(), unequal_params()], ids=["table1", "unequal"])
+def test_canonical_poses_put_every_body_where_the_run_had_it(params):
+    """canonical_poses: hand A's robot at the mapped angles, rooted at hand A, has the run's world body poses."""
+    from brachio.reroot import swapped_params
+    from brachio.travel import canonical_poses
+
+    line = Line([0.0, 1.0, 2.0, 3.0]) if params == RobotParams.paper() else Line([0.0, 1.2, 2.4, 3.6])
+    trajectory = travel(params, line, ZeroTorque(), 1.5, gripper=WIDE)
+    assert np.any(trajectory.hand == 1)  # a catch happened: hand B holds at the end
+    q, root = canonical_poses(trajectory)
+    robots = (Robot(params), Robot(swapped_params(params)))
+    a = robots[0]
+    for k in range(0, len(q), 7):
+        held = robots[int(trajectory.hand[k])]
+        hands_run = [trajectory.grip[k], trajectory.grip[k] + held.end_effector(trajectory.q[k])]
+        hands_a = [root[k], root[k] + a.end_effector(q[k])]
+        np.testing.assert_allclose(sorted(map(tuple, hands_a)), sorted(map(tuple, hands_run)), atol=1e-9)
+        np.testing.assert_allclose(root[k] + a.center_of_mass(q[k]), trajectory.grip[k] + held.center_of_mass(trajectory.q[k]), atol=1e-9)

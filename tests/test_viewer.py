@@ -276,3 +276,24 @@ def test_obstacle_spheres_are_drawn_where_they_project(tmp_path, robot):
     radius_px = _pixels(viewer, sphere.center + [sphere.radius, 0.0])[0][0] - col
     far = ~_near_segment(mask.shape, np.array([col, row], float), np.array([col, row], float), 1.6 * radius_px)
     assert mask[far].sum() < 0.02 * mask.sum(), "sphere colour far from the sphere"
+
+
+def test_a_travel_run_is_drawn_along_its_line(tmp_path):
+    """The HTML of a travel run ends with the robot at its last grip on the line, not at the origin."""
+    from brachio.line import Gripper, Line
+    from brachio.travel import canonical_poses, travel
+
+    line = Line.regular(1.0, 4)
+    run = travel(brachio.RobotParams.paper(), line, ZeroTorque(), 1.5, gripper=Gripper(1.1, 10.0))
+    assert run.events and run.events[0]["kind"] == "catch"
+    robot = brachio.Robot()
+    path = export_html(run, tmp_path / "travel.html", robot, line=line)
+    image = _screenshot(path.as_uri(), tmp_path, "travel", budget_ms=5000)
+    framing = Viewer(robot, live=False, line=line)
+    framing.frame_trajectory(run)
+    q, root = canonical_poses(run)
+    for link, (a, b) in _segments(robot, q[-1]).items():
+        mask = _colour_mask(image, LINK_COLORS[link])
+        pa, pb = _pixels(framing, np.array([a, b]) + root[-1])
+        middle = ((pa + pb) / 2).round().astype(int)
+        assert mask[middle[1] - 6 : middle[1] + 7, middle[0] - 6 : middle[0] + 7].any(), f"link {link} not at its place"

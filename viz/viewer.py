@@ -332,6 +332,7 @@ class Viewer:
         start_timeout: float = 15.0,
         obstacles: Sequence[Any] = (),
         collisions: bool = False,
+        line: Any = None,
     ) -> None:
         """Build the scene, starting or joining a Meshcat server when ``live``.
 
@@ -346,6 +347,8 @@ class Viewer:
             obstacles: Spheres (:class:`brachio.line.Sphere`) to draw, in the plane.
             collisions: Also draw the links' collision shapes (the URDF's
                 ``<collision>`` geometry), translucent over the visuals.
+            line: A :class:`brachio.line.Line` to draw: the line over its grasp points,
+                a mark at each, and its spheres; travel runs animate along it.
 
         Raises:
             ViewerError: The server could not be started or did not answer.
@@ -387,8 +390,11 @@ class Viewer:
         self.visualizer.loadViewerModel(rootNodeName=_ROBOT_NODE)
         if collisions:
             self.visualizer.displayCollisions(True)
+        self.line = line
         self._build_scene()
-        self.draw_spheres(obstacles)
+        self.draw_spheres(tuple(obstacles) + (tuple(line.obstacles) if line is not None else ()))
+        if line is not None:
+            self.draw_grasps(line)
         self.frame(np.array([[-self._reach(), -self._reach()], [self._reach(), 0.0]]))
         self.display(np.zeros(model.nq))
 
@@ -501,8 +507,9 @@ class Viewer:
         """Frame the whole run: every link and hand over ``samples`` instants, the grip
         and the target."""
         picks = np.unique(np.linspace(0, len(trajectory.q) - 1, samples).astype(int))
-        points = [self._planar_extent(trajectory.q[k]) for k in picks]
-        points.append(np.zeros((1, 2)))
+        q, roots = self._poses(trajectory)
+        points = [self._planar_extent(q[k]) + (0.0 if roots is None else roots[k]) for k in picks]
+        points.append(np.zeros((1, 2)) if roots is None else roots)
         if self.target is not None:
             points.append(np.array([self.target]))
         points = np.vstack(points)
@@ -540,6 +547,40 @@ class Viewer:
             item.set_object(mg.Sphere(float(sphere.radius)), mg.MeshLambertMaterial(color=SPHERE_COLOR))
             item.set_transform(tf.translation_matrix(self._world(np.array([sphere.x, sphere.y]))))
 
+    def draw_grasps(self, line: Any) -> None:
+        """The line over all its grasp points (1 m beyond the ends) and a dark mark at each grasp."""
+        import meshcat.geometry as mg
+        import meshcat.transformations as tf
+
+        scene = self.meshcat[_SCENE_NODE]
+        start, end = line.grasps[0] - 1.0, line.grasps[-1] + 1.0
+        middle = self._world(np.array([(start + end) / 2.0, line.y]))
+        scene["line"].set_object(
+            mg.Cylinder(end - start, LINE_RADIUS * self._scale), mg.MeshLambertMaterial(color=LINE_COLOR)
+        )
+        turn = self._in_plane() @ tf.rotation_matrix(math.pi / 2.0, [0.0, 0.0, 1.0])
+        scene["line"].set_transform(tf.translation_matrix(middle) @ turn)
+        for i, x in enumerate(line.grasps):
+            mark = scene["grasps"][f"{i:03d}"]
+            mark.set_object(mg.Sphere(1.6 * LINE_RADIUS * self._scale), mg.MeshLambertMaterial(color=PATH_COLOR))
+            mark.set_transform(tf.translation_matrix(self._world(np.array([x, line.y]))))
+
+    def _poses(self, trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray | None]:
+        """Angles per sample of the viewer's robot, and its root's planar position [m] per sample
+        for a travel run (None for a run with a fixed root)."""
+        if getattr(trajectory, "grip", None) is None or self.robot.params is None:
+            return np.asarray(trajectory.q, dtype=float), None
+        from brachio.travel import canonical_poses
+
+        return canonical_poses(trajectory)
+
+    def _place_root(self, viewer: Any, root: np.ndarray | None) -> None:
+        """Move the robot's root to the planar point ``root`` [m] (a travel's grip)."""
+        if root is not None:
+            import meshcat.transformations as tf
+
+            viewer[_ROBOT_NODE].set_transform(tf.translation_matrix(self._world(root)))
+
     # Playback -------------------------------------------------------------------------
 
     def _hand_path(self, trajectory: Trajectory) -> np.ndarray:
@@ -576,13 +617,15 @@ class Viewer:
         if reframe:
             self.frame_trajectory(trajectory)
         hand = self._hand_path(trajectory)
+        q, roots = self._poses(trajectory)
         t = np.asarray(trajectory.t, dtype=float)
         start = time.perf_counter()
         for k in frame_indices(t, fps):
             delay = start + (t[k] - t[0]) / speed - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            self.display(trajectory.q[k])
+            self.display(q[k])
+            self._place_root(self.meshcat, None if roots is None else roots[k])
             if path:
                 self.draw_path(hand[: k + 1])
 
@@ -604,6 +647,7 @@ class Viewer:
         rate = 1.0 / float(t[picks[1]] - t[picks[0]]) if len(picks) > 1 else fps
         animation = meshcat.animation.Animation(default_framerate=rate)
         hand = self._hand_path(trajectory)
+        q, roots = self._poses(trajectory)
         segments = self.meshcat[_SCENE_NODE]["path"]
         segments.delete()
         live_viewer = self.visualizer.viewer
@@ -612,7 +656,8 @@ class Viewer:
                 frame_time = float((t[k] - t[0]) * rate)
                 with animation.at_frame(self.meshcat, frame_time) as frame:
                     self.visualizer.viewer = frame
-                    self.visualizer.display(np.asarray(trajectory.q[k], dtype=float))
+                    self.visualizer.display(q[k])
+                    self._place_root(frame, None if roots is None else roots[k])
                     if n > 0:
                         name = f"{_SCENE_NODE}/path/{n:05d}"
                         frame[name].set_property("visible", "boolean", True)
@@ -638,7 +683,9 @@ class Viewer:
             play: Start playing at once (once, holding the last frame).
         """
         self.frame_trajectory(trajectory)
-        self.display(trajectory.q[0])
+        q, roots = self._poses(trajectory)
+        self.display(q[0])
+        self._place_root(self.meshcat, None if roots is None else roots[0])
         self.meshcat.set_animation(self.animation(trajectory, fps), play=play, repetitions=1)
 
     def static_html(self) -> str:
@@ -690,6 +737,7 @@ def play(
     fps: float = DEFAULT_FPS,
     viewer: Viewer | None = None,
     wait: bool = False,
+    line: Any = None,
 ) -> Viewer:
     """Play ``trajectory`` in real time in a live Meshcat viewer; the URL is printed.
 
@@ -701,6 +749,7 @@ def play(
         fps: Frames sent per second of simulated time [1/s].
         viewer: A live viewer to reuse; a new one (and its server) otherwise.
         wait: Block until a browser has the page open before playing.
+        line: The :class:`brachio.line.Line` of a travel run.
 
     Returns:
         The viewer, still open, with the run also loaded in its "Animations" panel
@@ -710,14 +759,16 @@ def play(
         ViewerError: No Meshcat server could be started.
     """
     if viewer is None:
-        viewer = Viewer(robot, target=_target(trajectory, target), live=True)
+        viewer = Viewer(robot, target=_target(trajectory, target), live=True, line=line)
     print(f"brachio: Meshcat viewer at {viewer.url}", flush=True)
     if wait:
         print("brachio: waiting for a browser to open it...", flush=True)
         viewer.wait()
     viewer.play(trajectory, speed=speed, fps=fps)
     viewer.set_animation(trajectory, fps=fps, play=False)
-    viewer.display(trajectory.q[-1])
+    q, roots = viewer._poses(trajectory)
+    viewer.display(q[-1])
+    viewer._place_root(viewer.meshcat, None if roots is None else roots[-1])
     viewer.draw_path(viewer._hand_path(trajectory))
     return viewer
 
@@ -729,6 +780,7 @@ def export_html(
     fps: float = DEFAULT_FPS,
     *,
     target: Sequence[float] | None = None,
+    line: Any = None,
 ) -> Path:
     """Write ``trajectory`` as one standalone HTML animation that plays offline.
 
@@ -743,11 +795,12 @@ def export_html(
         robot: The robot that ran it; the paper's (Table 1) when omitted.
         fps: Frame rate of the animation [1/s]; samples are decimated to it.
         target: Target grasp point (x, y) [m]; ``trajectory.meta["target"]`` if any.
+        line: The :class:`brachio.line.Line` of a travel run, drawn with its grasps and spheres.
 
     Returns:
         The path written.
     """
-    viewer = Viewer(robot, target=_target(trajectory, target), live=False)
+    viewer = Viewer(robot, target=_target(trajectory, target), live=False, line=line)
     viewer.set_animation(trajectory, fps=fps, play=True)
     path = Path(path)
     path.write_text(viewer.static_html(), encoding="utf-8")
