@@ -2,6 +2,12 @@
 
 Each subcommand calls the public API exactly as a user would; the maths and the
 defaults live in the library, not here.
+
+Exit status: 0 when the command did what it was asked and every run succeeded
+(:attr:`brachio.Trajectory.success`), :data:`EXIT_RUN_FAILED` (1) when it ran but a
+run failed (diverged, fell back too often, or broke a limit; the reasons are
+printed), :data:`EXIT_BAD_INPUT` (2) when an input was refused (one line on stderr
+naming the file, the field and the value), 130 on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -18,7 +24,14 @@ from .robot import Robot
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS
 from .trajectory import Trajectory
+from .exceptions import BrachioError
 from .experiments import path_table, reproduce, run_scenario, summarize, summary_markdown
+
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+"""Exit status of a command whose run (or one of whose runs) failed."""
+EXIT_BAD_INPUT = 2
+"""Exit status of a command whose input was refused (argparse's own usage errors too)."""
 
 
 def _robot(args: argparse.Namespace) -> Robot:
@@ -43,8 +56,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     print(path_table(trajectory))
     print(summary_markdown({scenario.name: summary}), end="")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
+    print(_status_line(scenario.name, summary))
     show(trajectory, args, robot, target=settings.target)
-    return 0
+    return EXIT_OK if summary["success"] else EXIT_RUN_FAILED
+
+
+def _status_line(name: str, summary: dict) -> str:
+    """``NAME: success``, or ``NAME: FAILED: reason; reason``."""
+    if summary["success"]:
+        return f"{name}: success"
+    return f"{name}: FAILED: " + "; ".join(summary["failures"])
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -54,7 +75,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     for path in result["figures"]:
         print(f"wrote {path}")
     print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'}")
-    return 0
+    for name, summary in result["summaries"].items():
+        print(_status_line(name, summary))
+    ok = all(summary["success"] for summary in result["summaries"].values())
+    return EXIT_OK if ok else EXIT_RUN_FAILED
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -178,9 +202,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, OSError) as error:  # bad input or a missing file: one clear line
-        print(f"brachio: error: {error}", file=sys.stderr)
-        return 2
+    except (BrachioError, ValueError, OSError) as error:  # bad input or a file: one clear line
+        print(f"brachio: error: {_one_line(error)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("\nbrachio: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(error: BaseException) -> str:
+    """The error's message on one line (a file's own errors can span several)."""
+    text = " ".join(str(error).split())
+    return text or type(error).__name__
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from .robot import Robot
 from .scenarios import SCENARIOS, Scenario
 from .simulate import simulate
 from .trajectory import Trajectory
+from .verdict import limit_violations
 
 REACH_DISTANCE = 0.01
 """A hand within this distance of the target [m] ..."""
@@ -69,12 +70,15 @@ def summarize(trajectory: Trajectory, target: Sequence[float] = (0.0, 0.0)) -> d
     Keys: ``final_ee_error`` [m] (distance of the hand to ``target`` at the end),
     ``final_ee_speed`` [m/s], ``max_abs_u`` [N·m], ``max_abs_v`` [rad/s],
     ``max_abs_q`` [rad], ``fallbacks``, ``median_step_ms`` / ``p99_step_ms`` [ms],
-    ``success``, ``status``, ``min_ee_error`` [m], ``reached`` (within 1 cm and below
+    ``success`` (:attr:`Trajectory.success`), ``status``, ``failures`` (why it
+    failed, :func:`brachio.verdict.failures`), ``fallback_fraction``,
+    ``limit_violation`` (largest excess over each limit), ``min_ee_error`` [m], ``reached`` (within 1 cm and below
     0.05 m/s at the end), ``reach_time`` [s] (first time the hand is within 1 cm and
     below 0.05 m/s and stays so; None if never), ``x_travel`` [m] (horizontal extent
     of the hand's path), ``final_ee``, ``final_cost``.
     """
     target = np.asarray(target, dtype=float)
+    failures = trajectory.failures
     error = np.linalg.norm(trajectory.ee - target, axis=1)
     speed = np.linalg.norm(trajectory.ee_vel, axis=1)
     solve_time = np.asarray(trajectory.stats.get("solve_time", np.zeros(0)), dtype=float)
@@ -94,8 +98,11 @@ def summarize(trajectory: Trajectory, target: Sequence[float] = (0.0, 0.0)) -> d
         "fallbacks": int(len(trajectory.failed_steps)),
         "median_step_ms": float(np.median(solve_time) * 1e3) if solve_time.size else 0.0,
         "p99_step_ms": float(np.percentile(solve_time, 99) * 1e3) if solve_time.size else 0.0,
-        "success": bool(trajectory.success),
+        "success": not failures,
         "status": trajectory.status,
+        "failures": failures,
+        "fallback_fraction": len(trajectory.failed_steps) / max(1, len(trajectory.control_t)),
+        "limit_violation": limit_violations(trajectory),
         "min_ee_error": float(np.min(error)),
         "reached": bool(inside[-1]),
         "reach_time": reach_time,
@@ -126,6 +133,7 @@ SUMMARY_COLUMNS = (
     ("max_abs_q", "max abs θ [rad]", "{:.4f}"),
     ("max_abs_v", "max abs θ̇ [rad/s]", "{:.2f}"),
     ("fallbacks", "fallbacks", "{}"),
+    ("success", "success", "{}"),
     ("median_step_ms", "median step [ms]", "{:.3f}"),
 )
 

@@ -24,6 +24,7 @@ import numpy as np
 from .exceptions import ParamsError
 from .robot import Robot
 from .trajectory import Trajectory
+from .verdict import limits_record
 
 
 class ControllerLike(Protocol):
@@ -158,6 +159,7 @@ def simulate(
             "substeps": substeps,
             "duration": float(t[-1]),
             "saturate": saturate,
+            "limits": limits_record(robot),
         },
     )
 

@@ -66,9 +66,18 @@ class Trajectory:
         return np.flatnonzero(np.asarray(fallback, dtype=bool))
 
     @property
+    def failures(self) -> list[str]:
+        """Why the run failed, one line each (:func:`brachio.verdict.failures`); empty on success."""
+        from .verdict import failures
+
+        return failures(self)
+
+    @property
     def success(self) -> bool:
-        """True when the run went to the end without diverging."""
-        return self.status == "ok"
+        """True when the run went to the end without diverging, without more than
+        :data:`brachio.verdict.MAX_FALLBACK_FRACTION` of its calls falling back, and
+        with every recorded limit kept (:mod:`brachio.verdict`)."""
+        return not self.failures
 
     def save(self, path: str | PathLike) -> Path:
         """Write the trajectory to a ``.npz`` file (no pickles) and return its path.

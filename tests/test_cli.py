@@ -32,3 +32,24 @@ def test_unknown_robot_file_is_one_clear_error(tmp_path, capsys):
     status = main(["simulate", "paper-1", "--robot", str(tmp_path / "nope.toml"), "--out", str(tmp_path)])
     assert status == 2
     assert "nope.toml" in capsys.readouterr().err
+
+
+def _failed_run():
+    from brachio import Robot, simulate
+
+    x0 = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return simulate(Robot(), x0, lambda t, x: np.array([np.nan, np.nan]), 0.1)
+
+
+def test_a_failed_run_prints_its_reasons_and_exits_1(tmp_path, capsys, monkeypatch):
+    """simulate of a run that failed (every call fell back) says FAILED with the reason, writes success false, exits 1."""
+    import brachio.cli as cli
+
+    monkeypatch.setattr(cli, "run_scenario", lambda *args, **kwargs: _failed_run())
+    assert main(["simulate", "paper-1", "--out", str(tmp_path)]) == cli.EXIT_RUN_FAILED == 1
+    out = capsys.readouterr().out
+    assert "paper-1: FAILED: 5 of 5 control calls fell back" in out
+    assert "| success | False |" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["success"] is False and summary["fallback_fraction"] == 1.0
+    assert summary["failures"] and summary["status"] == "ok"

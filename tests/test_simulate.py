@@ -95,9 +95,11 @@ class Failing(Controller):
 
 
 def test_failed_control_call_is_recorded_not_fatal(robot):
-    """An exception or a NaN torque holds the previous torque, is recorded, and the run goes on."""
+    """An exception or a NaN torque holds the previous torque, is recorded, and the run goes on
+    (to its end, but 2 fallbacks of 10 calls are more than a successful run allows)."""
     trajectory = simulate(robot, X1, Failing(), 0.2)
-    assert trajectory.success and len(trajectory.t) == 21
+    assert trajectory.status == "ok" and len(trajectory.t) == 21
+    assert not trajectory.success
     np.testing.assert_array_equal(trajectory.failed_steps, [2, 4])
     assert "solver exploded" in trajectory.stats["error"][2]
     assert "non-finite" in trajectory.stats["error"][4]
