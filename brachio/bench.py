@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from .experiments import run_scenario
+from .exceptions import ParamsError
 from .robot import Robot
 from .scenarios import SCENARIOS
 
@@ -57,9 +58,16 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         The bench dictionary of the module docstring, plus ``"machine"``, the mean
         QPs per call of the paper's settings (``"paper_sqp_iterations_mean"``) and,
         when asked, ``"paper_rti"``, ``"paper_proxsuite_only"`` and ``"n50_proxsuite_only"``.
+
+    Raises:
+        ParamsError: ``repeats`` is not an integer >= 1, or ``scenario`` is unknown.
     """
     from brachio.controllers import NMPC, NMPCSettings
 
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ParamsError("repeats", repeats, "must be an integer >= 1")
+    if scenario not in SCENARIOS:
+        raise ParamsError("scenario", scenario, f"must be one of {sorted(SCENARIOS)}")
     robot = Robot()
     case = SCENARIOS[scenario]
     paper = NMPCSettings.paper()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -24,7 +25,9 @@ from .robot import Robot
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS
 from .trajectory import Trajectory
-from .exceptions import BrachioError
+from .exceptions import BrachioError, ParamsError
+from .io import check_output_dir, check_output_file, write_text
+from .robot_record import robot_from_record
 from .experiments import path_table, reproduce, run_scenario, summarize, summary_markdown
 
 EXIT_OK = 0
@@ -46,12 +49,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scenario = SCENARIOS[args.scenario]
     settings = NMPCSettings.preset(args.preset)
     robot = _robot(args)
+    out = check_output_dir(args.out or _default_out(args), "--out")  # before the run, not after
+    check_viz_options(args)
     trajectory = run_scenario(scenario, settings, robot)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     trajectory.save(out / "trajectory.npz")
     summary = summarize(trajectory, settings.target)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     print(f"{scenario.name}: {scenario.description}; preset {args.preset!r}, target {settings.target}")
     print(path_table(trajectory))
     print(summary_markdown({scenario.name: summary}), end="")
@@ -59,6 +62,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     print(_status_line(scenario.name, summary))
     show(trajectory, args, robot, target=settings.target)
     return EXIT_OK if summary["success"] else EXIT_RUN_FAILED
+
+
+def _default_out(args: argparse.Namespace) -> str:
+    """``out/SCENARIO[-PRESET][-ROBOT]``: a folder of its own for each kind of run, so none overwrites another."""
+    name = args.scenario
+    if args.preset != "paper":
+        name += f"-{args.preset}"
+    if args.robot:
+        name += f"-{Path(args.robot).stem}"
+    return str(Path("out") / name)
 
 
 def _status_line(name: str, summary: dict) -> str:
@@ -70,6 +83,7 @@ def _status_line(name: str, summary: dict) -> str:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``brachio reproduce --out DIR``: both paper runs, figures 4–10 and a summary table."""
+    check_output_dir(args.out, "--out")
     result = reproduce(args.out, progress=not args.quiet)
     print(result["table"], end="")
     for path in result["figures"]:
@@ -85,6 +99,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
     from .bench import bench
 
+    if args.json:
+        check_output_file(args.json, "--json")  # before the bench, not after
     result = bench(repeats=args.repeats, paper_rti=True, proxsuite_only=True)
     print(f"machine: {result['machine']}")
     cases = (
@@ -99,7 +115,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"{label:30s} median {r['median_ms']:7.3f} ms   p99 {r['p99_ms']:7.3f} ms")
     print(f"{'whole paper run (500 steps)':30s} {result['paper_run_s']:7.3f} s")
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        write_text(args.json, json.dumps(result, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
 
@@ -119,6 +135,19 @@ def add_viz_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--speed", type=float, default=1.0, help="playback rate of --viz (default: 1, real time)"
     )
+
+
+def check_viz_options(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--speed`` or an ``--html`` path that cannot be written, before any run.
+
+    Raises:
+        ParamsError: Naming the option and its value.
+    """
+    speed = getattr(args, "speed", 1.0)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ParamsError("--speed", speed, "must be a positive, finite playback rate")
+    if getattr(args, "html", None):
+        check_output_file(args.html, "--html")
 
 
 def show(
@@ -155,13 +184,24 @@ def show(
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    """``brachio view FILE.npz [--html FILE]``: replay a saved trajectory."""
+    """``brachio view FILE.npz [--html FILE]``: replay a saved trajectory, on the robot that ran."""
+    check_viz_options(args)
     trajectory = Trajectory.load(args.trajectory)
-    robot = _robot(args)
+    if args.robot:
+        robot = _robot(args)
+    elif "robot" in trajectory.meta:
+        robot = robot_from_record(trajectory.meta["robot"], f"{args.trajectory}: meta.robot")
+    else:
+        print(
+            f"brachio: {args.trajectory} does not record its robot (an older file): drawing the "
+            "Table 1 robot; pass --robot FILE.toml if another one ran",
+            file=sys.stderr,
+        )
+        robot = Robot()
     if not args.html:
         args.viz = True
     show(trajectory, args, robot)
-    return 0
+    return EXIT_OK
 
 
 def add_view_command(sub: argparse._SubParsersAction) -> None:
@@ -170,7 +210,7 @@ def add_view_command(sub: argparse._SubParsersAction) -> None:
         "view", help="replay a saved trajectory live in Meshcat, or --html to write it"
     )
     p.add_argument("trajectory", metavar="FILE.npz", help="a trajectory written by simulate")
-    p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
+    p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: the one the file records)")
     add_viz_options(p)
     p.set_defaults(func=cmd_view)
 
@@ -182,7 +222,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", choices=sorted(SCENARIOS))
     p.add_argument("--preset", default="paper", choices=PRESETS, help="NMPC settings (default: paper)")
     p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
-    p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
+    p.add_argument(
+        "--out", metavar="DIR", help="output folder (default: out/SCENARIO[-PRESET][-ROBOT], one per kind of run)"
+    )
     add_viz_options(p)
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser("reproduce", help="the paper's two runs, its figures 4-10 and a summary")

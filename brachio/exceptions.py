@@ -39,6 +39,20 @@ class URDFError(BrachioError, ValueError):
     """A URDF could not be read, or describes a robot brachio cannot model."""
 
 
+class FileFormatError(BrachioError, ValueError):
+    """A file could not be read as what it should be (truncated, corrupted, foreign).
+
+    Attributes:
+        path: The file.
+        reason: What is wrong with it.
+    """
+
+    def __init__(self, path: Any, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
 class FrameNotFound(BrachioError, KeyError):
     """A frame name is not in the model.
 

@@ -13,6 +13,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .io import write_text
 from .robot import Robot
 from .scenarios import SCENARIOS, Scenario
 from .simulate import simulate
@@ -190,8 +191,8 @@ def reproduce(
             save_paper_figures(trajectories, out, tau_max=float(np.max(robot.tau_max)), target=tuple(settings.target))
         )
     table = summary_markdown(summaries)
-    (out / "summary.md").write_text(table)
-    (out / "summary.json").write_text(json.dumps(summaries, indent=2) + "\n")
+    write_text(out / "summary.md", table)
+    write_text(out / "summary.json", json.dumps(summaries, indent=2) + "\n")
     return {"summaries": summaries, "figures": figures, "table": table}
 
 

@@ -38,7 +38,10 @@ def _number(field_name: str, value: Any) -> float:
     """Return ``value`` as a finite float, or raise a ParamsError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParamsError(field_name, value, "must be a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range, e.g. 10**400
+        raise ParamsError(field_name, f"<integer of {len(str(abs(value)))} digits>", "is too large to be a float") from None
     if not math.isfinite(value):
         raise ParamsError(field_name, value, "must be finite")
     return value
@@ -240,13 +243,19 @@ class RobotParams:
         """Read parameters from a TOML file in the layout of ``DESIGN.md``.
 
         Raises:
-            ParamsError: The file is not valid TOML, or :meth:`from_dict` refuses it.
+            ParamsError: The file is not UTF-8 text or not valid TOML (the message names
+                the file), or :meth:`from_dict` refuses it.
+            OSError: The file cannot be opened.
         """
         with open(path, "rb") as file:
             try:
                 data = tomllib.load(file)
             except tomllib.TOMLDecodeError as error:
                 raise ParamsError(str(path), "<file>", f"is not valid TOML: {error}") from None
+            except UnicodeDecodeError as error:
+                raise ParamsError(
+                    str(path), "<file>", f"is not UTF-8 text (byte {error.start}: {error.reason})"
+                ) from None
         return cls.from_dict(data)
 
     # Export ------------------------------------------------------------------------

@@ -40,6 +40,7 @@ from . import kernels
 from . import urdf as urdf_module
 from .exceptions import FrameNotFound, URDFError
 from .params import RobotParams
+from .urdf_physics import check_urdf_physics
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _REVOLUTE = {
@@ -146,12 +147,22 @@ class Robot:
             means "no limit" and becomes ±inf).
 
         Raises:
-            URDFError: The URDF cannot be parsed, a joint is not revolute, the joint
+            URDFError: The URDF cannot be parsed, its physics is invalid (a mass
+                ≤ 0, an inertia not positive semidefinite, a zero axis, reversed
+                limits: :mod:`brachio.urdf_physics`), a joint is not revolute, the joint
                 axes are not parallel (the robot is not planar), or ``passive``
                 names a joint that does not exist.
             FrameNotFound: ``end_effector`` or ``support`` is not a frame of the model.
         """
         text, path = _read_urdf(source)
+        check_urdf_physics(text, path)
+        options = {  # how to load it again (brachio.robot_record)
+            "end_effector": end_effector,
+            "end_effector_offset": None if end_effector_offset is None else [float(c) for c in end_effector_offset],
+            "support": support,
+            "passive": [int(i) for i in passive],
+            "gravity": None if gravity is None else float(gravity),
+        }
         try:
             model = pin.buildModelFromXML(text)
         except Exception as error:  # Pinocchio raises ValueError or RuntimeError
@@ -170,6 +181,7 @@ class Robot:
             end_effector = name
         robot._setup(model, text, end_effector=end_effector, support=support, passive=passive)
         robot.params = None
+        robot.urdf_options = options
         robot.urdf_path = path
         if package_dirs is not None:
             robot.package_dirs = [os.fspath(d) for d in package_dirs]
@@ -218,7 +230,7 @@ class Robot:
             axes.append(data.oMi[j].rotation @ local_axis)
         normal = axes[0] / np.linalg.norm(axes[0])
         for j, axis in enumerate(axes, start=1):
-            if np.linalg.norm(np.cross(normal, axis)) > 1e-9:
+            if not np.linalg.norm(np.cross(normal, axis)) <= 1e-9:  # NaN fails too
                 raise URDFError(
                     f"joint {model.names[j]!r} turns about {np.round(axis, 6).tolist()}, not "
                     f"parallel to {np.round(normal, 6).tolist()}: the robot is not planar"

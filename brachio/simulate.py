@@ -24,6 +24,7 @@ import numpy as np
 from .exceptions import ParamsError
 from .robot import Robot
 from .trajectory import Trajectory
+from .robot_record import robot_record
 from .verdict import limits_record
 
 
@@ -36,6 +37,8 @@ class ControllerLike(Protocol):
 
 def _steps(name: str, interval: float, dt: float) -> int:
     """Number of ``dt`` in ``interval``, which must be a positive whole multiple."""
+    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or not math.isfinite(interval):
+        raise ParamsError(name, interval, "must be a finite number of seconds")
     ratio = interval / dt
     steps = int(round(ratio))
     if steps < 1 or not math.isclose(ratio, steps, rel_tol=0.0, abs_tol=1e-9):
@@ -160,6 +163,7 @@ def simulate(
             "duration": float(t[-1]),
             "saturate": saturate,
             "limits": limits_record(robot),
+            "robot": robot_record(robot),
         },
     )
 

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .exceptions import BrachioError
+from .exceptions import BrachioError, FileFormatError
+from .io import load_npz, save_npz
 
 
 @dataclass
@@ -80,30 +80,75 @@ class Trajectory:
         return not self.failures
 
     def save(self, path: str | PathLike) -> Path:
-        """Write the trajectory to a ``.npz`` file (no pickles) and return its path.
+        """Write the trajectory to a ``.npz`` file (no pickles), atomically, and return its path.
 
-        Arrays ``t, q, v, u, ee, ee_vel, control_t`` are stored under their names and
-        each stat under its own name (``cost``, ``solve_time``, ...).
+        Every array field (``t, q, v, u, ee, ee_vel, control_t``, and any a later
+        version adds) is stored under its name, each stat under its own name
+        (``cost``, ``solve_time``, ...), and the other fields (``status``, ``meta``,
+        ...) in the JSON header (:func:`brachio.io.save_npz`).
         """
-        path = Path(path)
-        arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        arrays: dict[str, np.ndarray] = {}
+        header: dict[str, Any] = {}
+        for f in fields(self):
+            if f.name == "stats":
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                arrays[f.name] = value
+            else:
+                header[f.name] = value
         clash = set(arrays) & set(self.stats)
         if clash:
             raise BrachioError(f"stats {sorted(clash)} would overwrite trajectory arrays")
         arrays.update(self.stats)
-        header = {"status": self.status, "meta": self.meta, "stats": sorted(self.stats)}
-        arrays["header"] = np.array(json.dumps(header))
-        with open(path, "wb") as file:  # np.savez would append .npz to other suffixes
-            np.savez(file, **arrays)
-        return path
+        header["stats"] = sorted(self.stats)
+        return save_npz(path, arrays, header)
 
     @classmethod
     def load(cls, path: str | PathLike) -> "Trajectory":
-        """Read a trajectory written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            if "header" not in data:
-                raise BrachioError(f"{path} is not a brachio trajectory: no 'header' array")
-            header = json.loads(str(data["header"]))
-            arrays = {name: data[name] for name in cls._ARRAYS}
-            stats = {name: data[name] for name in header["stats"]}
-        return cls(**arrays, stats=stats, status=header["status"], meta=header["meta"])
+        """Read a trajectory written by :meth:`save` (by this version or an earlier one).
+
+        Raises:
+            FileFormatError: The file is not a readable ``.npz``, not a brachio
+                trajectory, or its arrays are missing or of inconsistent shapes; the
+                message names the file and what is wrong.
+        """
+        arrays, header = load_npz(path)
+        if header is None:
+            raise FileFormatError(path, "is not a brachio trajectory: no 'header' array")
+        stat_names = header.get("stats", [])
+        if not isinstance(stat_names, list) or not all(isinstance(n, str) for n in stat_names):
+            raise FileFormatError(path, f"header 'stats' = {stat_names!r}: must be a list of names")
+        kwargs: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name == "stats":
+                continue
+            if f.name in arrays and f.name not in stat_names:  # a stat may share a header field's name
+                kwargs[f.name] = arrays[f.name]
+            elif f.name in header:
+                kwargs[f.name] = header[f.name]
+            elif f.name in cls._ARRAYS[:6]:
+                raise FileFormatError(path, f"is not a brachio trajectory: no {f.name!r} array")
+        missing = [n for n in stat_names if n not in arrays]
+        if missing:
+            raise FileFormatError(path, f"stats {missing} are listed in its header but not stored")
+        trajectory = cls(**kwargs, stats={name: arrays[name] for name in stat_names})
+        _check_shapes(trajectory, path)
+        return trajectory
+
+
+def _check_shapes(trajectory: Trajectory, path: str | PathLike) -> None:
+    """Raise FileFormatError unless the arrays of a loaded trajectory fit together."""
+    t = np.asarray(trajectory.t)
+    if t.ndim != 1 or t.size < 1:
+        raise FileFormatError(path, f"t has shape {t.shape}: must be (K+1,) with K >= 0")
+    samples = t.size
+    expected = {"q": samples, "v": samples, "ee": samples, "ee_vel": samples, "u": samples - 1}
+    for name, rows in expected.items():
+        array = np.asarray(getattr(trajectory, name))
+        if array.ndim != 2 or array.shape[0] != rows:
+            raise FileFormatError(path, f"{name} has shape {array.shape}: must have {rows} rows, as t has {samples} samples")
+    if trajectory.ee.shape[1] != 2 or trajectory.ee_vel.shape[1] != 2:
+        raise FileFormatError(path, f"ee has shape {trajectory.ee.shape}: must be (K+1, 2)")
+    if not isinstance(trajectory.meta, dict) or not isinstance(trajectory.status, str):
+        raise FileFormatError(path, "header 'meta' must be an object and 'status' a string")

@@ -48,7 +48,6 @@ fallback: the previous plan shifted, clipped to the torque limits, recorded as s
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -58,7 +57,8 @@ from typing import Any, Optional
 
 import numpy as np
 
-from brachio.exceptions import ParamsError, SolveFailed
+from brachio.exceptions import FileFormatError, ParamsError, SolveFailed
+from brachio.io import load_npz, save_npz
 from brachio.robot import Robot
 
 from . import kernels
@@ -272,8 +272,7 @@ class Plan:
     _ARRAYS = ("xs", "us", "X", "w", "w_box")
 
     def save(self, path: str | PathLike) -> Path:
-        """Write the plan to a ``.npz`` file (no pickles), e.g. to replay a failed step."""
-        path = Path(path)
+        """Write the plan to a ``.npz`` file (no pickles, atomically), e.g. to replay a failed step."""
         arrays = {name: getattr(self, name) for name in self._ARRAYS if getattr(self, name) is not None}
         header = {
             "cost": self.cost,
@@ -282,17 +281,20 @@ class Plan:
             "iterations": self.iterations,
             "qp_status": self.qp_status,
         }
-        with open(path, "wb") as file:
-            np.savez(file, header=np.array(json.dumps(header)), **arrays)
-        return path
+        return save_npz(path, arrays, header)
 
     @classmethod
     def load(cls, path: str | PathLike) -> "Plan":
-        """Read a plan written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            header = json.loads(str(data["header"]))
-            arrays = {name: data[name] for name in cls._ARRAYS if name in data.files}
-        return cls(**arrays, **{**header, "kkt": KKT(**header["kkt"])})
+        """Read a plan written by :meth:`save`.
+
+        Raises:
+            FileFormatError: The file is not a readable plan; the message names it.
+        """
+        arrays, header = load_npz(path)
+        try:
+            return cls(**{k: v for k, v in arrays.items() if k in cls._ARRAYS}, **{**header, "kkt": KKT(**header["kkt"])})
+        except (TypeError, KeyError) as error:
+            raise FileFormatError(path, f"is not a brachio plan ({type(error).__name__}: {error})") from None
 
 
 def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:

@@ -103,16 +103,17 @@ class QP:
         return float(0.5 * z @ self.H @ z + self.g @ z)
 
     def save(self, path) -> None:
-        """Write the QP to a ``.npz`` file, to replay a failing solve."""
-        arrays = {k: v for k, v in self.__dict__.items() if v is not None}
-        with open(path, "wb") as file:
-            np.savez(file, **arrays)
+        """Write the QP to a ``.npz`` file (atomically, :func:`brachio.io.save_npz`), to replay a failing solve."""
+        from brachio.io import save_npz
+
+        save_npz(path, {k: v for k, v in self.__dict__.items() if v is not None})
 
     @classmethod
     def load(cls, path) -> "QP":
-        """Read a QP written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            return cls(**{k: data[k] for k in data.files})
+        """Read a QP written by :meth:`save` (a damaged file is a :class:`~brachio.exceptions.FileFormatError`)."""
+        from brachio.io import load_npz
+
+        return cls(**load_npz(path)[0])
 
 
 @dataclass

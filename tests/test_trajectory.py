@@ -59,3 +59,48 @@ def test_loading_a_foreign_npz_is_a_clear_error(tmp_path):
     np.savez(path, a=np.zeros(3))
     with pytest.raises(BrachioError, match="other.npz"):
         Trajectory.load(path)
+
+
+def test_a_file_written_by_the_earlier_format_still_loads(trajectory, tmp_path):
+    """A trajectory .npz as brachio wrote it before brachio.io (header: status, meta, stats) loads as before."""
+    import json
+
+    arrays = {name: getattr(trajectory, name) for name in ("t", "q", "v", "u", "ee", "ee_vel", "control_t")}
+    arrays.update(trajectory.stats)
+    old_meta = {"dt": 0.01, "control_interval": 0.02}
+    header = {"status": "ok", "meta": old_meta, "stats": sorted(trajectory.stats)}
+    path = tmp_path / "old.npz"
+    with open(path, "wb") as file:
+        np.savez(file, header=np.array(json.dumps(header)), **arrays)
+    loaded = Trajectory.load(path)
+    np.testing.assert_array_equal(loaded.q, trajectory.q)
+    assert loaded.meta == old_meta and loaded.status == "ok" and sorted(loaded.stats) == sorted(trajectory.stats)
+
+
+def test_extra_fields_ride_along_in_the_file(tmp_path):
+    """A Trajectory subclass with more fields (arrays and plain data) saves and loads them, unchanged code."""
+    from dataclasses import dataclass, field
+
+    @dataclass
+    class Extended(Trajectory):
+        grasp: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+        events: list = field(default_factory=list)
+
+    base = simulate(Robot(), np.array([-1.5, 0, 0, 0, 0, 0]), Reporting(), 0.1)
+    run = Extended(**{k: getattr(base, k) for k in ("t", "q", "v", "u", "ee", "ee_vel", "control_t", "stats", "status", "meta")},
+                   grasp=np.arange(11), events=[{"t": 0.05, "kind": "release"}])
+    loaded = Extended.load(run.save(tmp_path / "x.npz"))
+    np.testing.assert_array_equal(loaded.grasp, np.arange(11))
+    assert loaded.events == [{"t": 0.05, "kind": "release"}]
+
+
+def test_arrays_of_inconsistent_shapes_are_refused_naming_the_file(trajectory, tmp_path):
+    """A file whose q has fewer rows than t is a FileFormatError, not an IndexError later."""
+    from brachio.exceptions import FileFormatError
+    from brachio.io import load_npz, save_npz
+
+    arrays, header = load_npz(trajectory.save(tmp_path / "run.npz"))
+    arrays["q"] = arrays["q"][:-1]
+    save_npz(tmp_path / "bad.npz", arrays, header)
+    with pytest.raises(FileFormatError, match=r"bad\.npz: q has shape \(30, 3\)"):
+        Trajectory.load(tmp_path / "bad.npz")

@@ -50,6 +50,7 @@ import numpy as np
 import pinocchio as pin
 
 from brachio.exceptions import ViewerError
+from brachio.io import write_text
 from brachio.robot import Robot
 from brachio.trajectory import Trajectory
 
@@ -726,5 +727,5 @@ def export_html(
     viewer = Viewer(robot, target=_target(trajectory, target), live=False)
     viewer.set_animation(trajectory, fps=fps, play=True)
     path = Path(path)
-    path.write_text(viewer.static_html(), encoding="utf-8")
+    write_text(path, viewer.static_html())  # atomically: brachio.io
     return path
