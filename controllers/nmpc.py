@@ -63,6 +63,7 @@ from brachio.robot import Robot
 
 from . import kernels
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .budget import Deadline, QPTimes
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
@@ -102,6 +103,13 @@ class NMPCSettings:
             (Goldfarb–Idnani, :attr:`ProxQPSolver.active_set_first`), which hands the
             QPs with many active constraints to ProxSuite; False sends every QP to
             ProxSuite.
+        time_budget: Wall time a control call may take [s]; None (the default) is the
+            control interval, ``math.inf`` no limit. The SQP stops at it with the plan
+            it has (status ``"time_budget"``), or meets it with the fallback; a QP
+            that cannot fit in the time left is not started
+            (:mod:`brachio.controllers.budget`). The first call of a controller that
+            was not warmed up (:meth:`NMPC.warm_up`) loads the compiled kernels and is
+            not held to it.
     """
 
     horizon: int = 5
@@ -124,6 +132,7 @@ class NMPCSettings:
     v_margin: float = 0.0
     warm_duals: bool = False
     qp_active_set_first: bool = True
+    time_budget: Optional[float] = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -159,9 +168,17 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
+        budget = self.time_budget
+        if budget is not None and not (isinstance(budget, (int, float)) and not isinstance(budget, bool) and budget > 0):
+            raise ParamsError("time_budget", budget, "must be a positive number of seconds, math.inf, or None")
         for name in ("warm_duals", "qp_active_set_first"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
+
+    @property
+    def budget(self) -> float:
+        """The time budget of a call [s]: ``time_budget``, or the control interval when None."""
+        return self.control_interval if self.time_budget is None else float(self.time_budget)
 
     @property
     def shift(self) -> int:
@@ -367,6 +384,8 @@ class NMPC(Controller):
         self.problem = build_problem(self._robot, self._settings)
         self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
         self.solver.active_set_first = self._settings.qp_active_set_first
+        self.qp_times = QPTimes()
+        self._timed = False  # the first call loads the compiled kernels: not held to the budget
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -428,10 +447,12 @@ class NMPC(Controller):
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
         start = time.perf_counter()
+        deadline = Deadline(self._settings.budget if self._timed else math.inf)
+        self._timed = True
         us, w, w_box = self._shifted_guess()
         lo, hi = self.problem.control_bounds()
         try:
-            plan = self.solve(x, us, w, w_box, prepared=self._prepared())
+            plan = self.solve(x, us, w, w_box, prepared=self._prepared(), deadline=deadline)
             fallback = False
             error = ""
         except SolveFailed as failure:
@@ -508,6 +529,7 @@ class NMPC(Controller):
         w: np.ndarray | None = None,
         w_box: np.ndarray | None = None,
         prepared: HorizonData | None = None,
+        deadline: Deadline | None = None,
     ) -> Plan:
         """Solve the horizon from ``x0`` by SQP (or one RTI step).
 
@@ -529,6 +551,8 @@ class NMPC(Controller):
             prepared: RTI only: a linearisation point with derivatives over the
                 horizon (the previous call's ``Plan.prepared``); its controls are the
                 guess, and ``us`` is ignored.
+            deadline: When to stop (:class:`~brachio.controllers.budget.Deadline`); None
+                for no time limit.
 
         Returns:
             The :class:`Plan`.
@@ -591,10 +615,18 @@ class NMPC(Controller):
             # Only the first QP of a call takes the given dual guess: between SQP
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
+            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining()):
+                if iterations == 0:
+                    raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
+                status = "time_budget"
+                break
+            qp_start = time.perf_counter()
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, None, None, w, w_box)
             else:
                 result = solver.solve(qp)
+            if deadline is not None and math.isfinite(deadline.budget):
+                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
             iterations += 1
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
@@ -617,6 +649,7 @@ class NMPC(Controller):
             merit = cost + mu * v1
             slope = float(qp.g @ delta) - mu * v1
             alpha = 1.0
+            out_of_time = False
             while True:
                 trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
@@ -627,6 +660,12 @@ class NMPC(Controller):
                 alpha *= 0.5
                 if alpha < settings.min_step:
                     break
+                if deadline is not None and deadline.expired():
+                    out_of_time = True
+                    break
+            if out_of_time:
+                status = "time_budget"  # out of time in the line search: keep the last iterate
+                break
             if not math.isfinite(trial_cost):
                 raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
             us, data, cost = trial_us, trial, trial_cost

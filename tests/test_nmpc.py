@@ -2,6 +2,8 @@
 
 from dataclasses import replace
 
+import math
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize, nnls
@@ -264,8 +266,10 @@ def test_plan_save_load_round_trip(converged, tmp_path):
 def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
     """With warm_duals, the next call's first QP gets the shifted multipliers; the plan is the cold one's."""
     x0 = SCENARIOS["paper-1"].initial_state
-    cold = NMPC(ROBOT, NMPCSettings.paper())
-    warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True))
+    # No time budget: the process's first warm-started QP loads more code (22 ms measured),
+    # which a 20 ms budget would cut short; this test compares plans, not times.
+    cold = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=math.inf))
+    warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True, time_budget=math.inf))
     guesses = _spy(warm.solver, "solve", lambda args, kwargs, result: len(args) > 3 and args[3] is not None)
     for t in (0.0, 0.02):
         u_cold, u_warm = cold(t, x0), warm(t, x0)

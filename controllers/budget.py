@@ -1,0 +1,71 @@
+r"""The time budget of a control call, and what a QP of a given size costs on this machine.
+
+A controller meant for real time must answer within its control interval, whatever
+the input. :class:`~brachio.controllers.nmpc.NMPC` gives each call a budget
+(``NMPCSettings.time_budget``, by default the control interval) and keeps to it in
+three ways:
+
+- **between SQP iterations** it stops when the budget is spent, with the plan it has
+  (its last iterate, whose torques are within their box; status ``"time_budget"``),
+  and a line search out of time keeps the last accepted iterate;
+- **before a QP** it asks :meth:`QPTimes.fits` whether a QP of that size can still
+  fit: when not even the fastest solve of that size seen so far fits in the time
+  left, the QP is not started (after the first QP of the call: the plan so far;
+  before it: the fallback, recorded). Nothing is predicted of a size not seen yet:
+  its first QP is solved and timed, so a horizon far too long for its budget
+  overruns once, and is then met by the fallback at once;
+- **inside a QP** it relies on the solver's iteration limits (ProxSuite's
+  ``max_iter`` outer and ``max_iter_in`` inner iterations; it has no time limit)
+  and on the QPs being feasible: with the soft state limits
+  (:mod:`brachio.controllers.soft`), a QP whose hard form is infeasible is found so
+  in a few iterations and replaced by its always-feasible ℓ1 form, where ProxSuite's
+  closest-feasible search had run an infeasible QP of the paper's size for 2.5 million
+  inner iterations (97 s) before giving up (``docs/hostile-inputs.md``).
+
+Within the budget nothing changes: a call that finishes early gives the same plan as
+without one. A call that reaches it depends on the machine's speed, as any real-time
+controller's does; ``time_budget = math.inf`` turns the budget off.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+
+class QPTimes:
+    """Learns the cheapest solve of each QP size on this machine, to tell whether a QP still fits."""
+
+    def __init__(self) -> None:
+        self._fastest: dict[tuple[int, int], float] = {}
+
+    def fastest(self, n: int, m: int) -> float:
+        """The fastest timed solve of ``n`` variables and ``m`` rows [s]; 0 before the first."""
+        return self._fastest.get((n, m), 0.0)
+
+    def record(self, n: int, m: int, elapsed: float) -> None:
+        """Learn from one solve that took ``elapsed`` [s]."""
+        self._fastest[(n, m)] = min(self._fastest.get((n, m), math.inf), elapsed)
+
+    def fits(self, n: int, m: int, remaining: float) -> bool:
+        """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]."""
+        return self.fastest(n, m) < remaining
+
+
+class Deadline:
+    """A point in time a call must end by (``time.perf_counter`` seconds)."""
+
+    def __init__(self, budget: float) -> None:
+        self.budget = float(budget)
+        self.end = time.perf_counter() + self.budget
+
+    def remaining(self) -> float:
+        """Seconds left, ≤ 0 once past; inf for an infinite budget."""
+        return math.inf if math.isinf(self.budget) else self.end - time.perf_counter()
+
+    def expired(self) -> bool:
+        """True once the budget is spent."""
+        return self.remaining() <= 0.0
+
+
+__all__ = ["Deadline", "QPTimes"]

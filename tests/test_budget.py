@@ -1,0 +1,89 @@
+"""Specification of brachio.controllers.budget: a control call keeps to its time budget."""
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError, Robot
+from brachio.controllers import NMPC, NMPCSettings
+from brachio.controllers.budget import Deadline, QPTimes
+from brachio.scenarios import SCENARIOS
+
+ROBOT = Robot()
+X1 = SCENARIOS["paper-1"].initial_state
+X3 = np.array([-2.0, 1.0, 0.5, 2.0, 3.0, -3.0])  # the paper's SQP takes three QPs from here
+
+
+def test_qp_times_learn_the_fastest_solve_of_each_size():
+    """An unseen size always fits; a seen one fits only when its fastest solve is shorter than the time left."""
+    times = QPTimes()
+    assert times.fits(10, 30, 1e-9)
+    times.record(10, 30, 2e-3)
+    times.record(10, 30, 1e-3)
+    times.record(10, 30, 5e-3)
+    assert times.fastest(10, 30) == 1e-3 and times.fastest(20, 60) == 0.0
+    assert times.fits(10, 30, 1.5e-3) and not times.fits(10, 30, 0.5e-3)
+
+
+def test_a_deadline_counts_down_and_an_infinite_one_never_expires():
+    """Deadline.remaining decreases to below zero; an infinite budget stays infinite."""
+    deadline = Deadline(1e-3)
+    assert 0 < deadline.remaining() <= 1e-3
+    time.sleep(2e-3)
+    assert deadline.expired() and deadline.remaining() < 0
+    assert Deadline(math.inf).remaining() == math.inf and not Deadline(math.inf).expired()
+
+
+def test_the_default_budget_is_the_control_interval():
+    """time_budget None means the control interval; an explicit one, or inf, is kept."""
+    assert NMPCSettings.paper().budget == 0.02
+    assert NMPCSettings(time_budget=0.005).budget == 0.005
+    assert NMPCSettings(time_budget=math.inf).budget == math.inf
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, "fast", True])
+def test_a_bad_time_budget_is_refused_naming_it(value):
+    """A budget that is not a positive number of seconds is a ParamsError naming time_budget."""
+    with pytest.raises(ParamsError) as caught:
+        NMPCSettings(time_budget=value)
+    assert caught.value.field == "time_budget"
+
+
+def test_an_sqp_out_of_time_returns_the_plan_it_has():
+    """With QPs of 20 ms and a 30 ms budget, a call that needs three QPs stops after two with status time_budget."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=0.03))
+    nmpc.warm_up()
+    real = nmpc.solver.solve
+
+    def slow(qp, *args, **kwargs):
+        time.sleep(0.02)
+        return real(qp, *args, **kwargs)
+
+    nmpc.solver.solve = slow
+    unhindered = NMPC(ROBOT)
+    unhindered(0.0, X3)
+    assert unhindered.step_info()["sqp_iterations"] == 3
+    u = nmpc(0.0, X3)
+    info = nmpc.step_info()
+    assert info["status"] == "time_budget" and not info["fallback"]
+    assert info["sqp_iterations"] == 2 and np.all(np.abs(u) <= 30.0)
+    assert info["solve_time"] < 2 * 0.03
+
+
+def test_a_budget_too_short_for_any_qp_is_met_by_the_fallback():
+    """When not even the fastest QP seen fits, no QP starts: the call falls back at once, saying why."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=1e-7))
+    nmpc.warm_up()  # the first call, untimed, learns what a QP takes
+    nmpc(0.0, X1)
+    info = nmpc.step_info()
+    assert info["fallback"] and "time budget" in info["error"]
+
+
+def test_the_first_call_without_warm_up_is_not_held_to_the_budget():
+    """The first call (which loads the compiled kernels) solves normally even with a tiny budget."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=1e-7))
+    nmpc(0.0, X1)
+    assert nmpc.step_info()["status"] == "converged"
