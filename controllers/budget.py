@@ -52,20 +52,36 @@ class QPTimes:
         return self.fastest(n, m) < remaining
 
 
-class Deadline:
-    """A point in time a call must end by (``time.perf_counter`` seconds)."""
+CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
+"""How a budget is counted: the calling thread's CPU time, or wall time."""
 
-    def __init__(self, budget: float) -> None:
+
+class Deadline:
+    """A budget [s] counted from now on a clock of :data:`CLOCKS`.
+
+    ``"cpu"`` (the NMPC's default) counts the work of the calling thread only, so that
+    other processes on a shared machine (seen here: calls of 0.3 ms stretched past
+    70 ms by five concurrent jobs on two cores) do not change which plan a call
+    returns; on a controller pinned to its own core the two clocks agree. ``"wall"``
+    counts elapsed time.
+    """
+
+    def __init__(self, budget: float, clock: str = "cpu") -> None:
         self.budget = float(budget)
-        self.end = time.perf_counter() + self.budget
+        self._now = CLOCKS[clock]
+        self.end = self._now() + self.budget
 
     def remaining(self) -> float:
         """Seconds left, ≤ 0 once past; inf for an infinite budget."""
-        return math.inf if math.isinf(self.budget) else self.end - time.perf_counter()
+        return math.inf if math.isinf(self.budget) else self.end - self._now()
 
     def expired(self) -> bool:
         """True once the budget is spent."""
         return self.remaining() <= 0.0
 
+    def clock(self) -> float:
+        """The deadline's clock now [s] (to time a QP on the same clock)."""
+        return self._now()
 
-__all__ = ["Deadline", "QPTimes"]
+
+__all__ = ["CLOCKS", "Deadline", "QPTimes"]

@@ -63,13 +63,15 @@ from brachio.robot import Robot
 
 from . import kernels
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
-from .budget import Deadline, QPTimes
+from .budget import CLOCKS, Deadline, QPTimes
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
 from .qp import QP, ProxQPSolver, QPResult
+from .soft import DEFAULT_PENALTY, QP_ITERATION_LIMITS, ElasticSolver, check_start
 
 MODES = ("sqp", "rti")
+
 PRESETS = ("paper", "reach")
 
 
@@ -110,6 +112,15 @@ class NMPCSettings:
             (:mod:`brachio.controllers.budget`). The first call of a controller that
             was not warmed up (:meth:`NMPC.warm_up`) loads the compiled kernels and is
             not held to it.
+        budget_clock: ``"cpu"`` (the calling thread's CPU time, so that other load
+            on the machine changes no plan) or ``"wall"`` (elapsed time), see
+            :class:`~brachio.controllers.budget.Deadline`.
+        soft_limits: Soft joint angle and speed limits (elastic mode,
+            :mod:`brachio.controllers.soft`): a QP whose hard form is infeasible is
+            solved in its ℓ1 exact-penalty form, so the call still plans (a state
+            outside its limits is steered back); the torque box stays hard. False:
+            such a QP fails the call (its fallback).
+        soft_penalty: ρ of the soft limits [cost per rad or rad/s of violation].
     """
 
     horizon: int = 5
@@ -133,6 +144,9 @@ class NMPCSettings:
     warm_duals: bool = False
     qp_active_set_first: bool = True
     time_budget: Optional[float] = None
+    budget_clock: str = "cpu"
+    soft_limits: bool = True
+    soft_penalty: float = DEFAULT_PENALTY
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -171,7 +185,11 @@ class NMPCSettings:
         budget = self.time_budget
         if budget is not None and not (isinstance(budget, (int, float)) and not isinstance(budget, bool) and budget > 0):
             raise ParamsError("time_budget", budget, "must be a positive number of seconds, math.inf, or None")
-        for name in ("warm_duals", "qp_active_set_first"):
+        if self.budget_clock not in CLOCKS:
+            raise ParamsError("budget_clock", self.budget_clock, f"must be one of {sorted(CLOCKS)}")
+        if not (isinstance(self.soft_penalty, (int, float)) and math.isfinite(self.soft_penalty) and self.soft_penalty > 0):
+            raise ParamsError("soft_penalty", self.soft_penalty, "must be a positive, finite number")
+        for name in ("warm_duals", "qp_active_set_first", "soft_limits"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
 
@@ -264,6 +282,8 @@ class Plan:
         iterations: SQP iterations (QPs solved).
         qp_status: Status of the last QP.
         w, w_box: Last QP's multipliers, for warm starts.
+        soft_qps: QPs of the call solved in their soft (elastic) form.
+        slack: Largest slack of those [rad or rad/s]: how far the plan let a limit go.
         prepared: RTI only: the next call's linearisation point, the plan shifted by
             one control interval and integrated with its derivatives from the state it
             predicts then (:meth:`NMPC.solve`); not saved.
@@ -280,6 +300,8 @@ class Plan:
     w: Optional[np.ndarray] = None
     w_box: Optional[np.ndarray] = None
     prepared: Optional[HorizonData] = field(default=None, repr=False)
+    soft_qps: int = 0
+    slack: float = 0.0
 
     @property
     def u0(self) -> np.ndarray:
@@ -297,6 +319,8 @@ class Plan:
             "status": self.status,
             "iterations": self.iterations,
             "qp_status": self.qp_status,
+            "soft_qps": self.soft_qps,
+            "slack": self.slack,
         }
         return save_npz(path, arrays, header)
 
@@ -382,8 +406,9 @@ class NMPC(Controller):
         self._robot = robot
         self._settings = NMPCSettings.paper() if settings is None else settings
         self.problem = build_problem(self._robot, self._settings)
-        self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
+        self.solver = self._hard_solver(self._settings)
         self.solver.active_set_first = self._settings.qp_active_set_first
+        self.elastic = ElasticSolver(self._settings.soft_penalty, self._settings.qp_eps_abs)
         self.qp_times = QPTimes()
         self._timed = False  # the first call loads the compiled kernels: not held to the budget
         self.plan: Plan | None = None
@@ -412,8 +437,11 @@ class NMPC(Controller):
         if settings.horizon != self._settings.horizon:
             self.plan = None
         self._settings = settings
+        if settings.soft_limits != self._settings.soft_limits:
+            self.solver = self._hard_solver(settings)
         self.solver.eps_abs = settings.qp_eps_abs
         self.solver.active_set_first = settings.qp_active_set_first
+        self.elastic = ElasticSolver(settings.soft_penalty, settings.qp_eps_abs)
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
@@ -439,7 +467,14 @@ class NMPC(Controller):
     # Controller interface -----------------------------------------------------------
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        """Forget the previous plan and multipliers (and what the QP solver learnt from past QPs)."""
+        """Forget the previous plan and multipliers (and what the QP solver learnt from past QPs).
+
+        Raises:
+            ParamsError: ``x0`` has an angle outside its limits by more than a full
+                turn (:func:`brachio.controllers.soft.check_start`).
+        """
+        if x0 is not None:
+            check_start(x0, self._robot.q_lower, self._robot.q_upper)
         self.plan = None
         self._info = {}
         self.solver.reset()
@@ -447,7 +482,7 @@ class NMPC(Controller):
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
         start = time.perf_counter()
-        deadline = Deadline(self._settings.budget if self._timed else math.inf)
+        deadline = Deadline(self._settings.budget if self._timed else math.inf, self._settings.budget_clock)
         self._timed = True
         us, w, w_box = self._shifted_guess()
         lo, hi = self.problem.control_bounds()
@@ -480,6 +515,8 @@ class NMPC(Controller):
             "kkt_stationarity": plan.kkt.stationarity,
             "kkt_primal": plan.kkt.primal,
             "kkt_complementarity": plan.kkt.complementarity,
+            "soft_qps": plan.soft_qps,
+            "slack": plan.slack,
             "solve_time": elapsed,
             "fallback": fallback,
         }
@@ -585,6 +622,7 @@ class NMPC(Controller):
         kkt = KKT()
         result: QPResult | None = None
         next_point = None
+        soft_qps, slack = 0, 0.0
         iterations = 0  # QPs solved
         while True:
             # Convergence test before another QP: the NLP's KKT residuals at the new
@@ -620,14 +658,18 @@ class NMPC(Controller):
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
                 break
-            qp_start = time.perf_counter()
+            qp_start = deadline.clock() if deadline is not None else 0.0
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, None, None, w, w_box)
             else:
                 result = solver.solve(qp)
             if deadline is not None and math.isfinite(deadline.budget):
-                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
+                self.qp_times.record(qp.n, qp.n_in, deadline.clock() - qp_start)
             iterations += 1
+            if not result.found and settings.soft_limits and qp.n_in:
+                result = self._soft_solve(qp, result, deadline)  # elastic mode
+                soft_qps += 1
+                slack = max(slack, float(np.max(result.extras.get("slack", _EMPTY), initial=0.0)))
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
             w, w_box = result.w, result.w_box
@@ -685,7 +727,27 @@ class NMPC(Controller):
             w=w,
             w_box=w_box,
             prepared=next_point,
+            soft_qps=soft_qps,
+            slack=slack,
         )
+
+    def _hard_solver(self, settings: NMPCSettings) -> ProxQPSolver:
+        """The QP solver; with soft limits it reports infeasibility at once (the elastic form follows) within bounded iterations."""
+        solver = ProxQPSolver(eps_abs=settings.qp_eps_abs, infeasibility_solving=not settings.soft_limits)
+        if settings.soft_limits:
+            solver.max_iter, solver.max_iter_in = QP_ITERATION_LIMITS
+        return solver
+
+    def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
+        """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
+        n, m = qp.n + qp.n_in, 2 * qp.n_in
+        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining()):
+            return hard
+        start = deadline.clock() if deadline is not None else 0.0
+        result = self.elastic.solve(qp)
+        if deadline is not None and math.isfinite(deadline.budget):
+            self.qp_times.record(n, m, deadline.clock() - start)
+        return result
 
     def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
         """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`)."""

@@ -317,6 +317,7 @@ class ProxQPSolver:
             raise ParamsError("mu_in", mu_in, "must be > 0")
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
+        self.max_iter_in = 1500  # ProxSuite's inner iterations per outer one (its default)
         self.warm_max_iter = int(warm_max_iter)
         self.mu_in = float(mu_in)
         self.infeasibility_solving = bool(infeasibility_solving)
@@ -340,6 +341,7 @@ class ProxQPSolver:
         settings.eps_abs = self.eps_abs
         settings.eps_rel = 0.0
         settings.max_iter = self.max_iter
+        settings.max_iter_in = self.max_iter_in
         settings.verbose = False
         settings.default_mu_in = self.mu_in if mu_in is None else mu_in
         settings.primal_infeasibility_solving = self.infeasibility_solving
@@ -457,6 +459,7 @@ class ProxQPSolver:
             else:
                 solver.update(qp.H, qp.g, qp.A, qp.b, C, l, u, *box_args, update_preconditioner=False)
             settings = solver.settings
+            settings.max_iter_in = self.max_iter_in
             if warm:
                 z_guess = self._z_guess
                 z_guess[:] = 0.0

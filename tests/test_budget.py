@@ -30,11 +30,22 @@ def test_qp_times_learn_the_fastest_solve_of_each_size():
 
 def test_a_deadline_counts_down_and_an_infinite_one_never_expires():
     """Deadline.remaining decreases to below zero; an infinite budget stays infinite."""
-    deadline = Deadline(1e-3)
+    deadline = Deadline(1e-3, "wall")
     assert 0 < deadline.remaining() <= 1e-3
     time.sleep(2e-3)
     assert deadline.expired() and deadline.remaining() < 0
     assert Deadline(math.inf).remaining() == math.inf and not Deadline(math.inf).expired()
+
+
+def test_a_cpu_deadline_counts_this_threads_work_not_waiting():
+    """On the CPU clock, sleeping spends (almost) nothing of the budget and computing spends it."""
+    deadline = Deadline(5e-3, "cpu")
+    time.sleep(10e-3)
+    assert not deadline.expired()
+    end = time.perf_counter() + 20e-3
+    while time.perf_counter() < end:
+        sum(range(1000))
+    assert deadline.expired()
 
 
 def test_the_default_budget_is_the_control_interval():
@@ -54,7 +65,7 @@ def test_a_bad_time_budget_is_refused_naming_it(value):
 
 def test_an_sqp_out_of_time_returns_the_plan_it_has():
     """With QPs of 20 ms and a 30 ms budget, a call that needs three QPs stops after two with status time_budget."""
-    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=0.03))
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=0.03, budget_clock="wall"))
     nmpc.warm_up()
     real = nmpc.solver.solve
 

@@ -160,8 +160,9 @@ def test_closed_loop_respects_every_limit():
 
 
 def test_failed_qp_gives_the_recorded_fallback_in_closed_loop(monkeypatch):
-    """A QP solver that reports no solution yields the shifted previous plan, recorded as a fallback, and no exception."""
-    nmpc = NMPC(ROBOT)
+    """A QP solver that reports no solution yields the shifted previous plan, recorded as a fallback, and no exception
+    (hard limits: with soft ones the elastic QP would be solved instead)."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), soft_limits=False))
     scenario = SCENARIOS["paper-2"]
     real_solve = nmpc.solver.solve
     calls = {"n": 0}
@@ -185,8 +186,8 @@ def test_failed_qp_gives_the_recorded_fallback_in_closed_loop(monkeypatch):
 
 
 def test_non_finite_qp_raises_solve_failed_from_solve(monkeypatch):
-    """NMPC.solve raises SolveFailed carrying the QP and result when the solver returns NaN."""
-    nmpc = NMPC(ROBOT)
+    """NMPC.solve raises SolveFailed carrying the QP and result when the solver returns NaN (hard limits: no elastic QP)."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), soft_limits=False))
     monkeypatch.setattr(
         nmpc.solver, "solve", lambda qp, *a, **k: QPResult(qp=qp, found=False, z=np.full(qp.n, np.nan), status="non_finite")
     )
