@@ -11,9 +11,9 @@ three ways:
 - **before a QP** it asks :meth:`QPTimes.fits` whether a QP of that size can still
   fit: when not even the fastest solve of that size seen so far fits in the time
   left, the QP is not started (after the first QP of the call: the plan so far;
-  before it: the fallback, recorded). Nothing is predicted of a size not seen yet:
-  its first QP is solved and timed, so a horizon far too long for its budget
-  overruns once, and is then met by the fallback at once;
+  before it: the fallback, recorded). A size not timed yet is taken to cost
+  :meth:`QPTimes.prior`, about one ProxSuite iteration, so that a horizon far too
+  long for its budget (N = 200: 0.1 s an iteration) is met by the fallback at once;
 - **inside a QP** it relies on the solver's iteration limits (ProxSuite's
   ``max_iter`` outer and ``max_iter_in`` inner iterations; it has no time limit)
   and on the QPs being feasible: with the soft state limits
@@ -39,9 +39,19 @@ class QPTimes:
     def __init__(self) -> None:
         self._fastest: dict[tuple[int, int], float] = {}
 
+    @staticmethod
+    def prior(n: int, m: int) -> float:
+        r"""What one solve of a size not timed yet is taken to cost [s]: :math:`4\cdot10^{-10} n^2 (n + m)`.
+
+        About one ProxSuite iteration (its factorisation) on this project's machine:
+        measured 0.1 s at n = 400, m = 1200 (N = 200), 10–30 ms at n = 200, 2 ms at
+        n = 60; the model gives 0.1 s, 13 ms and 0.35 ms.
+        """
+        return 4e-10 * n * n * (n + m)
+
     def fastest(self, n: int, m: int) -> float:
-        """The fastest timed solve of ``n`` variables and ``m`` rows [s]; 0 before the first."""
-        return self._fastest.get((n, m), 0.0)
+        """The fastest timed solve of ``n`` variables and ``m`` rows [s]; :meth:`prior` before the first."""
+        return self._fastest.get((n, m), self.prior(n, m))
 
     def record(self, n: int, m: int, elapsed: float) -> None:
         """Learn from one solve that took ``elapsed`` [s]."""

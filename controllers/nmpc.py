@@ -736,6 +736,7 @@ class NMPC(Controller):
         solver = ProxQPSolver(eps_abs=settings.qp_eps_abs, infeasibility_solving=not settings.soft_limits)
         if settings.soft_limits:
             solver.max_iter, solver.max_iter_in = QP_ITERATION_LIMITS
+            solver.retry_cold = False  # a QP not solved goes elastic, not again from scratch
         return solver
 
     def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:

@@ -18,13 +18,13 @@ X3 = np.array([-2.0, 1.0, 0.5, 2.0, 3.0, -3.0])  # the paper's SQP takes three Q
 
 
 def test_qp_times_learn_the_fastest_solve_of_each_size():
-    """An unseen size always fits; a seen one fits only when its fastest solve is shorter than the time left."""
+    """An unseen size costs its prior (n²(n + m) scaled); a seen one fits only when its fastest solve is shorter than the time left."""
     times = QPTimes()
-    assert times.fits(10, 30, 1e-9)
+    assert times.fits(10, 30, 1e-5) and not times.fits(400, 1200, 0.02)
     times.record(10, 30, 2e-3)
     times.record(10, 30, 1e-3)
     times.record(10, 30, 5e-3)
-    assert times.fastest(10, 30) == 1e-3 and times.fastest(20, 60) == 0.0
+    assert times.fastest(10, 30) == 1e-3 and times.fastest(20, 60) == QPTimes.prior(20, 60)
     assert times.fits(10, 30, 1.5e-3) and not times.fits(10, 30, 0.5e-3)
 
 
