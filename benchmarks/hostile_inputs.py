@@ -1,6 +1,6 @@
 """Hostile inputs of issue 16: how long each control call takes, and what the run reports.
 
-Usage: ``python benchmarks/hostile_inputs.py [SECONDS] [--hard]``
+Usage: ``python benchmarks/hostile_inputs.py [SECONDS] [--hard] [--only=TEXT]``
 
 Each case is a closed loop of the paper's NMPC (``NMPCSettings.paper()`` changed as the
 case says) on the Table 1 robot from the paper-1 state (changed as the case says),
@@ -9,7 +9,8 @@ median and largest call in wall time and in the thread's CPU time, how many call
 took more than twice the budget (wall and CPU), fallbacks, calls with an elastic QP,
 the run's success and the first reason it failed. ``--hard`` runs the same cases
 with ``soft_limits=False``, as the code before issue 16 did (with hard limits the
-infeasible cases then take minutes a call: not advised).
+infeasible cases then take minutes a call: not advised); ``--only=TEXT`` runs the
+cases whose name contains TEXT.
 
 The table goes to ``docs/hostile-inputs.md`` by hand, with the date and the machine.
 """
@@ -120,7 +121,10 @@ def main(argv):
         "| calls > 2× budget (wall, CPU) | fallbacks | calls with elastic QPs | success | first reason |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
+    only = [a for a in argv[1:] if a.startswith("--only=")]
     for name, changes, robot_kind, x0 in CASES:
+        if only and only[0][7:] not in name:
+            continue
         r = run_case(name, changes, robot_kind, x0, seconds, soft)
         if "refused" in r:
             print(f"| {name} | | | | | | | | refused at the start | {r['refused']} |", flush=True)

@@ -653,7 +653,8 @@ class NMPC(Controller):
             # Only the first QP of a call takes the given dual guess: between SQP
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
-            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining()):
+            # Even an untimed call (the first) starts no QP that could never fit in a budget.
+            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, min(deadline.remaining(), settings.budget)):
                 if iterations == 0:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
@@ -742,7 +743,7 @@ class NMPC(Controller):
     def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
         """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
         n, m = qp.n + qp.n_in, 2 * qp.n_in
-        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining()):
+        if deadline is not None and not self.qp_times.fits(n, m, min(deadline.remaining(), self._settings.budget)):
             return hard
         start = deadline.clock() if deadline is not None else 0.0
         result = self.elastic.solve(qp)
