@@ -94,7 +94,17 @@ def test_a_budget_too_short_for_any_qp_is_met_by_the_fallback():
 
 
 def test_the_first_call_without_warm_up_is_not_held_to_the_budget():
-    """The first call (which loads the compiled kernels) solves normally even with a tiny budget."""
-    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=1e-7))
+    """The first call (which loads the compiled kernels, far longer than 0.1 ms) solves normally with a 0.1 ms budget."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=1e-4))
     nmpc(0.0, X1)
     assert nmpc.step_info()["status"] == "converged"
+
+
+def test_no_qp_starts_whose_size_could_never_fit_the_budget():
+    """N = 200 (a QP of 400 variables, 0.1 s an iteration) with a 20 ms budget falls back from the first call, at once."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), horizon=200))
+    start = time.perf_counter()
+    nmpc(0.0, X1)
+    info = nmpc.step_info()
+    assert info["fallback"] and "time budget" in info["error"]
+    assert time.perf_counter() - start < 5.0  # the rollout and its kernels, not a QP of seconds
