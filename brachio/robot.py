@@ -40,6 +40,7 @@ from . import kernels
 from . import urdf as urdf_module
 from .exceptions import FrameNotFound, URDFError
 from .params import RobotParams
+from .mesh_paths import check_mesh_paths, default_package_dirs
 from .urdf_physics import check_urdf_physics
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -139,8 +140,10 @@ class Robot:
             gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
                 default (9.81) when omitted.
             package_dirs: Folders in which ``package://NAME/...`` mesh paths are
-                looked up (as ``NAME/...``); by default, the folders that contain the
-                URDF file, up to the root.
+                looked up (as ``NAME/...``); by default, the URDF file's own folder and
+                the installed robot data's share folder
+                (:func:`brachio.mesh_paths.default_package_dirs`). No mesh path may
+                leave these folders.
 
         Returns:
             The robot, with limits read from the URDF (a zero range or zero effort
@@ -186,7 +189,7 @@ class Robot:
         if package_dirs is not None:
             robot.package_dirs = [os.fspath(d) for d in package_dirs]
         elif path is not None:
-            robot.package_dirs = [os.fspath(d) for d in path.resolve().parents]
+            robot.package_dirs = default_package_dirs(path)
         lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         no_range = ~(upper > lower)
         lower[no_range], upper[no_range] = -np.inf, np.inf
@@ -725,8 +728,10 @@ class Robot:
         """The URDF's visual geometry on this model (for viewers).
 
         Raises:
-            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
+            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`, or its
+                path leaves the allowed folders (:mod:`brachio.mesh_paths`).
         """
+        check_mesh_paths(self.urdf, self.package_dirs, None if self.urdf_path is None else Path(self.urdf_path).parent)
         try:
             return pin.buildGeomFromUrdfString(
                 self.model, self.urdf, pin.GeometryType.VISUAL, package_dirs=self.package_dirs
