@@ -166,14 +166,16 @@ def show(
         print(f"wrote {export_html(trajectory, args.html, robot, target=target)}")
     if not getattr(args, "viz", False):
         return
+    from brachio.viz.shutdown import closing_on_signals
     from brachio.viz.viewer import ViewerError, play
 
     interactive = sys.stdin.isatty()
     viewer = None
     try:
-        viewer = play(trajectory, robot, args.speed, target=target, wait=interactive)
-        if interactive:
-            input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
+        with closing_on_signals():  # SIGTERM, SIGHUP close the server as Ctrl-C does
+            viewer = play(trajectory, robot, args.speed, target=target, wait=interactive)
+            if interactive:
+                input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
     except ViewerError as error:
         print(f"brachio: {error}\nbrachio: going on without the viewer", file=sys.stderr)
     except (KeyboardInterrupt, EOFError):

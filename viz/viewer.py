@@ -36,6 +36,7 @@ import base64
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -243,6 +244,7 @@ def _start_server(timeout: float) -> tuple[subprocess.Popen, str, Path]:
                 else f"the server printed no URL within {timeout:g} s"
             )
             tail = (logs / "stderr").read_text(errors="replace").strip()[-800:]
+            shutil.rmtree(logs, ignore_errors=True)
             raise ViewerError(why + (f":\n{tail}" if tail else ""))
         time.sleep(0.05)
 
@@ -628,6 +630,9 @@ class Viewer:
         if self._process is not None:
             _stop(self._process)
             self._process = None
+        if self._logs is not None:  # the server's log folder in the temporary directory
+            shutil.rmtree(self._logs, ignore_errors=True)
+            self._logs = None
 
     def close(self) -> None:
         """Disconnect and stop the server this viewer started, if any. Idempotent."""
