@@ -57,9 +57,13 @@ class QPTimes:
         """Learn from one solve that took ``elapsed`` [s]."""
         self._fastest[(n, m)] = min(self._fastest.get((n, m), math.inf), elapsed)
 
-    def fits(self, n: int, m: int, remaining: float) -> bool:
-        """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]."""
-        return self.fastest(n, m) < remaining
+    def fits(self, n: int, m: int, remaining: float, budget: float = math.inf) -> bool:
+        """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]
+        and than the whole ``budget`` [s] (a QP that could never fit is not started, even untimed)."""
+        fastest = self._fastest.get((n, m))
+        if fastest is None:
+            fastest = self.prior(n, m)
+        return fastest < remaining and fastest < budget
 
 
 CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
@@ -88,10 +92,6 @@ class Deadline:
     def expired(self) -> bool:
         """True once the budget is spent."""
         return self.remaining() <= 0.0
-
-    def clock(self) -> float:
-        """The deadline's clock now [s] (to time a QP on the same clock)."""
-        return self._now()
 
 
 __all__ = ["CLOCKS", "Deadline", "QPTimes"]

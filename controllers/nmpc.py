@@ -654,18 +654,18 @@ class NMPC(Controller):
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
             # Even an untimed call (the first) starts no QP that could never fit in a budget.
-            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, min(deadline.remaining(), settings.budget)):
+            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
                 if iterations == 0:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
                 break
-            qp_start = deadline.clock() if deadline is not None else 0.0
+            qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, None, None, w, w_box)
             else:
                 result = solver.solve(qp)
             if deadline is not None and math.isfinite(deadline.budget):
-                self.qp_times.record(qp.n, qp.n_in, deadline.clock() - qp_start)
+                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
             iterations += 1
             if not result.found and settings.soft_limits and qp.n_in:
                 result = self._soft_solve(qp, result, deadline)  # elastic mode
@@ -743,12 +743,12 @@ class NMPC(Controller):
     def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
         """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
         n, m = qp.n + qp.n_in, 2 * qp.n_in
-        if deadline is not None and not self.qp_times.fits(n, m, min(deadline.remaining(), self._settings.budget)):
+        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining(), self._settings.budget):
             return hard
-        start = deadline.clock() if deadline is not None else 0.0
+        start = time.perf_counter()
         result = self.elastic.solve(qp)
         if deadline is not None and math.isfinite(deadline.budget):
-            self.qp_times.record(n, m, deadline.clock() - start)
+            self.qp_times.record(n, m, time.perf_counter() - start)
         return result
 
     def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
