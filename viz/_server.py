@@ -39,6 +39,21 @@ class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
         )
 
 
+    def wait_for_websockets(self) -> None:
+        """Answer a client's ``wait`` once a browser has the page open.
+
+        meshcat 0.3 answers on the raw ZMQ socket from an ioloop callback; the
+        ZMQStream wrapping that socket then does not see the socket ready again, and
+        the answer (and the client's next request) waited until another event woke the
+        stream: ``--viz`` hung at "waiting for a browser". Sending through the stream,
+        as meshcat's own image replies do, flushes it.
+        """
+        if len(self.websocket_pool) > 0:
+            self.zmq_stream.send(b"ok")
+        else:
+            self.ioloop.call_later(0.1, self.wait_for_websockets)
+
+
 def main() -> None:
     """Start the bridge, print its URLs and serve until interrupted."""
     bridge = LoopbackBridge(host=HOST)
