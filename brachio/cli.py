@@ -2,12 +2,19 @@
 
 Each subcommand calls the public API exactly as a user would; the maths and the
 defaults live in the library, not here.
+
+Exit status: 0 when the command did what it was asked and every run succeeded
+(:attr:`brachio.Trajectory.success`), :data:`EXIT_RUN_FAILED` (1) when it ran but a
+run failed (diverged, fell back too often, or broke a limit; the reasons are
+printed), :data:`EXIT_BAD_INPUT` (2) when an input was refused (one line on stderr
+naming the file, the field and the value), 130 on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -20,7 +27,16 @@ from .line_runs import LINE_SCENARIOS
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS
 from .trajectory import Trajectory
+from .exceptions import BrachioError, ParamsError
+from .io import check_output_dir, check_output_file, write_text
+from .robot_record import robot_from_record
 from .experiments import path_table, reproduce, run_scenario, summarize, summary_markdown
+
+EXIT_OK = 0
+EXIT_RUN_FAILED = 1
+"""Exit status of a command whose run (or one of whose runs) failed."""
+EXIT_BAD_INPUT = 2
+"""Exit status of a command whose input was refused (argparse's own usage errors too)."""
 
 
 def _robot(args: argparse.Namespace) -> Robot:
@@ -35,38 +51,62 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.scenario in LINE_SCENARIOS:
         from .line_cli import simulate_line
 
-        return simulate_line(args, show)
+        return EXIT_OK if simulate_line(args, show, check_viz_options) else EXIT_RUN_FAILED
     scenario = SCENARIOS[args.scenario]
     settings = NMPCSettings.preset(args.preset)
     robot = _robot(args)
+    out = check_output_dir(args.out or _default_out(args), "--out")  # before the run, not after
+    check_viz_options(args)
     trajectory = run_scenario(scenario, settings, robot)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     trajectory.save(out / "trajectory.npz")
     summary = summarize(trajectory, settings.target)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     print(f"{scenario.name}: {scenario.description}; preset {args.preset!r}, target {settings.target}")
     print(path_table(trajectory))
     print(summary_markdown({scenario.name: summary}), end="")
     print(f"wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
+    print(_status_line(scenario.name, summary))
     show(trajectory, args, robot, target=settings.target)
-    return 0
+    return EXIT_OK if summary["success"] else EXIT_RUN_FAILED
+
+
+def _default_out(args: argparse.Namespace) -> str:
+    """``out/SCENARIO[-PRESET][-ROBOT]``: a folder of its own for each kind of run, so none overwrites another."""
+    name = args.scenario
+    if args.preset != "paper":
+        name += f"-{args.preset}"
+    if args.robot:
+        name += f"-{Path(args.robot).stem}"
+    return str(Path("out") / name)
+
+
+def _status_line(name: str, summary: dict) -> str:
+    """``NAME: success``, or ``NAME: FAILED: reason; reason``."""
+    if summary["success"]:
+        return f"{name}: success"
+    return f"{name}: FAILED: " + "; ".join(summary["failures"])
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``brachio reproduce --out DIR``: both paper runs, figures 4–10 and a summary table."""
+    check_output_dir(args.out, "--out")
     result = reproduce(args.out, progress=not args.quiet)
     print(result["table"], end="")
     for path in result["figures"]:
         print(f"wrote {path}")
     print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'}")
-    return 0
+    for name, summary in result["summaries"].items():
+        print(_status_line(name, summary))
+    ok = all(summary["success"] for summary in result["summaries"].values())
+    return EXIT_OK if ok else EXIT_RUN_FAILED
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
     from .bench import bench
 
+    if args.json:
+        check_output_file(args.json, "--json")  # before the bench, not after
     result = bench(repeats=args.repeats, paper_rti=True, proxsuite_only=True)
     print(f"machine: {result['machine']}")
     cases = (
@@ -81,7 +121,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"{label:30s} median {r['median_ms']:7.3f} ms   p99 {r['p99_ms']:7.3f} ms")
     print(f"{'whole paper run (500 steps)':30s} {result['paper_run_s']:7.3f} s")
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        write_text(args.json, json.dumps(result, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
 
@@ -103,6 +143,19 @@ def add_viz_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_viz_options(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--speed`` or an ``--html`` path that cannot be written, before any run.
+
+    Raises:
+        ParamsError: Naming the option and its value.
+    """
+    speed = getattr(args, "speed", 1.0)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ParamsError("--speed", speed, "must be a positive, finite playback rate")
+    if getattr(args, "html", None):
+        check_output_file(args.html, "--html")
+
+
 def show(
     trajectory: Trajectory,
     args: argparse.Namespace,
@@ -122,14 +175,16 @@ def show(
         print(f"wrote {export_html(trajectory, args.html, robot, target=target, line=line)}")
     if not getattr(args, "viz", False):
         return
+    from brachio.viz.shutdown import closing_on_signals
     from brachio.viz.viewer import ViewerError, play
 
     interactive = sys.stdin.isatty()
     viewer = None
     try:
-        viewer = play(trajectory, robot, args.speed, target=target, wait=interactive, line=line)
-        if interactive:
-            input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
+        with closing_on_signals():  # SIGTERM, SIGHUP close the server as Ctrl-C does
+            viewer = play(trajectory, robot, args.speed, target=target, wait=interactive, line=line)
+            if interactive:
+                input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
     except ViewerError as error:
         print(f"brachio: {error}\nbrachio: going on without the viewer", file=sys.stderr)
     except (KeyboardInterrupt, EOFError):
@@ -140,13 +195,24 @@ def show(
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    """``brachio view FILE.npz [--html FILE]``: replay a saved trajectory."""
+    """``brachio view FILE.npz [--html FILE]``: replay a saved trajectory, on the robot that ran."""
+    check_viz_options(args)
     trajectory = Trajectory.load(args.trajectory)
-    robot = _robot(args)
+    if args.robot:
+        robot = _robot(args)
+    elif "robot" in trajectory.meta:
+        robot = robot_from_record(trajectory.meta["robot"], f"{args.trajectory}: meta.robot")
+    else:
+        print(
+            f"brachio: {args.trajectory} does not record its robot (an older file): drawing the "
+            "Table 1 robot; pass --robot FILE.toml if another one ran",
+            file=sys.stderr,
+        )
+        robot = Robot()
     if not args.html:
         args.viz = True
     show(trajectory, args, robot)
-    return 0
+    return EXIT_OK
 
 
 def add_view_command(sub: argparse._SubParsersAction) -> None:
@@ -155,7 +221,7 @@ def add_view_command(sub: argparse._SubParsersAction) -> None:
         "view", help="replay a saved trajectory live in Meshcat, or --html to write it"
     )
     p.add_argument("trajectory", metavar="FILE.npz", help="a trajectory written by simulate")
-    p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
+    p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: the one the file records)")
     add_viz_options(p)
     p.set_defaults(func=cmd_view)
 
@@ -167,7 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", choices=sorted(SCENARIOS) + list(LINE_SCENARIOS))
     p.add_argument("--preset", default="paper", choices=PRESETS, help="NMPC settings (default: paper)")
     p.add_argument("--robot", metavar="FILE.toml", help="robot parameters (default: Table 1)")
-    p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
+    p.add_argument(
+        "--out", metavar="DIR", help="output folder (default: out/SCENARIO[-PRESET][-ROBOT], one per kind of run)"
+    )
     p.add_argument("--line", metavar="FILE.toml", help="line and gripper of the 'line' scenario")
     p.add_argument("--seed", type=int, default=0, help="seed of line-irregular's spacings (default: 0)")
     p.add_argument("--duration", type=float, help="simulated time of a line scenario [s]")
@@ -191,9 +259,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with compile_notice():
             return args.func(args)
-    except (ValueError, OSError) as error:  # bad input or a missing file: one clear line
-        print(f"brachio: error: {error}", file=sys.stderr)
-        return 2
+    except (BrachioError, ValueError, OSError) as error:  # bad input or a file: one clear line
+        print(f"brachio: error: {_one_line(error)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("\nbrachio: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(error: BaseException) -> str:
+    """The error's message on one line (a file's own errors can span several)."""
+    text = " ".join(str(error).split())
+    return text or type(error).__name__
 
 
 if __name__ == "__main__":

@@ -45,9 +45,8 @@ import pinocchio as pin
 
 from .exceptions import URDFError
 from .line import Sphere, closest_on_segment
-from .robot import Robot
+from .robot import Robot, _revolute_axis
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -110,36 +109,54 @@ class Clearance:
         self._centres = np.array([s.center for s in self.spheres]).reshape(-1, 2)
         self._radii = np.array([[c.radius + s.radius for s in self.spheres] for c in self.capsules])
         self._data = robot.model.createData()
+        # Per capsule: the joints that move it (its joint and their ancestors) and the sign
+        # of each joint's axis along the plane's normal.
+        model, normal = robot.model, np.cross(robot.plane[0], robot.plane[1])
+        pin.forwardKinematics(model, self._data, pin.neutral(model))
+        self._chains = []
+        for capsule in self.capsules:
+            chain = [j for j in model.supports[capsule.joint] if j > 0]
+            signs = [float(np.sign(self._data.oMi[j].rotation @ _revolute_axis(model.joints[j], model.joints[j].shortname()) @ normal)) for j in chain]
+            self._chains.append((chain, signs))
 
     @property
     def size(self) -> int:
         """Number of rows: capsules × spheres."""
         return len(self.capsules) * len(self.spheres)
 
-    def _end_points(self, q: np.ndarray, jacobians: bool):
-        """Planar end points (K, 2, 2) and, if asked, their Jacobians (K, 2, 2, nq)."""
+    def _end_points(self, Q: np.ndarray, jacobians: bool):
+        """Planar end points (K, C, 2, 2) at the angles ``Q`` (K, nq), and, if asked, their
+        Jacobians (K, C, 2, 2, nq): a point p on a link moves with joint j, an ancestor of
+        the link, as :math:`\partial p/\partial\theta_j = s_j\,(p - o_j)^\perp` (the
+        joint's origin :math:`o_j`, :math:`(x, y)^\perp = (-y, x)`, :math:`s_j = \pm1` its
+        axis along the plane's normal): one forward kinematics per knot, no Jacobian call."""
         model, data, plane = self.robot.model, self._data, self.robot.plane
-        if jacobians:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.forwardKinematics(model, data, q)
-        points = np.empty((len(self.capsules), 2, 2))
-        jac = np.empty((len(self.capsules), 2, 2, model.nv)) if jacobians else None
-        for k, capsule in enumerate(self.capsules):
-            placement = data.oMi[capsule.joint]
-            if jacobians:
-                J = pin.getJointJacobian(model, data, capsule.joint, _LWA)
-            for e, local in enumerate((capsule.a, capsule.b)):
-                arm = placement.rotation @ local  # p − o_i, world axes
-                points[k, e] = plane @ (placement.translation + arm)
-                if jacobians:
-                    jac[k, e] = plane @ (J[:3] - pin.skew(arm) @ J[3:])
+        K, C = Q.shape[0], len(self.capsules)
+        points = np.empty((K, C, 2, 2))
+        origins = np.empty((K, model.njoints, 2))
+        for k in range(K):
+            pin.forwardKinematics(model, data, Q[k])
+            for j in range(1, model.njoints):
+                origins[k, j] = plane @ data.oMi[j].translation
+            for c, capsule in enumerate(self.capsules):
+                placement = data.oMi[capsule.joint]
+                points[k, c, 0] = plane @ placement.act(capsule.a)
+                points[k, c, 1] = plane @ placement.act(capsule.b)
+        if not jacobians:
+            return points, None
+        jac = np.zeros((K, C, 2, 2, model.nv))
+        for c, (chain, signs) in enumerate(self._chains):
+            for joint, sign in zip(chain, signs):
+                arm = points[:, c] - origins[:, None, joint]  # (K, 2 ends, 2)
+                column = model.joints[joint].idx_v
+                jac[:, c, :, 0, column] = -sign * arm[..., 1]
+                jac[:, c, :, 1, column] = sign * arm[..., 0]
         return points, jac
 
     def _closest(self, points: np.ndarray, origin: np.ndarray | None = None):
-        """Segment parameters t* (K, S), offsets p* − c (K, S, 2) and their norms (K, S)."""
+        """Segment parameters t* (K, C, S), offsets p* − c (K, C, S, 2) and their norms (K, C, S)."""
         centres = self._centres if origin is None else self._centres - origin
-        t, offset = closest_on_segment(points[:, 0, None, :], points[:, 1, None, :], centres[None])
+        t, offset = closest_on_segment(points[:, :, 0, None, :], points[:, :, 1, None, :], centres)
         return t, offset, np.linalg.norm(offset, axis=-1)
 
     def distances(self, q: np.ndarray, origin: np.ndarray | None = None) -> np.ndarray:
@@ -147,20 +164,26 @@ class Clearance:
 
         ``origin``: where the model's root is in the spheres' frame [m] (a travel's grip), if not at (0, 0).
         """
-        points, _ = self._end_points(np.asarray(q, dtype=float), jacobians=False)
+        points, _ = self._end_points(np.asarray(q, dtype=float).reshape(1, -1), jacobians=False)
         _, _, norm = self._closest(points, None if origin is None else np.asarray(origin, dtype=float))
-        return (norm - self._radii).reshape(-1)
+        return (norm[0] - self._radii).reshape(-1)
 
     def distances_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r"""Signed clearances [m], shape (r,), and :math:`\partial d/\partial\theta` [m/rad], (r, nq)."""
-        points, jac = self._end_points(np.asarray(q, dtype=float), jacobians=True)
+        d, grad = self.batch(np.asarray(q, dtype=float).reshape(1, -1))
+        return d[0], grad[0]
+
+    def batch(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""Clearances (K, r) [m] and their gradients (K, r, nq) [m/rad] at K sets of angles ``Q`` (K, nq)."""
+        points, jac = self._end_points(np.asarray(Q, dtype=float), jacobians=True)
         t, offset, norm = self._closest(points)
         safe = np.where(norm > 0.0, norm, 1.0)
-        normal = np.where(norm[..., None] > 0.0, offset / safe[..., None], 0.0)  # (K, S, 2)
-        # J_{p*} = (1 − t) J_a + t J_b, per capsule and sphere: (K, S, 2, nq)
-        jp = (1.0 - t)[..., None, None] * jac[:, None, 0] + t[..., None, None] * jac[:, None, 1]
-        gradient = np.einsum("ksi,ksij->ksj", normal, jp)
-        return (norm - self._radii).reshape(-1), gradient.reshape(self.size, -1)
+        normal = np.where(norm[..., None] > 0.0, offset / safe[..., None], 0.0)  # (K, C, S, 2)
+        # J_{p*} = (1 − t) J_a + t J_b, per capsule and sphere: (K, C, S, 2, nq)
+        jp = (1.0 - t)[..., None, None] * jac[:, :, None, 0] + t[..., None, None] * jac[:, :, None, 1]
+        gradient = np.einsum("kcsi,kcsij->kcsj", normal, jp)
+        K = Q.shape[0]
+        return (norm - self._radii).reshape(K, -1), gradient.reshape(K, self.size, -1)
 
 
 def trajectory_clearance(trajectory, robots: Sequence[Robot], spheres: Sequence[Sphere]) -> np.ndarray:

@@ -40,6 +40,8 @@ from . import kernels
 from . import urdf as urdf_module
 from .exceptions import FrameNotFound, URDFError
 from .params import RobotParams
+from .mesh_paths import check_mesh_paths, default_package_dirs
+from .urdf_physics import check_urdf_physics
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _REVOLUTE = {
@@ -138,20 +140,32 @@ class Robot:
             gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
                 default (9.81) when omitted.
             package_dirs: Folders in which ``package://NAME/...`` mesh paths are
-                looked up (as ``NAME/...``); by default, the folders that contain the
-                URDF file, up to the root.
+                looked up (as ``NAME/...``); by default, the URDF file's own folder and
+                the installed robot data's share folder
+                (:func:`brachio.mesh_paths.default_package_dirs`). No mesh path may
+                leave these folders.
 
         Returns:
             The robot, with limits read from the URDF (a zero range or zero effort
             means "no limit" and becomes ±inf).
 
         Raises:
-            URDFError: The URDF cannot be parsed, a joint is not revolute, the joint
+            URDFError: The URDF cannot be parsed, its physics is invalid (a mass
+                ≤ 0, an inertia not positive semidefinite, a zero axis, reversed
+                limits: :mod:`brachio.urdf_physics`), a joint is not revolute, the joint
                 axes are not parallel (the robot is not planar), or ``passive``
                 names a joint that does not exist.
             FrameNotFound: ``end_effector`` or ``support`` is not a frame of the model.
         """
         text, path = _read_urdf(source)
+        check_urdf_physics(text, path)
+        options = {  # how to load it again (brachio.robot_record)
+            "end_effector": end_effector,
+            "end_effector_offset": None if end_effector_offset is None else [float(c) for c in end_effector_offset],
+            "support": support,
+            "passive": [int(i) for i in passive],
+            "gravity": None if gravity is None else float(gravity),
+        }
         try:
             model = pin.buildModelFromXML(text)
         except Exception as error:  # Pinocchio raises ValueError or RuntimeError
@@ -170,11 +184,12 @@ class Robot:
             end_effector = name
         robot._setup(model, text, end_effector=end_effector, support=support, passive=passive)
         robot.params = None
+        robot.urdf_options = options
         robot.urdf_path = path
         if package_dirs is not None:
             robot.package_dirs = [os.fspath(d) for d in package_dirs]
         elif path is not None:
-            robot.package_dirs = [os.fspath(d) for d in path.resolve().parents]
+            robot.package_dirs = default_package_dirs(path)
         lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         no_range = ~(upper > lower)
         lower[no_range], upper[no_range] = -np.inf, np.inf
@@ -218,7 +233,7 @@ class Robot:
             axes.append(data.oMi[j].rotation @ local_axis)
         normal = axes[0] / np.linalg.norm(axes[0])
         for j, axis in enumerate(axes, start=1):
-            if np.linalg.norm(np.cross(normal, axis)) > 1e-9:
+            if not np.linalg.norm(np.cross(normal, axis)) <= 1e-9:  # NaN fails too
                 raise URDFError(
                     f"joint {model.names[j]!r} turns about {np.round(axis, 6).tolist()}, not "
                     f"parallel to {np.round(normal, 6).tolist()}: the robot is not planar"
@@ -713,7 +728,8 @@ class Robot:
         """The URDF's visual geometry on this model (for viewers).
 
         Raises:
-            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
+            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`, or its
+                path leaves the allowed folders (:mod:`brachio.mesh_paths`).
         """
         return self._geometry(pin.GeometryType.VISUAL)
 
@@ -721,11 +737,12 @@ class Robot:
         """The URDF's collision geometry on this model (the links' capsules, :mod:`brachio.collision`).
 
         Raises:
-            URDFError: A mesh of the URDF cannot be found in :attr:`package_dirs`.
+            URDFError: A mesh of the URDF cannot be found, or its path leaves the allowed folders.
         """
         return self._geometry(pin.GeometryType.COLLISION)
 
     def _geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
+        check_mesh_paths(self.urdf, self.package_dirs, None if self.urdf_path is None else Path(self.urdf_path).parent)
         try:
             return pin.buildGeomFromUrdfString(self.model, self.urdf, kind, package_dirs=self.package_dirs)
         except ValueError as error:  # Pinocchio's word for a mesh it cannot find

@@ -59,9 +59,7 @@ class ClearanceLimit(FixedBounds):
         # since the rollouts may reuse their buffers.
         if self._last is not None and np.array_equal(self._last[0], xs):
             return self._last[1], self._last[2]
-        nq = data.nq
-        values, grads = zip(*(self.clearance.distances_and_jacobian(x[:nq]) for x in xs[1:]))
-        value, grad = np.array(values), np.array(grads)
+        value, grad = self.clearance.batch(xs[1:, : data.nq])
         self._last = (xs.copy(), value, grad)
         return value, grad
 

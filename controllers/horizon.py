@@ -210,24 +210,41 @@ class HorizonProblem:
         return self.robot.nu
 
     def compiled(self) -> _Packed | None:
-        """The terms packed for :mod:`controllers.kernels`, or None when one has no compiled form.
+        """The terms packed for :mod:`controllers.kernels`, or None when a cost term has no compiled form.
 
-        Terms are immutable, so the packing is redone only when the lists of terms or
-        the horizon change (a few comparisons, as it runs at every rollout's cost and
-        linearisation).
+        Constraints without a compiled form (:meth:`extra_constraints`, an obstacle's
+        clearance say) do not turn the kernels off: their rows are appended to the
+        compiled ones from their own methods. Terms are immutable, so the packing is
+        redone only when the lists of terms or the horizon change (a few comparisons, as
+        it runs at every rollout's cost and linearisation).
         """
+        return self._packing()[0]
+
+    def extra_constraints(self) -> list[Constraint]:
+        """The non-box constraints without a compiled form, in their order: their rows
+        follow the compiled constraints' rows in the QP (:meth:`rows_order`)."""
+        return self._packing()[1]
+
+    def rows_order(self) -> list[Constraint]:
+        """The non-box constraints in the order of the QP's rows: those with a compiled
+        form first, then the others, each in the order of :attr:`constraints`."""
+        rows = [c for c in self.constraints if not c.box]
+        return [c for c in rows if c.compiled() is not None] + [c for c in rows if c.compiled() is None]
+
+    def _packing(self) -> tuple[_Packed | None, list[Constraint]]:
         key = (self.horizon, self.nu)
         cached = self.__dict__.get("_packed")
         if cached is not None and cached[0] == key and cached[1] == self.costs and cached[2] == self.constraints:
-            return cached[3]
+            return cached[3], cached[4]
         costs = [term.compiled() for term in self.costs]
-        rows = [c.compiled() for c in self.constraints if not c.box]
+        rows = [c.compiled() for c in self.constraints if not c.box and c.compiled() is not None]
+        extras = [c for c in self.constraints if not c.box and c.compiled() is None]
         packed = None
-        if not any(c is None for c in costs) and not any(r is None for r in rows):
+        if not any(c is None for c in costs):
             packed = _pack(self.horizon, self.nu, costs, rows)
         # Shallow copies of the lists: an appended or removed term shows as a difference.
-        self.__dict__["_packed"] = (key, list(self.costs), list(self.constraints), packed)
-        return packed
+        self.__dict__["_packed"] = (key, list(self.costs), list(self.constraints), packed, extras)
+        return packed, extras
 
     def set_target(self, target) -> None:
         """Give every cost term that has a target (the hand's position) the new ``target`` [m].
@@ -315,13 +332,15 @@ class HorizonProblem:
 
         Rows flagged in ``free_rows`` (from a linearisation) count as zero.
         """
-        packed = self.compiled()
+        packed, extras = self._packing()
         if packed is not None:
             v = np.empty(packed.n_rows)
             free = free_rows if free_rows is not None else _NO_ROWS
-            kernels.constraint_violation(packed.cols, packed.lower, packed.upper, packed.starts, data.xs, free, v)
-            return v
-        parts = [c.violation(data).reshape(-1) for c in self.constraints if not c.box]
+            kernels.constraint_violation(packed.cols, packed.lower, packed.upper, packed.starts, data.xs, free[: packed.n_rows], v)
+            if not extras:
+                return v
+            return np.concatenate([v, self._extra_violation(data, extras, free_rows, packed.n_rows)])
+        parts = [c.violation(data).reshape(-1) for c in self.rows_order()]
         v = np.concatenate(parts) if len(parts) > 1 else (parts[0] if parts else np.zeros(0))
         if free_rows is not None and free_rows.shape == v.shape:
             v[free_rows] = 0.0
@@ -333,13 +352,22 @@ class HorizonProblem:
         The two numbers of the ℓ1 merit function :math:`\Phi + \mu\|[c]\|_1` at a
         line-search trial (:func:`controllers.kernels.cost_and_violation`).
         """
-        packed = self.compiled()
+        packed, extras = self._packing()
         if packed is None:
             return self.cost(data), kernels.total_and_largest(self.violation(data, free_rows))[0]
+        if extras:
+            cost, total = self.cost_and_violation_compiled(packed, data, free_rows)
+            extra = self._extra_violation(data, extras, free_rows, packed.n_rows)
+            return cost, total + kernels.total_and_largest(extra)[0]
+        return self.cost_and_violation_compiled(packed, data, free_rows)
+
+    def cost_and_violation_compiled(self, packed: _Packed, data: HorizonData, free_rows: np.ndarray | None):
+        """:meth:`cost_and_violation` of the compiled terms alone."""
+        free = free_rows[: packed.n_rows] if free_rows is not None else _NO_ROWS
         return kernels.cost_and_violation(
             packed.kind, packed.first, packed.size, packed.L, packed.target,
             packed.cols, packed.lower, packed.upper, packed.starts,
-            data.X, data.Xdot, data.us, data.xs, free_rows if free_rows is not None else _NO_ROWS,
+            data.X, data.Xdot, data.us, data.xs, free,
         )  # fmt: skip
 
     def kkt_residuals(
@@ -353,8 +381,8 @@ class HorizonProblem:
         that does not keep the QP (when a term has no compiled form, by
         :meth:`linearize`).
         """
-        packed = self.compiled()
-        if packed is None:  # the QP of the terms' own methods
+        packed, extras = self._packing()
+        if packed is None or extras:  # the QP with rows of the terms' own methods
             qp = self.linearize(data)
             return qp_kkt_residuals(qp, self.violation(data, data.free_rows), w, w_box)
         if data.A is None or data.J is None:
@@ -419,6 +447,14 @@ class HorizonProblem:
                 A, B, data.X, data.Xdot, data.J, data.dXdot_dq, data.us, data.xs, lo, hi,
                 S, H, g, C, l, u, data.free_rows, lb, ub, data.violation,
             )  # fmt: skip
+            extras = self.extra_constraints()
+            if extras:  # the rows of constraints without a compiled form, from their own methods
+                C_e, l_e, u_e, free_e = self._rows_of(extras, data)
+                violation_e = self._extra_violation(data, extras, None, 0)
+                violation_e[free_e] = 0.0
+                C, l, u = np.concatenate([C, C_e]), np.concatenate([l, l_e]), np.concatenate([u, u_e])
+                data.free_rows = np.concatenate([data.free_rows, free_e])
+                data.violation = np.concatenate([data.violation, violation_e])
             return QP._of_shapes_known(H, g, C, l, u, lb, ub)
         kernels.sensitivities(A, B, S)
         E, e = self._cost_rows(data)
@@ -444,10 +480,13 @@ class HorizonProblem:
 
     def _constraint_rows(self, data: HorizonData):
         """Stacked QP rows (C, l, u) of the non-box constraints and their free rows, by NumPy."""
+        return self._rows_of(self.rows_order(), data)
+
+    @staticmethod
+    def _rows_of(constraints: list[Constraint], data: HorizonData):
+        """QP rows (C, l, u) of ``constraints`` by their own methods, and which are free (bounds removed)."""
         blocks, lows, ups = [], [], []
-        for constraint in self.constraints:
-            if constraint.box:
-                continue
+        for constraint in constraints:
             C_c, l_c, u_c = constraint.qp_inequalities(data)
             blocks.append(C_c)
             lows.append(l_c)
@@ -460,6 +499,14 @@ class HorizonProblem:
         l[free] = -np.inf
         u[free] = np.inf
         return C, l, u, free
+
+    @staticmethod
+    def _extra_violation(data: HorizonData, extras: list[Constraint], free_rows: np.ndarray | None, start: int) -> np.ndarray:
+        """Violations of the rows of ``extras``; those flagged free in ``free_rows[start:]`` count as zero."""
+        v = np.concatenate([c.violation(data).reshape(-1) for c in extras])
+        if free_rows is not None and free_rows.shape[0] == start + v.shape[0]:
+            v[free_rows[start:]] = 0.0
+        return v
 
     def control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds (lower, upper) on each knot's controls from the box constraints, (nu,) each.
@@ -489,9 +536,7 @@ class HorizonProblem:
         out = np.zeros_like(w)
         start = 0
         N = self.horizon
-        for constraint in self.constraints:
-            if constraint.box:
-                continue
+        for constraint in self.rows_order():
             size = N * constraint.lower.size
             block = w[start : start + size].reshape(N, -1)
             if 0 <= shift < N:

@@ -48,7 +48,6 @@ fallback: the previous plan shifted, clipped to the torque limits, recorded as s
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import InitVar, asdict, dataclass, field, replace
@@ -58,20 +57,24 @@ from typing import Any, Optional
 
 import numpy as np
 
-from brachio.exceptions import ParamsError, SolveFailed
+from brachio.exceptions import FileFormatError, ParamsError, SolveFailed
+from brachio.io import load_npz, save_npz
 from brachio.line import Sphere
 from brachio.robot import Robot
 
 from . import kernels
 from .clearance import ClearanceLimit
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
+from .budget import CLOCKS, Deadline, QPTimes
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
 from .qp import QP, QPResult
-from .solvers import WarmStart, check_name, make_solver
+from .solvers import ProxSuiteSolver, QPSolver, WarmStart, check_name, make_solver
+from .soft import DEFAULT_PENALTY, QP_ITERATION_LIMITS, ElasticSolver, check_start
 
 MODES = ("sqp", "rti")
+
 PRESETS = ("paper", "reach")
 
 
@@ -110,6 +113,22 @@ class NMPCSettings:
             that every link keeps ``clearance_margin`` [m] from, at every knot
             (:class:`~brachio.controllers.clearance.ClearanceLimit`); give only those near.
         clearance_margin: :math:`d_{min}` of the clearance rows [m].
+        time_budget: Wall time a control call may take [s]; None (the default) is the
+            control interval, ``math.inf`` no limit. The SQP stops at it with the plan
+            it has (status ``"time_budget"``), or meets it with the fallback; a QP
+            that cannot fit in the time left is not started
+            (:mod:`brachio.controllers.budget`). The first call of a controller that
+            was not warmed up (:meth:`NMPC.warm_up`) loads the compiled kernels and is
+            not held to it.
+        budget_clock: ``"cpu"`` (the calling thread's CPU time, so that other load
+            on the machine changes no plan) or ``"wall"`` (elapsed time), see
+            :class:`~brachio.controllers.budget.Deadline`.
+        soft_limits: Soft joint angle and speed limits (elastic mode,
+            :mod:`brachio.controllers.soft`): a QP whose hard form is infeasible is
+            solved in its ℓ1 exact-penalty form, so the call still plans (a state
+            outside its limits is steered back); the torque box stays hard. False:
+            such a QP fails the call (its fallback).
+        soft_penalty: ρ of the soft limits [cost per rad or rad/s of violation].
     """
 
     horizon: int = 5
@@ -135,6 +154,10 @@ class NMPCSettings:
     qp_active_set_first: InitVar[Any] = None
     obstacles: tuple = ()
     clearance_margin: float = 0.02
+    time_budget: Optional[float] = None
+    budget_clock: str = "cpu"
+    soft_limits: bool = True
+    soft_penalty: float = DEFAULT_PENALTY
 
     def __post_init__(self, qp_active_set_first: Any = None) -> None:
         if qp_active_set_first is not None:
@@ -182,9 +205,21 @@ class NMPCSettings:
         object.__setattr__(self, "obstacles", obstacles)
         if not (isinstance(self.clearance_margin, (int, float)) and math.isfinite(self.clearance_margin) and self.clearance_margin >= 0):
             raise ParamsError("clearance_margin", self.clearance_margin, "must be >= 0 [m]")
-        for name in ("warm_duals",):
+        budget = self.time_budget
+        if budget is not None and not (isinstance(budget, (int, float)) and not isinstance(budget, bool) and budget > 0):
+            raise ParamsError("time_budget", budget, "must be a positive number of seconds, math.inf, or None")
+        if self.budget_clock not in CLOCKS:
+            raise ParamsError("budget_clock", self.budget_clock, f"must be one of {sorted(CLOCKS)}")
+        if not (isinstance(self.soft_penalty, (int, float)) and math.isfinite(self.soft_penalty) and self.soft_penalty > 0):
+            raise ParamsError("soft_penalty", self.soft_penalty, "must be a positive, finite number")
+        for name in ("warm_duals", "soft_limits"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
+
+    @property
+    def budget(self) -> float:
+        """The time budget of a call [s]: ``time_budget``, or the control interval when None."""
+        return self.control_interval if self.time_budget is None else float(self.time_budget)
 
     @property
     def shift(self) -> int:
@@ -270,6 +305,8 @@ class Plan:
         iterations: SQP iterations (QPs solved).
         qp_status: Status of the last QP.
         w, w_box: Last QP's multipliers, for warm starts.
+        soft_qps: QPs of the call solved in their soft (elastic) form.
+        slack: Largest slack of those [rad or rad/s]: how far the plan let a limit go.
         prepared: RTI only: the next call's linearisation point, the plan shifted by
             one control interval and integrated with its derivatives from the state it
             predicts then (:meth:`NMPC.solve`); not saved.
@@ -286,6 +323,8 @@ class Plan:
     w: Optional[np.ndarray] = None
     w_box: Optional[np.ndarray] = None
     prepared: Optional[HorizonData] = field(default=None, repr=False)
+    soft_qps: int = 0
+    slack: float = 0.0
 
     @property
     def u0(self) -> np.ndarray:
@@ -295,8 +334,7 @@ class Plan:
     _ARRAYS = ("xs", "us", "X", "w", "w_box")
 
     def save(self, path: str | PathLike) -> Path:
-        """Write the plan to a ``.npz`` file (no pickles), e.g. to replay a failed step."""
-        path = Path(path)
+        """Write the plan to a ``.npz`` file (no pickles, atomically), e.g. to replay a failed step."""
         arrays = {name: getattr(self, name) for name in self._ARRAYS if getattr(self, name) is not None}
         header = {
             "cost": self.cost,
@@ -304,18 +342,23 @@ class Plan:
             "status": self.status,
             "iterations": self.iterations,
             "qp_status": self.qp_status,
+            "soft_qps": self.soft_qps,
+            "slack": self.slack,
         }
-        with open(path, "wb") as file:
-            np.savez(file, header=np.array(json.dumps(header)), **arrays)
-        return path
+        return save_npz(path, arrays, header)
 
     @classmethod
     def load(cls, path: str | PathLike) -> "Plan":
-        """Read a plan written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            header = json.loads(str(data["header"]))
-            arrays = {name: data[name] for name in cls._ARRAYS if name in data.files}
-        return cls(**arrays, **{**header, "kkt": KKT(**header["kkt"])})
+        """Read a plan written by :meth:`save`.
+
+        Raises:
+            FileFormatError: The file is not a readable plan; the message names it.
+        """
+        arrays, header = load_npz(path)
+        try:
+            return cls(**{k: v for k, v in arrays.items() if k in cls._ARRAYS}, **{**header, "kkt": KKT(**header["kkt"])})
+        except (TypeError, KeyError) as error:
+            raise FileFormatError(path, f"is not a brachio plan ({type(error).__name__}: {error})") from None
 
 
 def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
@@ -389,7 +432,10 @@ class NMPC(Controller):
         self._robot = robot
         self._settings = NMPCSettings.paper() if settings is None else settings
         self.problem = build_problem(self._robot, self._settings)
-        self.solver = make_solver(self._settings.qp_solver, eps_abs=self._settings.qp_eps_abs)
+        self.solver = self._hard_solver(self._settings)
+        self.elastic = ElasticSolver(self._settings.soft_penalty, self._settings.qp_eps_abs)
+        self.qp_times = QPTimes()
+        self._timed = False  # the first call loads the compiled kernels: not held to the budget
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -413,12 +459,17 @@ class NMPC(Controller):
     def settings(self, settings: NMPCSettings) -> None:
         if not isinstance(settings, NMPCSettings):
             raise ParamsError("settings", settings, "must be an NMPCSettings")
-        if settings.horizon != self._settings.horizon:
+        old = self._settings
+        if settings.horizon != old.horizon:
             self.plan = None
-        if settings.qp_solver != self._settings.qp_solver:
-            self.solver = make_solver(settings.qp_solver, eps_abs=settings.qp_eps_abs)
-        self._settings = settings
+        if (settings.qp_solver, settings.soft_limits, bool(settings.obstacles)) != (
+            old.qp_solver, old.soft_limits, bool(old.obstacles)
+        ):
+            self.solver = self._hard_solver(settings)
         self.solver.eps_abs = settings.qp_eps_abs
+        if (settings.soft_penalty, settings.qp_eps_abs) != (old.soft_penalty, old.qp_eps_abs):
+            self.elastic = ElasticSolver(settings.soft_penalty, settings.qp_eps_abs)
+        self._settings = settings
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
@@ -451,7 +502,14 @@ class NMPC(Controller):
     # Controller interface -----------------------------------------------------------
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        """Forget the previous plan and multipliers (and what the QP solver learnt from past QPs)."""
+        """Forget the previous plan and multipliers (and what the QP solver learnt from past QPs).
+
+        Raises:
+            ParamsError: ``x0`` has an angle outside its limits by more than a full
+                turn (:func:`brachio.controllers.soft.check_start`).
+        """
+        if x0 is not None:
+            check_start(x0, self._robot.q_lower, self._robot.q_upper)
         self.plan = None
         self._info = {}
         self.solver.reset()
@@ -459,10 +517,12 @@ class NMPC(Controller):
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
         start = time.perf_counter()
+        deadline = Deadline(self._settings.budget if self._timed else math.inf, self._settings.budget_clock)
+        self._timed = True
         us, w, w_box = self._shifted_guess()
         lo, hi = self.problem.control_bounds()
         try:
-            plan = self.solve(x, us, w, w_box, prepared=self._prepared())
+            plan = self.solve(x, us, w, w_box, prepared=self._prepared(), deadline=deadline)
             fallback = False
             error = ""
         except SolveFailed as failure:
@@ -490,6 +550,8 @@ class NMPC(Controller):
             "kkt_stationarity": plan.kkt.stationarity,
             "kkt_primal": plan.kkt.primal,
             "kkt_complementarity": plan.kkt.complementarity,
+            "soft_qps": plan.soft_qps,
+            "slack": plan.slack,
             "solve_time": elapsed,
             "fallback": fallback,
         }
@@ -539,6 +601,7 @@ class NMPC(Controller):
         w: np.ndarray | None = None,
         w_box: np.ndarray | None = None,
         prepared: HorizonData | None = None,
+        deadline: Deadline | None = None,
     ) -> Plan:
         """Solve the horizon from ``x0`` by SQP (or one RTI step).
 
@@ -560,6 +623,8 @@ class NMPC(Controller):
             prepared: RTI only: a linearisation point with derivatives over the
                 horizon (the previous call's ``Plan.prepared``); its controls are the
                 guess, and ``us`` is ignored.
+            deadline: When to stop (:class:`~brachio.controllers.budget.Deadline`); None
+                for no time limit.
 
         Returns:
             The :class:`Plan`.
@@ -592,6 +657,7 @@ class NMPC(Controller):
         kkt = KKT()
         result: QPResult | None = None
         next_point = None
+        soft_qps, slack = 0, 0.0
         iterations = 0  # QPs solved
         while True:
             # Convergence test before another QP: the NLP's KKT residuals at the new
@@ -622,11 +688,24 @@ class NMPC(Controller):
             # Only the first QP of a call takes the given dual guess: between SQP
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
+            # Even an untimed call (the first) starts no QP that could never fit in a budget.
+            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
+                if iterations == 0:
+                    raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
+                status = "time_budget"
+                break
+            qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
             else:
                 result = solver.solve(qp)
+            if deadline is not None and math.isfinite(deadline.budget):
+                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
             iterations += 1
+            if not result.found and settings.soft_limits and qp.n_in:
+                result = self._soft_solve(qp, result, deadline)  # elastic mode
+                soft_qps += 1
+                slack = max(slack, float(np.max(result.extras.get("slack", _EMPTY), initial=0.0)))
             if not result.found:
                 raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
             w, w_box = result.w, result.w_box
@@ -648,6 +727,7 @@ class NMPC(Controller):
             merit = cost + mu * v1
             slope = float(qp.g @ delta) - mu * v1
             alpha = 1.0
+            out_of_time = False
             while True:
                 trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
                 trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
@@ -658,6 +738,12 @@ class NMPC(Controller):
                 alpha *= 0.5
                 if alpha < settings.min_step:
                     break
+                if deadline is not None and deadline.expired():
+                    out_of_time = True
+                    break
+            if out_of_time:
+                status = "time_budget"  # out of time in the line search: keep the last iterate
+                break
             if not math.isfinite(trial_cost):
                 raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
             us, data, cost = trial_us, trial, trial_cost
@@ -677,7 +763,35 @@ class NMPC(Controller):
             w=w,
             w_box=w_box,
             prepared=next_point,
+            soft_qps=soft_qps,
+            slack=slack,
         )
+
+    def _hard_solver(self, settings: NMPCSettings) -> QPSolver:
+        """The QP solver of ``settings.qp_solver``; with soft limits its ProxSuite stage reports
+        infeasibility at once (the elastic form follows) within bounded iterations."""
+        solver = make_solver(settings.qp_solver, eps_abs=settings.qp_eps_abs)
+        proxsuite = solver if isinstance(solver, ProxSuiteSolver) else getattr(solver, "proxsuite", None)
+        if proxsuite is not None:
+            # The elastic form of a QP with clearance rows is too large for a call's budget
+            # (330 variables at N = 30: 1.1 s measured); ProxSuite's closest-feasible
+            # point, within the bounded iterations, keeps the links off the spheres instead.
+            proxsuite.infeasibility_solving = not settings.soft_limits or bool(settings.obstacles)
+            if settings.soft_limits:
+                proxsuite.max_iter, proxsuite.max_iter_in = QP_ITERATION_LIMITS
+                proxsuite.retry_cold = False  # a QP not solved goes elastic, not again from scratch
+        return solver
+
+    def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
+        """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
+        n, m = qp.n + qp.n_in, 2 * qp.n_in
+        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining(), self._settings.budget):
+            return hard
+        start = time.perf_counter()
+        result = self.elastic.solve(qp)
+        if deadline is not None and math.isfinite(deadline.budget):
+            self.qp_times.record(n, m, time.perf_counter() - start)
+        return result
 
     def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
         """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`)."""

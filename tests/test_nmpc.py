@@ -2,6 +2,8 @@
 
 from dataclasses import replace
 
+import math
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize, nnls
@@ -158,8 +160,9 @@ def test_closed_loop_respects_every_limit():
 
 
 def test_failed_qp_gives_the_recorded_fallback_in_closed_loop(monkeypatch):
-    """A QP solver that reports no solution yields the shifted previous plan, recorded as a fallback, and no exception."""
-    nmpc = NMPC(ROBOT)
+    """A QP solver that reports no solution yields the shifted previous plan, recorded as a fallback, and no exception
+    (hard limits: with soft ones the elastic QP would be solved instead)."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), soft_limits=False))
     scenario = SCENARIOS["paper-2"]
     real_solve = nmpc.solver.solve
     calls = {"n": 0}
@@ -183,8 +186,8 @@ def test_failed_qp_gives_the_recorded_fallback_in_closed_loop(monkeypatch):
 
 
 def test_non_finite_qp_raises_solve_failed_from_solve(monkeypatch):
-    """NMPC.solve raises SolveFailed carrying the QP and result when the solver returns NaN."""
-    nmpc = NMPC(ROBOT)
+    """NMPC.solve raises SolveFailed carrying the QP and result when the solver returns NaN (hard limits: no elastic QP)."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), soft_limits=False))
     monkeypatch.setattr(
         nmpc.solver, "solve", lambda qp, *a, **k: QPResult(qp=qp, found=False, z=np.full(qp.n, np.nan), status="non_finite")
     )
@@ -265,8 +268,10 @@ def test_plan_save_load_round_trip(converged, tmp_path):
 def test_warm_duals_reach_the_first_qp_of_the_next_call_and_change_no_result():
     """With warm_duals, the next call's first QP gets the shifted multipliers; the plan is the cold one's."""
     x0 = SCENARIOS["paper-1"].initial_state
-    cold = NMPC(ROBOT, NMPCSettings.paper())
-    warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True))
+    # No time budget: the process's first warm-started QP loads more code (22 ms measured),
+    # which a 20 ms budget would cut short; this test compares plans, not times.
+    cold = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=math.inf))
+    warm = NMPC(ROBOT, replace(NMPCSettings.paper(), warm_duals=True, time_budget=math.inf))
     guesses = _spy(warm.solver, "solve", lambda args, kwargs, result: len(args) > 1 and args[1].w is not None)
     for t in (0.0, 0.02):
         u_cold, u_warm = cold(t, x0), warm(t, x0)

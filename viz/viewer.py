@@ -36,6 +36,7 @@ import base64
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -50,6 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 from brachio.exceptions import ViewerError
+from brachio.io import write_text
 from brachio.robot import Robot
 from brachio.trajectory import Trajectory
 
@@ -245,6 +247,7 @@ def _start_server(timeout: float) -> tuple[subprocess.Popen, str, Path]:
                 else f"the server printed no URL within {timeout:g} s"
             )
             tail = (logs / "stderr").read_text(errors="replace").strip()[-800:]
+            shutil.rmtree(logs, ignore_errors=True)
             raise ViewerError(why + (f":\n{tail}" if tail else ""))
         time.sleep(0.05)
 
@@ -698,6 +701,9 @@ class Viewer:
         if self._process is not None:
             _stop(self._process)
             self._process = None
+        if self._logs is not None:  # the server's log folder in the temporary directory
+            shutil.rmtree(self._logs, ignore_errors=True)
+            self._logs = None
 
     def close(self) -> None:
         """Disconnect and stop the server this viewer started, if any. Idempotent."""
@@ -803,5 +809,5 @@ def export_html(
     viewer = Viewer(robot, target=_target(trajectory, target), live=False, line=line)
     viewer.set_animation(trajectory, fps=fps, play=True)
     path = Path(path)
-    path.write_text(viewer.static_html(), encoding="utf-8")
+    write_text(path, viewer.static_html())  # atomically: brachio.io
     return path

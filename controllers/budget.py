@@ -1,0 +1,97 @@
+r"""The time budget of a control call, and what a QP of a given size costs on this machine.
+
+A controller meant for real time must answer within its control interval, whatever
+the input. :class:`~brachio.controllers.nmpc.NMPC` gives each call a budget
+(``NMPCSettings.time_budget``, by default the control interval) and keeps to it in
+three ways:
+
+- **between SQP iterations** it stops when the budget is spent, with the plan it has
+  (its last iterate, whose torques are within their box; status ``"time_budget"``),
+  and a line search out of time keeps the last accepted iterate;
+- **before a QP** it asks :meth:`QPTimes.fits` whether a QP of that size can still
+  fit: when not even the fastest solve of that size seen so far fits in the time
+  left, the QP is not started (after the first QP of the call: the plan so far;
+  before it: the fallback, recorded). A size not timed yet is taken to cost
+  :meth:`QPTimes.prior`, about one ProxSuite iteration, so that a horizon far too
+  long for its budget (N = 200: 0.1 s an iteration) is met by the fallback at once;
+- **inside a QP** it relies on the solver's iteration limits (ProxSuite's
+  ``max_iter`` outer and ``max_iter_in`` inner iterations; it has no time limit)
+  and on the QPs being feasible: with the soft state limits
+  (:mod:`brachio.controllers.soft`), a QP whose hard form is infeasible is found so
+  in a few iterations and replaced by its always-feasible ℓ1 form, where ProxSuite's
+  closest-feasible search had run an infeasible QP of the paper's size for 2.5 million
+  inner iterations (97 s) before giving up (``docs/hostile-inputs.md``).
+
+Within the budget nothing changes: a call that finishes early gives the same plan as
+without one. A call that reaches it depends on the machine's speed, as any real-time
+controller's does; ``time_budget = math.inf`` turns the budget off.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+
+class QPTimes:
+    """Learns the cheapest solve of each QP size on this machine, to tell whether a QP still fits."""
+
+    def __init__(self) -> None:
+        self._fastest: dict[tuple[int, int], float] = {}
+
+    @staticmethod
+    def prior(n: int, m: int) -> float:
+        r"""What one solve of a size not timed yet is taken to cost [s]: :math:`4\cdot10^{-10} n^2 (n + m)`.
+
+        About one ProxSuite iteration (its factorisation) on this project's machine:
+        measured 0.1 s at n = 400, m = 1200 (N = 200), 10–30 ms at n = 200, 2 ms at
+        n = 60; the model gives 0.1 s, 13 ms and 0.35 ms.
+        """
+        return 4e-10 * n * n * (n + m)
+
+    def fastest(self, n: int, m: int) -> float:
+        """The fastest timed solve of ``n`` variables and ``m`` rows [s]; :meth:`prior` before the first."""
+        return self._fastest.get((n, m), self.prior(n, m))
+
+    def record(self, n: int, m: int, elapsed: float) -> None:
+        """Learn from one solve that took ``elapsed`` [s]."""
+        self._fastest[(n, m)] = min(self._fastest.get((n, m), math.inf), elapsed)
+
+    def fits(self, n: int, m: int, remaining: float, budget: float = math.inf) -> bool:
+        """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]
+        and than the whole ``budget`` [s] (a QP that could never fit is not started, even untimed)."""
+        fastest = self._fastest.get((n, m))
+        if fastest is None:
+            fastest = self.prior(n, m)
+        return fastest < remaining and fastest < budget
+
+
+CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
+"""How a budget is counted: the calling thread's CPU time, or wall time."""
+
+
+class Deadline:
+    """A budget [s] counted from now on a clock of :data:`CLOCKS`.
+
+    ``"cpu"`` (the NMPC's default) counts the work of the calling thread only, so that
+    other processes on a shared machine (seen here: calls of 0.3 ms stretched past
+    70 ms by five concurrent jobs on two cores) do not change which plan a call
+    returns; on a controller pinned to its own core the two clocks agree. ``"wall"``
+    counts elapsed time.
+    """
+
+    def __init__(self, budget: float, clock: str = "cpu") -> None:
+        self.budget = float(budget)
+        self._now = CLOCKS[clock]
+        self.end = self._now() + self.budget
+
+    def remaining(self) -> float:
+        """Seconds left, ≤ 0 once past; inf for an infinite budget."""
+        return math.inf if math.isinf(self.budget) else self.end - self._now()
+
+    def expired(self) -> bool:
+        """True once the budget is spent."""
+        return self.remaining() <= 0.0
+
+
+__all__ = ["CLOCKS", "Deadline", "QPTimes"]
