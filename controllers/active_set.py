@@ -128,6 +128,20 @@ def _most_violated(C, l, u, lb, ub, cz, z, active, tol):  # pragma: no cover - c
 
 
 @_jit
+def ratio_test(mu, r, k):  # pragma: no cover - compiled
+    r"""The dual step's ratio test: the largest t with :math:`\mu_a - tr_a \ge 0` for the k active, and the a that bounds it.
+
+    Returns:
+        ``(t, a)``, or ``(inf, -1)`` when no :math:`r_a` is positive.
+    """
+    partial, drop = np.inf, -1
+    for a in range(k):
+        if r[a] > 0.0 and mu[a] / r[a] < partial:
+            partial, drop = mu[a] / r[a], a
+    return partial, drop
+
+
+@_jit
 def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # pragma: no cover - compiled
     r"""Solve the QP of the module docstring by Goldfarb–Idnani steps, into z, w, w_box.
 
@@ -226,10 +240,7 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
                 d[i] = t
                 dd += t * t
             full = s / dd if dd > 1e-14 * yy else np.inf
-            partial, drop = np.inf, -1
-            for a in range(k):
-                if r[a] > 0.0 and mu[a] / r[a] < partial:
-                    partial, drop = mu[a] / r[a], a
+            partial, drop = ratio_test(mu, r, k)
             step = min(full, partial)
             if step == np.inf:
                 return NO_STEP, steps, k  # p cannot be satisfied: the QP is infeasible
@@ -300,4 +311,4 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, eps, L, z, w, w_box):  # 
     return SOLVED, steps, k
 
 
-__all__ = ["SOLVED", "STATUS", "backward", "cholesky", "dual_active_set", "forward"]
+__all__ = ["SOLVED", "STATUS", "backward", "cholesky", "dual_active_set", "forward", "ratio_test"]

@@ -38,7 +38,7 @@ This module builds QPs; it never calls a solver.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -49,6 +49,9 @@ from . import kernels
 from .constraints import Constraint
 from .costs import CostTerm
 from .qp import QP
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .stage_qp import StageQP
 
 INTEGRATORS = ("euler", "rk4")
 _EMPTY = np.zeros(0)
@@ -409,6 +412,17 @@ class HorizonProblem:
         g = 2.0 * (e @ E)
         kernels.step_bounds(lo, hi, data.us, lb, ub)
         return QP(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub)  # rows of the terms' own methods: their shapes are checked
+
+    def linearize_stages(self, data: HorizonData) -> "StageQP":
+        r"""The same QP as :meth:`linearize` in multiple-shooting form, states kept: a :class:`~controllers.stage_qp.StageQP`.
+
+        Built in O(N) from the same per-knot blocks, before condensing
+        (:func:`controllers.multiple_shooting.stage_qp`); fills ``data.free_rows``
+        and ``data.violation`` too.
+        """
+        from .multiple_shooting import stage_qp
+
+        return stage_qp(self, data)
 
     def _cost_rows(self, data: HorizonData) -> tuple[np.ndarray, np.ndarray]:
         """Stacked Gauss–Newton rows (E, e) of the terms, each by its own NumPy method."""

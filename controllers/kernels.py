@@ -100,37 +100,35 @@ def cost_residuals(kind, first, size, L, target, X, Xdot, us, e):  # pragma: no 
 
 
 @_jit
-def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, H, g):  # pragma: no cover
-    r"""Gauss–Newton :math:`H = 2E^TE` and :math:`g = 2E^Te` of every term, by backward condensing.
+def knot_objective(kind, first, size, L, target, X, Xdot, J, dXdot_dq, us, G, h, R, r):  # pragma: no cover
+    r"""The Gauss–Newton blocks of every term at each knot, into G, h (the state's) and R, r (the controls').
 
-    Without forming E: per knot j, the terms of the state give
-    :math:`G_j = 2\sum_t (L_tJ_{x,t})^T(L_tJ_{x,t})` and
-    :math:`h_j = 2\sum_t (L_tJ_{x,t})^TL_tr_t`; with
-    :math:`P_N = G_N`, :math:`P_k = G_k + A_k^TP_{k+1}A_k`,
-    :math:`\lambda_N = h_N`, :math:`\lambda_k = h_k + A_k^T\lambda_{k+1}`,
-
-    .. math::
-
-        H_{ab} = (\partial x_{b+1}/\partial u_a)^T P_{b+1} B_b \ (a \le b), \qquad
-        g_b = B_b^T\lambda_{b+1},
-
-    plus :math:`2L^TL` on the diagonal blocks and :math:`2L^TLu_j` in g for the
-    torque term. :math:`O(N^2 n_x n_u^2)` work instead of the :math:`O(N^3)` product
-    :math:`E^TE` (measured at N = 50: 0.3 ms for that product alone). With H of shape
-    (0, 0), only g (G, P and S unused).
+    Per knot j (row j − 1 of the knot arrays), from the scaled residuals
+    :math:`L_tr_{t,j}` and their Jacobians :math:`J_{x,t}` in :math:`x_j`:
+    :math:`G_j = 2\sum_t (L_tJ_{x,t})^T(L_tJ_{x,t})`, :math:`h_j = 2\sum_t (L_tJ_{x,t})^TL_tr_t`;
+    and from the torque terms on :math:`u_{j-1}`: :math:`R_j = 2\sum_t L_t^TL_t`,
+    :math:`r_j = R_ju_{j-1}`. These are the blocks that both the condensed QP
+    (:func:`condensed_objective`) and the multiple-shooting one
+    (:mod:`controllers.multiple_shooting`) are made of. With G of shape (0, ...), only
+    h, R and r (the gradient needs no G).
     """
-    N, nx, nu = B.shape
+    N = us.shape[0]
+    nu = us.shape[1]
+    nx = h.shape[1]
     nq = nx // 2
-    hessian = H.shape[0] == N * nu
-    G = np.zeros((N, nx, nx))
-    h = np.zeros((N, nx))
+    hessian = G.shape[0] == N
     jx = np.zeros((2, nx))
     row = np.zeros(nx)
-    for i in range(g.shape[0]):
-        g[i] = 0.0
-    for i in range(H.shape[0]):
-        for k in range(H.shape[1]):
-            H[i, k] = 0.0
+    for j in range(N):
+        for i in range(nx):
+            h[j, i] = 0.0
+            if hessian:
+                for k in range(nx):
+                    G[j, i, k] = 0.0
+        for a in range(nu):
+            r[j, a] = 0.0
+            for b in range(nu):
+                R[j, a, b] = 0.0
     for t in range(kind.shape[0]):
         m = size[t]
         for j in range(first[t], N):
@@ -140,9 +138,8 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                         w = 0.0
                         for c in range(m):
                             w += L[t, c, a] * L[t, c, b]
-                        if hessian:
-                            H[j * nu + a, j * nu + b] += 2.0 * w
-                        g[j * nu + a] += 2.0 * w * us[j, b]
+                        R[j, a, b] += 2.0 * w
+                        r[j, a] += 2.0 * w * us[j, b]
                 continue
             for b in range(2):
                 for col in range(nq):
@@ -155,8 +152,8 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
             for a in range(m):
                 e = 0.0
                 for b in range(2):
-                    r = X[j, b] - target[t, b] if kind[t] == POSITION else Xdot[j, b]
-                    e += L[t, a, b] * r
+                    res = X[j, b] - target[t, b] if kind[t] == POSITION else Xdot[j, b]
+                    e += L[t, a, b] * res
                 for col in range(nx):
                     row[col] = L[t, a, 0] * jx[0, col] + L[t, a, 1] * jx[1, col]
                 for c1 in range(nx):
@@ -166,7 +163,43 @@ def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot
                     if hessian:
                         for c2 in range(nx):
                             G[j, c1, c2] += 2.0 * row[c1] * row[c2]
-    P = G[N - 1].copy()
+
+
+@_jit
+def condensed_objective(kind, first, size, L, target, A, B, S, X, Xdot, J, dXdot_dq, us, H, g):  # pragma: no cover
+    r"""Gauss–Newton :math:`H = 2E^TE` and :math:`g = 2E^Te` of every term, by backward condensing.
+
+    Without forming E: from the per-knot blocks of :func:`knot_objective`, with
+    :math:`P_N = G_N`, :math:`P_k = G_k + A_k^TP_{k+1}A_k`,
+    :math:`\lambda_N = h_N`, :math:`\lambda_k = h_k + A_k^T\lambda_{k+1}`,
+
+    .. math::
+
+        H_{ab} = (\partial x_{b+1}/\partial u_a)^T P_{b+1} B_b \ (a \le b), \qquad
+        g_b = B_b^T\lambda_{b+1},
+
+    plus :math:`R_j` on the diagonal blocks and :math:`r_j` in g (the torque
+    terms). :math:`O(N^2 n_x n_u^2)` work instead of the :math:`O(N^3)` product
+    :math:`E^TE` (measured at N = 50: 0.3 ms for that product alone). With H of shape
+    (0, 0), only g (G, P and S unused).
+    """
+    N, nx, nu = B.shape
+    hessian = H.shape[0] == N * nu
+    G = np.zeros((N if hessian else 0, nx, nx))
+    h = np.empty((N, nx))
+    R = np.empty((N, nu, nu))
+    r = np.empty((N, nu))
+    knot_objective(kind, first, size, L, target, X, Xdot, J, dXdot_dq, us, G, h, R, r)
+    for i in range(H.shape[0]):
+        for k in range(H.shape[1]):
+            H[i, k] = 0.0
+    for j in range(N):
+        for a in range(nu):
+            g[j * nu + a] = r[j, a]
+            if hessian:
+                for b in range(nu):
+                    H[j * nu + a, j * nu + b] = R[j, a, b]
+    P = G[N - 1].copy() if hessian else np.zeros((nx, nx))
     lam = h[N - 1].copy()
     T = np.zeros((nx, nu))
     AP = np.zeros((nx, nx))
@@ -329,11 +362,9 @@ def cost_and_violation(kind, first, size, L, target, cols, lower, upper, starts,
 def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover - compiled
     r"""The NLP's KKT residuals at a QP's linearisation point, with the multipliers w, w_box.
 
-    Stationarity :math:`\|g + C^Tw + w_b\|_\infty`; the primal residual, the largest of
-    ``violation`` (the rows') and of the bounds' :math:`\max(l_b, -u_b, 0)` at Δ = 0;
-    complementarity :math:`\max_i |w_i|\,s_i`, with :math:`s_i` the slack of the side
-    the multiplier's sign selects (upper for :math:`w_i > 0`; infinite bounds count as
-    slack 0). ``w``, ``w_box``, ``lb`` or ``ub`` of size 0 count as absent.
+    Stationarity :math:`\|g + C^Tw + w_b\|_\infty`; the primal residual and the
+    complementarity of :func:`primal_and_complementarity`. ``w``, ``w_box``, ``lb`` or
+    ``ub`` of size 0 count as absent.
 
     Returns:
         ``(stationarity, primal, complementarity)``.
@@ -341,7 +372,6 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
     n = g.shape[0]
     m = C.shape[0]
     r = g.copy()
-    comp = 0.0
     if w.shape[0] == m:
         for i in range(m):
             wi = w[i]
@@ -349,26 +379,55 @@ def kkt_residuals(g, C, l, u, lb, ub, w, w_box, violation):  # pragma: no cover 
                 continue
             for z in range(n):
                 r[z] += C[i, z] * wi
-            bound = u[i] if wi > 0.0 else l[i]
-            if np.isfinite(bound):
-                comp = max(comp, abs(wi) * abs(bound))
     if w_box.shape[0] == n:
         for z in range(n):
-            wz = w_box[z]
-            r[z] += wz
-            bound = ub[z] if wz > 0.0 else lb[z]
-            if wz != 0.0 and np.isfinite(bound):
-                comp = max(comp, abs(wz) * abs(bound))
+            r[z] += w_box[z]
     stat = 0.0
     for z in range(n):
         stat = max(stat, abs(r[z]))
+    primal, comp = primal_and_complementarity(l, u, lb, ub, w, w_box, violation)
+    return stat, primal, comp
+
+
+@_jit
+def primal_and_complementarity(l, u, lb, ub, w, w_box, violation):  # pragma: no cover - compiled
+    r"""The primal and complementarity residuals of the NLP's KKT conditions at a linearisation point.
+
+    The primal residual is the largest of ``violation`` (the rows') and of the bounds'
+    :math:`\max(l_b, -u_b, 0)` at Δ = 0; the complementarity is
+    :math:`\max_i |w_i|\,s_i`, with :math:`s_i` the slack at Δ = 0 of the side the
+    multiplier's sign selects (:math:`u_i` for :math:`w_i > 0`, :math:`l_i` for
+    :math:`w_i < 0`; infinite bounds count as slack 0), for the rows (l, u, w) and the
+    bounds (lb, ub, w_box). A multiplier vector whose size is not its bounds' counts
+    as absent. Written once for the condensed QP (:func:`kkt_residuals`) and the
+    multiple-shooting one (:meth:`controllers.stage_qp.StageQP.kkt_residuals`).
+
+    Returns:
+        ``(primal, complementarity)``.
+    """
+    comp = 0.0
+    if w.shape[0] == l.shape[0]:
+        for i in range(l.shape[0]):
+            wi = w[i]
+            if wi == 0.0:
+                continue
+            bound = u[i] if wi > 0.0 else l[i]
+            if np.isfinite(bound):
+                comp = max(comp, abs(wi) * abs(bound))
+    nb = lb.shape[0]
+    if w_box.shape[0] == nb:
+        for z in range(nb):
+            wz = w_box[z]
+            bound = ub[z] if wz > 0.0 else lb[z]
+            if wz != 0.0 and np.isfinite(bound):
+                comp = max(comp, abs(wz) * abs(bound))
     primal = 0.0
     for i in range(violation.shape[0]):
         primal = max(primal, violation[i])
-    if lb.shape[0] == n and ub.shape[0] == n:
-        for z in range(n):
+    if nb == ub.shape[0]:
+        for z in range(nb):
             primal = max(primal, lb[z], -ub[z])
-    return stat, primal, comp
+    return primal, comp
 
 
 @_jit
@@ -515,6 +574,7 @@ __all__ = [
     "clip_into",
     "clipped_step",
     "condensed_objective",
+    "knot_objective",
     "POSITION",
     "TORQUE",
     "VELOCITY",
@@ -525,6 +585,7 @@ __all__ = [
     "embed_initial_state",
     "kkt_residuals",
     "linearization",
+    "primal_and_complementarity",
     "rollout_kkt",
     "row_ranges_reach_bounds",
     "sensitivities",

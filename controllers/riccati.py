@@ -1,0 +1,143 @@
+r"""A structure-exploiting solver of the multiple-shooting QP: Riccati factors inside a dual active-set method.
+
+:class:`RiccatiSolver` solves a :class:`~controllers.stage_qp.StageQP` in O(N) work per
+active constraint: one Riccati factorisation of the stage blocks
+(:func:`controllers.riccati_kernels.factorize`), the unconstrained minimiser by one
+LQ solve, then Goldfarb and Idnani's dual active-set steps with every product by the
+inverse condensed Hessian made by an LQ solve (:func:`controllers.riccati_kernels.stage_active_set`).
+It is the same method as the condensed path's first try
+(:func:`controllers.active_set.dual_active_set`), so the two give the same solution
+to rounding: it is exact once the active set is found (no tolerance of an iterative
+method). When it gives up (H not positive definite, more than ``max_active`` active
+constraints, an infeasible QP, or a result that misses ``eps_abs``), the QP is
+condensed (:meth:`StageQP.to_condensed`, O(N²)) and handed to ``fallback``, a
+:class:`~controllers.qp.ProxQPSolver` whose infeasibility solving gives the closest
+feasible step; ``extras["method"]`` says which way it went.
+
+The signature is :meth:`ProxQPSolver.solve`'s: plain data in, a :class:`QPResult`
+out (a :class:`StageQPResult`, whose residuals are computed on the stage form).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+
+from .active_set import SOLVED, STATUS
+from .qp import ProxQPSolver, QPResult
+from .riccati_kernels import stage_active_set
+from .stage_qp import StageQP
+
+
+@dataclass
+class StageQPResult(QPResult):
+    """A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order."""
+
+    def primal_residual(self) -> float:
+        r"""Largest violation of the rows and bounds, :math:`\max([Cz - u]_+, [l - Cz]_+, ...)`; ``inf`` without a solution."""
+        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
+            return math.inf
+        qp: StageQP = self.qp  # type: ignore[assignment]
+        cz = qp.rows(self.z)
+        l, u = np.empty(qp.n_in), np.empty(qp.n_in)
+        l[qp.order], u[qp.order] = qp.l.reshape(-1), qp.u.reshape(-1)
+        parts = [0.0]
+        if cz.size:
+            parts.append(float(np.max(np.maximum(cz - u, l - cz))))
+        parts += [float(np.max(qp.lb.reshape(-1) - self.z)), float(np.max(self.z - qp.ub.reshape(-1)))]
+        return max(parts)
+
+    def dual_residual(self) -> float:
+        r"""Stationarity :math:`\|Hz + g + C^Tw + w_b\|_\infty` by the adjoint pass; ``inf`` without a solution."""
+        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
+            return math.inf
+        qp: StageQP = self.qp  # type: ignore[assignment]
+        return float(np.max(np.abs(qp.stationarity_vector(self.z, self.w, self.w_box))))
+
+
+class RiccatiSolver:
+    """Solve :class:`StageQP` s by the method of the module docstring.
+
+    Args:
+        eps_abs: Tolerance of the result: stationarity, violations and the active
+            constraints' distances to their bounds.
+        max_active: Most active constraints before the QP goes to ``fallback``. Each
+            costs an LQ solve and O(k·N); at a hundred active the method still beats
+            condensing at N ≥ 100 (see ``docs/sparse.md``).
+
+    Attributes:
+        fallback: The :class:`ProxQPSolver` of the condensed form, for the QPs given up.
+    """
+
+    def __init__(self, eps_abs: float = 1e-9, max_active: int = 100) -> None:
+        if not (eps_abs > 0):
+            raise ParamsError("eps_abs", eps_abs, "must be > 0")
+        if not (isinstance(max_active, (int, np.integer)) and max_active >= 0):
+            raise ParamsError("max_active", max_active, "must be an integer >= 0")
+        self.max_active = int(max_active)
+        self.fallback = ProxQPSolver(eps_abs=eps_abs)
+        self.eps_abs = float(eps_abs)
+
+    @property
+    def eps_abs(self) -> float:
+        """The tolerance (the fallback's too)."""
+        return self._eps_abs
+
+    @eps_abs.setter
+    def eps_abs(self, value: float) -> None:
+        self._eps_abs = float(value)
+        self.fallback.eps_abs = float(value)
+
+    def reset(self) -> None:
+        """Forget what past solves predict of the next QP (the fallback's active-set go-ahead)."""
+        self.fallback.reset()
+
+    def solve(
+        self,
+        qp: StageQP,
+        z0: np.ndarray | None = None,
+        y0: np.ndarray | None = None,
+        w0: np.ndarray | None = None,
+        w_box0: np.ndarray | None = None,
+    ) -> QPResult:
+        """Solve ``qp``. The guesses are accepted for :meth:`ProxQPSolver.solve`'s signature and passed to the fallback only.
+
+        Returns:
+            A :class:`StageQPResult` (``extras["method"]``: ``"riccati_active_set"``),
+            or the fallback's result on the condensed form (``extras["method"]``
+            ``"proxsuite"`` etc., and ``extras["gave_up"]`` the reason). Never raises
+            for a solver failure.
+        """
+        N, nx, nu = qp.B.shape
+        m = qp.l.shape[1]
+        K, Lu = np.empty((N, nu, nx)), np.empty((N, nu, nu))
+        X, U = np.empty((N, nx)), np.empty((N, nu))
+        w, w_box = np.empty((N, m)), np.empty((N, nu))
+        status, steps, active = stage_active_set(
+            qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub,
+            self.max_active, self._eps_abs, K, Lu, X, U, w, w_box,
+        )  # fmt: skip
+        if status != SOLVED:
+            result = self.fallback.solve(qp.to_condensed(), z0, y0, w0, w_box0)
+            result.extras["gave_up"] = STATUS[status]
+            return result
+        w_rows = np.empty(qp.n_in)
+        w_rows[qp.order] = w.reshape(-1)
+        return StageQPResult(
+            qp=qp,  # type: ignore[arg-type]
+            found=True,
+            z=U.reshape(-1),
+            y=np.zeros(0),
+            w=w_rows,
+            w_box=w_box.reshape(-1),
+            iterations=steps,
+            status="solved",
+            extras={"method": "riccati_active_set", "active": active},
+        )
+
+
+__all__ = ["RiccatiSolver", "StageQPResult"]

@@ -1,0 +1,508 @@
+r"""Compiled kernels (numba) of the multiple-shooting QP: Riccati factorisation, LQ solves, gradients, active set.
+
+The arrays are those of :class:`controllers.stage_qp.StageQP` (see there for the
+problem): stage j = 0..N−1 holds the control :math:`u_j` and the state
+:math:`x_{j+1}` it leads to, :math:`x_0 = 0` (the QP is in the step from a rollout).
+A trajectory is a pair ``X`` (N, nx), the states :math:`x_1..x_N`, and ``U`` (N, nu).
+
+The Riccati recursion of the LQ problem, backward from :math:`P_N = 0`:
+
+.. math::
+
+    \bar P = Q_j + P_{j+1}, \quad
+    H_{uu} = B_j^T\bar PB_j + M_jB_j + B_j^TM_j^T + R_j, \quad
+    H_{ux} = (\bar PB_j + M_j^T)^TA_j,
+
+    K_j = -H_{uu}^{-1}H_{ux}, \qquad P_j = A_j^T\bar PA_j + H_{ux}^TK_j .
+
+Every :math:`H_{uu}` is positive definite exactly when the condensed Hessian is (they
+are its block pivots), so a failed Cholesky factor of one is the condensed
+method's "not positive definite". With the factors kept, the LQ problem with any
+linear terms :math:`(\tilde q_j, \tilde r_j)` is solved by two vector passes
+(:func:`lq_solve`, about 130 flops a stage at nx = 6, nu = 2), which is what the
+dual active-set method of :func:`stage_active_set` needs for each constraint it adds.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .active_set import INEXACT, NO_STEP, NOT_POSITIVE_DEFINITE, SOLVED, TOO_MANY_ACTIVE, backward, cholesky, forward, ratio_test
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
+    r"""The Riccati recursion of the module docstring: feedbacks K (N, nu, nx), Cholesky factors of :math:`H_{uu}` in Lu (N, nu, nu).
+
+    Returns:
+        True, or False when an :math:`H_{uu}` is not positive definite (or not finite).
+    """
+    N, nx, nu = B.shape
+    P = np.zeros((nx, nx))
+    Pb = np.empty((nx, nx))
+    F = np.empty((nx, nu))
+    Huu = np.empty((nu, nu))
+    Hux = np.empty((nu, nx))
+    AP = np.empty((nx, nx))
+    col = np.empty(nu)
+    for j in range(N - 1, -1, -1):
+        for a in range(nx):
+            for b in range(nx):
+                Pb[a, b] = Q[j, a, b] + P[a, b]
+        for a in range(nx):  # F = P̄B + Mᵀ
+            for c in range(nu):
+                s = M[j, c, a]
+                for b in range(nx):
+                    s += Pb[a, b] * B[j, b, c]
+                F[a, c] = s
+        for c in range(nu):
+            for d in range(nu):  # Huu = BᵀF + R + (MB)ᵀ, with BᵀF = BᵀP̄B + BᵀMᵀ
+                s = R[j, c, d]
+                for a in range(nx):
+                    s += B[j, a, c] * F[a, d] + B[j, a, d] * M[j, c, a]
+                Huu[c, d] = s
+            for b in range(nx):  # Hux = FᵀA
+                s = 0.0
+                for a in range(nx):
+                    s += F[a, c] * A[j, a, b]
+                Hux[c, b] = s
+        for c in range(nu):  # symmetric up to rounding: take its mean
+            for d in range(c):
+                Huu[c, d] = Huu[d, c] = 0.5 * (Huu[c, d] + Huu[d, c])
+        if not cholesky(Huu, Lu[j]):
+            return False
+        for b in range(nx):  # K = −Huu⁻¹Hux, column by column
+            for c in range(nu):
+                col[c] = -Hux[c, b]
+            forward(Lu[j], col, col)
+            backward(Lu[j], col, col)
+            for c in range(nu):
+                K[j, c, b] = col[c]
+        if j:
+            for a in range(nx):  # P = AᵀP̄A + HuxᵀK
+                for b in range(nx):
+                    s = 0.0
+                    for d in range(nx):
+                        s += A[j, d, a] * Pb[d, b]
+                    AP[a, b] = s
+            for a in range(nx):
+                for b in range(a + 1):
+                    s = 0.0
+                    for d in range(nx):
+                        s += AP[a, d] * A[j, d, b]
+                    for c in range(nu):
+                        s += Hux[c, a] * K[j, c, b]
+                    t = 0.0
+                    for d in range(nx):
+                        t += AP[b, d] * A[j, d, a]
+                    for c in range(nu):
+                        t += Hux[c, b] * K[j, c, a]
+                    P[a, b] = P[b, a] = 0.5 * (s + t)
+    return True
+
+
+@_jit
+def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compiled
+    r"""The LQ problem with the factored quadratic part and linear terms :math:`(\tilde q_j, \tilde r_j)`, into X, U.
+
+    Backward, from :math:`p_{last+1} = 0` (the linear terms of the later stages must be
+    zero): :math:`\bar p = \tilde q_j + p_{j+1}`, :math:`h_u = B_j^T\bar p + \tilde r_j`,
+    :math:`k_j = -H_{uu}^{-1}h_u`, :math:`p_j = A_j^T\bar p + K_j^Th_u`; forward from
+    :math:`x_0 = 0`: :math:`u_j = K_jx_j + k_j`, :math:`x_{j+1} = A_jx_j + B_ju_j`. In
+    the condensed variables this is :math:`z = -H^{-1}\tilde g` with
+    :math:`\tilde g = \sum_j S_{j+1}^T\tilde q_j + \tilde r_j`. ``kff`` (N, nu) is work.
+    """
+    N, nx, nu = B.shape
+    p = np.zeros(nx)
+    pb = np.empty(nx)
+    hu = np.empty(nu)
+    for j in range(N - 1, last, -1):
+        for c in range(nu):
+            kff[j, c] = 0.0
+    for j in range(last, -1, -1):
+        for a in range(nx):
+            pb[a] = qt[j, a] + p[a]
+        for c in range(nu):
+            s = rt[j, c]
+            for a in range(nx):
+                s += B[j, a, c] * pb[a]
+            hu[c] = s
+            kff[j, c] = -s
+        forward(Lu[j], kff[j], kff[j])
+        backward(Lu[j], kff[j], kff[j])
+        if j:
+            for b in range(nx):
+                s = 0.0
+                for a in range(nx):
+                    s += A[j, a, b] * pb[a]
+                for c in range(nu):
+                    s += K[j, c, b] * hu[c]
+                p[b] = s
+    closed_loop(A, B, K, kff, True, X, U)
+
+
+@_jit
+def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
+    r"""From :math:`x_0 = 0`: :math:`u_j = k_j + K_jx_j` (without ``feedback``, :math:`u_j = k_j`), :math:`x_{j+1} = A_jx_j + B_ju_j`, into X, U.
+
+    ``kff`` may be U itself.
+    """
+    N, nx, nu = B.shape
+    x = np.zeros(nx)
+    for j in range(N):
+        for c in range(nu):
+            s = kff[j, c]
+            if feedback:
+                for b in range(nx):
+                    s += K[j, c, b] * x[b]
+            U[j, c] = s
+        for a in range(nx):
+            s = 0.0
+            for b in range(nx):
+                s += A[j, a, b] * x[b]
+            for c in range(nu):
+                s += B[j, a, c] * U[j, c]
+            X[j, a] = s
+        for a in range(nx):
+            x[a] = X[j, a]
+
+
+@_jit
+def linear_rollout(A, B, U, X):  # pragma: no cover - compiled
+    r"""The states of the controls U under :math:`x_0 = 0`, :math:`x_{j+1} = A_jx_j + B_ju_j`, into X: :math:`X = Sz`."""
+    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, X, U)
+
+
+@_jit
+def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragma: no cover - compiled
+    r"""The gradient in the controls of :math:`\tfrac12z^THz + g^Tz + w^TCz + w_b^Tz` at the trajectory (X, U) of z, into out (N, nu).
+
+    By the adjoint recursion: with the stage gradients
+    :math:`g_{x,j} = Q_jx_{j+1} + M_j^Tu_j + q_j + C_{x,j}^Tw_j` and
+    :math:`g_{u,j} = R_ju_j + M_jx_{j+1} + r_j + C_{u,j}^Tw_j + w_{b,j}`,
+    :math:`\lambda_{N-1} = g_{x,N-1}`, :math:`\lambda_j = g_{x,j} + A_{j+1}^T\lambda_{j+1}`
+    and :math:`\nabla_{u_j} = g_{u,j} + B_j^T\lambda_j`. At z = 0 without multipliers
+    this is the condensed QP's g; with them, its stationarity residual
+    :math:`Hz + g + C^Tw + w_b`, in O(N). ``w`` (N, m) or ``w_box`` (N, nu) with no rows
+    count as zero.
+    """
+    N, nx, nu = B.shape
+    m = Cx.shape[1]
+    rows = w.shape[0] == N
+    box = w_box.shape[0] == N
+    lam = np.zeros(nx)
+    new = np.empty(nx)
+    for j in range(N - 1, -1, -1):
+        for a in range(nx):
+            s = q[j, a]
+            for b in range(nx):
+                s += Q[j, a, b] * X[j, b]
+            for c in range(nu):
+                s += M[j, c, a] * U[j, c]
+            if rows:
+                for i in range(m):
+                    s += Cx[j, i, a] * w[j, i]
+            if j < N - 1:
+                for b in range(nx):
+                    s += A[j + 1, b, a] * lam[b]
+            new[a] = s
+        for a in range(nx):
+            lam[a] = new[a]
+        for c in range(nu):
+            s = r[j, c]
+            for d in range(nu):
+                s += R[j, c, d] * U[j, d]
+            for b in range(nx):
+                s += M[j, c, b] * X[j, b] + B[j, b, c] * lam[b]
+            if rows:
+                for i in range(m):
+                    s += Cu[j, i, c] * w[j, i]
+            if box:
+                s += w_box[j, c]
+            out[j, c] = s
+
+
+@_jit
+def row_values(Cx, Cu, X, U, out):  # pragma: no cover - compiled
+    r"""The rows :math:`C_{x,j}x_{j+1} + C_{u,j}u_j` at the trajectory (X, U), into out (N, m)."""
+    N, m, nx = Cx.shape
+    nu = Cu.shape[2]
+    for j in range(N):
+        for i in range(m):
+            s = 0.0
+            for a in range(nx):
+                s += Cx[j, i, a] * X[j, a]
+            for c in range(nu):
+                s += Cu[j, i, c] * U[j, c]
+            out[j, i] = s
+
+
+@_jit
+def _normal_dot(index, side, Cx, Cu, X, U):  # pragma: no cover - compiled
+    """The signed normal of constraint ``index`` (a row j·m + i, or N·m + j·nu + c for a bound) applied to the trajectory (X, U)."""
+    N, m, nx = Cx.shape
+    nu = Cu.shape[2]
+    if index < N * m:
+        j, i = index // m, index % m
+        s = 0.0
+        for a in range(nx):
+            s += Cx[j, i, a] * X[j, a]
+        for c in range(nu):
+            s += Cu[j, i, c] * U[j, c]
+        return side * s
+    k = index - N * m
+    return side * U[k // nu, k % nu]
+
+
+@_jit
+def _set_normal(index, scale, Cx, Cu, qt, rt):  # pragma: no cover - compiled
+    """Write ``scale`` times constraint ``index``'s normal into the linear terms qt, rt (``scale`` 0 clears them); returns its stage."""
+    N, m, nx = Cx.shape
+    nu = Cu.shape[2]
+    if index < N * m:
+        j, i = index // m, index % m
+        for a in range(nx):
+            qt[j, a] = scale * Cx[j, i, a]
+        for c in range(nu):
+            rt[j, c] = scale * Cu[j, i, c]
+        return j
+    k = index - N * m
+    j = k // nu
+    rt[j, k % nu] = scale
+    return j
+
+
+@_jit
+def _most_violated(cz, l, u, U, lb, ub, active, tol):  # pragma: no cover - compiled
+    """The inactive constraint violated most (index, side +1 upper / −1 lower, violation), or index −1."""
+    N, m = cz.shape
+    nu = U.shape[1]
+    best, side, worst = -1, 0.0, 0.0
+    for j in range(N):
+        for i in range(m):
+            if active[j * m + i]:
+                continue
+            over, under = cz[j, i] - u[j, i], l[j, i] - cz[j, i]
+            if over > tol * (1.0 + abs(u[j, i])) and over > worst:
+                best, side, worst = j * m + i, 1.0, over
+            elif under > tol * (1.0 + abs(l[j, i])) and under > worst:
+                best, side, worst = j * m + i, -1.0, under
+    for j in range(N):
+        for c in range(nu):
+            k = N * m + j * nu + c
+            if active[k]:
+                continue
+            over, under = U[j, c] - ub[j, c], lb[j, c] - U[j, c]
+            if over > tol * (1.0 + abs(ub[j, c])) and over > worst:
+                best, side, worst = k, 1.0, over
+            elif under > tol * (1.0 + abs(lb[j, c])) and under > worst:
+                best, side, worst = k, -1.0, under
+    return best, side, worst
+
+
+@_jit
+def stage_active_set(
+    A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, max_active, eps, K, Lu, X, U, w, w_box
+):  # pragma: no cover - compiled
+    r"""Solve the multiple-shooting QP by Goldfarb–Idnani steps on its Riccati factors, into X, U, w, w_box.
+
+    The dual active-set method of :func:`controllers.active_set.dual_active_set`, in
+    the condensed variables z but with every product by :math:`H^{-1}` made by
+    :func:`lq_solve`: from the unconstrained minimiser, while a constraint p is
+    violated by s > 0, its response :math:`v_p = H^{-1}n_p` (one LQ solve with its
+    normal as the linear term), the active normals' values on it
+    :math:`b = N_{\mathcal A}^Tv_p`, :math:`r = G^{-1}b` with the Gram matrix
+    :math:`G = N_{\mathcal A}^TH^{-1}N_{\mathcal A}` (kept, one row per add), and the
+    step :math:`\Delta z = -t(v_p - V_{\mathcal A}r)`, which lowers s by
+    :math:`t(n_p^Tv_p - b^Tr)`; the multipliers move by :math:`-tr` and a full step
+    adds p, a partial one drops the active constraint whose multiplier reaches zero.
+    Each add costs one LQ solve and O(k·N) for k active constraints.
+
+    Args:
+        A..ub: The StageQP's arrays (rows l ≤ C_x x + C_u u ≤ u of shape (N, m), bounds (N, nu)).
+        max_active: Give up with more active constraints than this, or after more than
+            4·max_active + 8 steps.
+        eps: Tolerance of the result, as :func:`controllers.active_set.dual_active_set`'s:
+            stationarity (:func:`reduced_gradient`), violations and active
+            constraints' distances to their bounds at most eps.
+        K, Lu: Work for the factors, (N, nu, nx) and (N, nu, nu).
+        X, U: The solution's trajectory (N, nx), (N, nu): U is the step of the controls.
+        w, w_box: Multipliers (N, m), (N, nu), ProxSuite's signs.
+
+    Returns:
+        ``(status, steps, n_active)`` as the condensed method's.
+    """
+    N, nx, nu = B.shape
+    m = Cx.shape[1]
+    n_rows = N * m
+    if not factorize(A, B, Q, M, R, K, Lu):
+        return NOT_POSITIVE_DEFINITE, 0, 0
+    kff = np.empty((N, nu))
+    lq_solve(A, B, K, Lu, q, r, N - 1, kff, X, U)  # the unconstrained minimiser z = −H⁻¹g
+    cz = np.empty((N, m))
+    row_values(Cx, Cu, X, U, cz)
+    Kmax = max_active
+    index = np.empty(Kmax, dtype=np.int64)
+    sides = np.empty(Kmax)
+    mu = np.empty(Kmax)
+    VX = np.empty((Kmax, N, nx))  # the active constraints' responses H⁻¹n_a
+    VU = np.empty((Kmax, N, nu))
+    gram = np.empty((Kmax, Kmax))
+    F = np.empty((Kmax, Kmax))
+    bvec = np.empty(Kmax)
+    rvec = np.empty(Kmax)
+    active = np.zeros(n_rows + N * nu, dtype=np.bool_)
+    qt = np.zeros((N, nx))
+    rt = np.zeros((N, nu))
+    PX = np.empty((N, nx))
+    PU = np.empty((N, nu))
+    DX = np.empty((N, nx))
+    DU = np.empty((N, nu))
+    k = 0
+    steps = 0
+    max_steps = 4 * Kmax + 8
+    while True:
+        p, side, s = _most_violated(cz, l, u, U, lb, ub, active, 1e-12)
+        if p < 0:
+            break
+        if k == Kmax:
+            return TOO_MANY_ACTIVE, steps, k
+        stage = _set_normal(p, -side, Cx, Cu, qt, rt)  # the LQ's z is −H⁻¹(linear term)
+        lq_solve(A, B, K, Lu, qt, rt, stage, kff, PX, PU)
+        _set_normal(p, 0.0, Cx, Cu, qt, rt)
+        npv = _normal_dot(p, side, Cx, Cu, PX, PU)
+        for a in range(k):
+            bvec[a] = _normal_dot(index[a], sides[a], Cx, Cu, PX, PU)
+        mu_p = 0.0
+        while True:  # partial steps (each drops a constraint) until the full step adds p
+            steps += 1
+            if steps > max_steps:
+                return TOO_MANY_ACTIVE, steps, k
+            if k and not cholesky(gram[:k, :k], F[:k, :k]):
+                return NO_STEP, steps, k  # dependent active normals
+            for a in range(k):
+                rvec[a] = bvec[a]
+            if k:
+                forward(F[:k, :k], rvec[:k], rvec[:k])
+                backward(F[:k, :k], rvec[:k], rvec[:k])
+            dd = npv
+            for a in range(k):
+                dd -= bvec[a] * rvec[a]
+            full = s / dd if dd > 1e-14 * npv else np.inf
+            partial, drop = ratio_test(mu, rvec, k)
+            step = min(full, partial)
+            if step == np.inf:
+                return NO_STEP, steps, k  # p cannot be satisfied: the QP is infeasible
+            if full < np.inf:
+                for j in range(N):
+                    for e in range(nx):
+                        t = PX[j, e]
+                        for a in range(k):
+                            t -= rvec[a] * VX[a, j, e]
+                        DX[j, e] = t
+                    for c in range(nu):
+                        t = PU[j, c]
+                        for a in range(k):
+                            t -= rvec[a] * VU[a, j, c]
+                        DU[j, c] = t
+                for j in range(N):
+                    for e in range(nx):
+                        X[j, e] -= step * DX[j, e]
+                    for c in range(nu):
+                        U[j, c] -= step * DU[j, c]
+                row_values(Cx, Cu, X, U, cz)
+                s -= step * dd
+            for a in range(k):
+                mu[a] -= step * rvec[a]
+            mu_p += step
+            if full <= partial:  # p is satisfied: it joins the active set
+                index[k], sides[k], mu[k] = p, side, mu_p
+                VX[k] = PX
+                VU[k] = PU
+                for a in range(k):
+                    gram[k, a] = gram[a, k] = bvec[a]
+                gram[k, k] = npv
+                active[p] = True
+                k += 1
+                break
+            active[index[drop]] = False  # a multiplier reached zero: drop its constraint
+            for a in range(drop, k - 1):
+                index[a], sides[a], mu[a], bvec[a] = index[a + 1], sides[a + 1], mu[a + 1], bvec[a + 1]
+                VX[a] = VX[a + 1]
+                VU[a] = VU[a + 1]
+            for a in range(drop, k - 1):
+                for b in range(k):
+                    gram[a, b] = gram[a + 1, b]
+            for b in range(drop, k - 1):
+                for a in range(k - 1):
+                    gram[a, b] = gram[a, b + 1]
+            k -= 1
+    # The multipliers in ProxSuite's signs, then the check of the result.
+    w[:] = 0.0
+    w_box[:] = 0.0
+    for a in range(k):
+        value = sides[a] * max(mu[a], 0.0)
+        j = index[a]
+        if j < n_rows:
+            w[j // m, j % m] = value
+        else:
+            w_box[(j - n_rows) // nu, (j - n_rows) % nu] = value
+    grad = np.empty((N, nu))
+    reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, grad)
+    for j in range(N):  # written so that a NaN fails
+        for c in range(nu):
+            if not abs(grad[j, c]) <= eps:
+                return INEXACT, steps, k
+            if not (U[j, c] - ub[j, c] <= eps and lb[j, c] - U[j, c] <= eps):
+                return INEXACT, steps, k
+        for i in range(m):
+            if not (cz[j, i] - u[j, i] <= eps and l[j, i] - cz[j, i] <= eps):
+                return INEXACT, steps, k
+    for a in range(k):  # complementarity: every active constraint on its bound
+        j = index[a]
+        if j < n_rows:
+            value = cz[j // m, j % m]
+            bound = u[j // m, j % m] if sides[a] > 0.0 else l[j // m, j % m]
+        else:
+            value = U[(j - n_rows) // nu, (j - n_rows) % nu]
+            bound = ub[(j - n_rows) // nu, (j - n_rows) % nu] if sides[a] > 0.0 else lb[(j - n_rows) // nu, (j - n_rows) % nu]
+        if not abs(value - bound) <= eps:
+            return INEXACT, steps, k
+    return SOLVED, steps, k
+
+
+@_jit
+def row_reach(A, B, Cx, Cu, out):  # pragma: no cover - compiled
+    r"""Bounds on the ℓ1 norms of the rows' condensed rows, into out (N, m).
+
+    :math:`\rho_1 = |B_0|\mathbf 1`, :math:`\rho_{j+1} = |A_j|\rho_j + |B_j|\mathbf 1`
+    (:math:`\rho_j \ge \|S_j[c, :]\|_1`), and row (j, i) gets
+    :math:`|C_{x,j,i}|\rho_{j+1} + \|C_{u,j,i}\|_1` (see :mod:`controllers.multiple_shooting`).
+    """
+    N, nx, nu = B.shape
+    m = Cx.shape[1]
+    rho = np.zeros(nx)
+    new = np.empty(nx)
+    for j in range(N):
+        for a in range(nx):
+            s = 0.0
+            for b in range(nx):
+                s += abs(A[j, a, b]) * rho[b]
+            for c in range(nu):
+                s += abs(B[j, a, c])
+            new[a] = s
+        for a in range(nx):
+            rho[a] = new[a]
+        for i in range(m):
+            s = 0.0
+            for a in range(nx):
+                s += abs(Cx[j, i, a]) * rho[a]
+            for c in range(nu):
+                s += abs(Cu[j, i, c])
+            out[j, i] = s
+
+
+__all__ = ["closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_values", "stage_active_set"]
