@@ -19,6 +19,7 @@ could differ only on a row of entries all within a few ``FREE_ROW``.
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -28,6 +29,10 @@ from .stage_qp import StageQP
 
 if TYPE_CHECKING:  # pragma: no cover
     from .horizon import HorizonData, HorizonProblem
+
+# ``NMPCSettings(qp_structure="auto")`` poses the QPs of horizons of at least this many
+# knots in this form: the crossover measured in docs/sparse.md.
+SPARSE_FROM_HORIZON = 1000
 
 
 def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
@@ -43,14 +48,14 @@ def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
     packed = problem.compiled()
     Q, q = np.empty((N, nx, nx)), np.empty((N, nx))
     R, r = np.empty((N, nu, nu)), np.empty((N, nu))
-    M = np.zeros((N, nu, nx))
     if packed is not None:
         kernels.knot_objective(
             packed.kind, packed.first, packed.size, packed.L, packed.target,
             data.X, data.Xdot, data.J, data.dXdot_dq, data.us, Q, q, R, r,
         )  # fmt: skip
-        Cx, Cu, l, u, order = _packed_rows(packed, data.xs, nx, nu)
+        Cx, Cu, M, l, u, order = _packed_rows(packed, data.xs, nx, nu)
     else:
+        M = np.zeros((N, nu, nx))
         _term_objective(problem, data, Q, M, R, q, r)
         Cx, Cu, l, u, order = _term_rows(problem, data, nx, nu)
     free = _free_rows(A, B, Cx, Cu)
@@ -66,7 +71,7 @@ def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
     return StageQP(A=A, B=B, Q=Q, M=M, R=R, q=q, r=r, Cx=Cx, Cu=Cu, l=l, u=u, lb=lb.reshape(N, nu), ub=ub.reshape(N, nu), order=order)
 
 
-def _order(widths: list[int], N: int) -> np.ndarray:
+def _order(widths: tuple[int, ...], N: int) -> np.ndarray:
     """Condensed index of stage row (j, i) at j·m + i, for constraints of ``widths`` rows per knot."""
     parts, start = [], 0
     for width in widths:
@@ -75,15 +80,28 @@ def _order(widths: list[int], N: int) -> np.ndarray:
     return np.concatenate(parts, axis=1).reshape(-1) if parts else np.zeros(0, dtype=np.int64)
 
 
-def _packed_rows(packed, xs: np.ndarray, nx: int, nu: int):
-    """Rows of the compiled state bounds: :math:`x_{j+1}[c]` within bounds less its value at the rollout."""
-    N = xs.shape[0] - 1
-    m = packed.cols.size
+@functools.lru_cache(maxsize=16)
+def _bound_structure(N: int, cols: tuple[int, ...], widths: tuple[int, ...], nx: int, nu: int):
+    """``(Cx, Cu, M, order)`` of state bounds on the columns ``cols``: constant for a horizon, built once (read-only)."""
+    m = len(cols)
     Cx = np.zeros((N, m, nx))
-    Cx[:, np.arange(m), packed.cols] = 1.0
-    values = xs[1:, packed.cols]
-    widths = np.diff(packed.starts).tolist()
-    return Cx, np.zeros((N, m, nu)), packed.lower - values, packed.upper - values, _order(widths, N)
+    Cx[:, np.arange(m), list(cols)] = 1.0
+    arrays = (Cx, np.zeros((N, m, nu)), np.zeros((N, nu, nx)), _order(widths, N))
+    for array in arrays:
+        array.setflags(write=False)
+    return arrays
+
+
+def _packed_rows(packed, xs: np.ndarray, nx: int, nu: int):
+    """Rows of the compiled state bounds, :math:`x_{j+1}[c]` within the bounds less its value at the rollout: ``(Cx, Cu, M, l, u, order)``."""
+    N = xs.shape[0] - 1
+    key = packed.__dict__.get("_stage_key")
+    if key is None:  # the packed terms are immutable: their key is kept on them
+        key = (tuple(packed.cols.tolist()), tuple(np.diff(packed.starts).tolist()))
+        object.__setattr__(packed, "_stage_key", key)
+    Cx, Cu, M, order = _bound_structure(N, key[0], key[1], nx, nu)
+    values = np.ascontiguousarray(xs[1:, packed.cols])
+    return Cx, Cu, M, packed.lower - values, packed.upper - values, order
 
 
 def _per_knot(jacobian, K: int, rows: int, width: int) -> np.ndarray:
@@ -135,7 +153,7 @@ def _term_rows(problem, data, nx: int, nu: int):
     if not parts:
         return np.zeros((N, 0, nx)), np.zeros((N, 0, nu)), np.zeros((N, 0)), np.zeros((N, 0)), np.zeros(0, dtype=np.int64)
     Cx, Cu, l, u = (np.concatenate(blocks, axis=1) for blocks in zip(*parts))
-    return Cx, Cu, l, u, _order([p[2].shape[1] for p in parts], N)
+    return Cx, Cu, l, u, _order(tuple(p[2].shape[1] for p in parts), N)
 
 
 def _free_rows(A: np.ndarray, B: np.ndarray, Cx: np.ndarray, Cu: np.ndarray) -> np.ndarray:
@@ -145,4 +163,4 @@ def _free_rows(A: np.ndarray, B: np.ndarray, Cx: np.ndarray, Cu: np.ndarray) -> 
     return bound <= kernels.FREE_ROW
 
 
-__all__ = ["stage_qp"]
+__all__ = ["SPARSE_FROM_HORIZON", "stage_qp"]

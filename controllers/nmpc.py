@@ -66,9 +66,13 @@ from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
 from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
+from .multiple_shooting import SPARSE_FROM_HORIZON
 from .qp import QP, ProxQPSolver, QPResult
+from .riccati import RiccatiSolver
+from .stage_qp import StageQP
 
 MODES = ("sqp", "rti")
+QP_STRUCTURES = ("auto", "condensed", "sparse")
 PRESETS = ("paper", "reach")
 
 
@@ -102,6 +106,13 @@ class NMPCSettings:
             (Goldfarb–Idnani, :attr:`ProxQPSolver.active_set_first`), which hands the
             QPs with many active constraints to ProxSuite; False sends every QP to
             ProxSuite.
+        qp_structure: How each QP is posed and solved: ``"condensed"`` (the states
+            eliminated, a dense QP, :meth:`HorizonProblem.linearize` and
+            :class:`ProxQPSolver`), ``"sparse"`` (multiple shooting, the states kept,
+            :meth:`HorizonProblem.linearize_stages` and the Riccati active-set method of
+            :class:`~brachio.controllers.riccati.RiccatiSolver`, linear in N) or
+            ``"auto"``: sparse from ``SPARSE_FROM_HORIZON`` knots on (the crossover
+            measured in ``docs/sparse.md``). Both give the same plans to rounding.
     """
 
     horizon: int = 5
@@ -124,6 +135,7 @@ class NMPCSettings:
     v_margin: float = 0.0
     warm_duals: bool = False
     qp_active_set_first: bool = True
+    qp_structure: str = "auto"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, (int, np.integer)) and not isinstance(self.horizon, bool) and self.horizon >= 1):
@@ -159,9 +171,18 @@ class NMPCSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be >= 0")
+        if self.qp_structure not in QP_STRUCTURES:
+            raise ParamsError("qp_structure", self.qp_structure, f"must be one of {QP_STRUCTURES}")
         for name in ("warm_duals", "qp_active_set_first"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
+
+    @property
+    def structure(self) -> str:
+        """``"condensed"`` or ``"sparse"``: ``qp_structure`` with ``"auto"`` resolved by the horizon."""
+        if self.qp_structure != "auto":
+            return self.qp_structure
+        return "sparse" if self.horizon >= SPARSE_FROM_HORIZON else "condensed"
 
     @property
     def shift(self) -> int:
@@ -336,9 +357,11 @@ def shift_controls(us: np.ndarray, shift: int) -> np.ndarray:
     return out
 
 
-def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
+def kkt_at(qp: QP | StageQP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
     """The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``
-    (:func:`controllers.horizon.qp_kkt_residuals`)."""
+    (:func:`controllers.horizon.qp_kkt_residuals`, :meth:`StageQP.kkt_residuals`)."""
+    if isinstance(qp, StageQP):
+        return KKT(*qp.kkt_residuals(violation, w, w_box))
     return KKT(*qp_kkt_residuals(qp, violation, w, w_box))
 
 
@@ -365,6 +388,7 @@ class NMPC(Controller):
         self.problem = build_problem(self._robot, self._settings)
         self.solver = ProxQPSolver(eps_abs=self._settings.qp_eps_abs)
         self.solver.active_set_first = self._settings.qp_active_set_first
+        self.stage_solver = RiccatiSolver(eps_abs=self._settings.qp_eps_abs)
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -393,6 +417,7 @@ class NMPC(Controller):
         self._settings = settings
         self.solver.eps_abs = settings.qp_eps_abs
         self.solver.active_set_first = settings.qp_active_set_first
+        self.stage_solver.eps_abs = settings.qp_eps_abs
         self.problem = build_problem(self._robot, settings)
 
     def set_target(self, target) -> None:
@@ -410,7 +435,7 @@ class NMPC(Controller):
         x = self._robot.neutral_state()
         self(0.0, x)  # a call never raises: a failure is its fallback
         self(0.0, x)  # from the shifted plan, or the RTI's prepared point
-        if self.plan is not None and self.plan.status != "fallback":
+        if self.plan is not None and self.plan.status != "fallback" and self._settings.structure == "condensed":
             self.problem.kkt_residuals(self.problem.rollout(x, self.plan.us, derivatives=True), None, None)
         self.reset()
         return time.perf_counter() - start
@@ -422,6 +447,7 @@ class NMPC(Controller):
         self.plan = None
         self._info = {}
         self.solver.reset()
+        self.stage_solver.reset()
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
@@ -535,7 +561,9 @@ class NMPC(Controller):
             SolveFailed: A QP was not solved, or a number was not finite; carries the
                 QP and its result.
         """
-        settings, problem, solver = self._settings, self.problem, self.solver
+        settings, problem = self._settings, self.problem
+        sparse = settings.structure == "sparse"
+        solver = self.stage_solver if sparse else self.solver
         N, nu = problem.horizon, problem.nu
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
@@ -570,13 +598,19 @@ class NMPC(Controller):
             # anyway; after later QPs it mostly holds, and is made first by one
             # compiled call (HorizonProblem.kkt_residuals, the same numbers), the QP
             # built only when it fails.
+            qp = None
             if iterations >= 2 and not rti:
-                kkt = KKT(*problem.kkt_residuals(data, w, w_box))
+                if sparse:  # the multiple-shooting QP costs O(N): the test is made on it
+                    qp = problem.linearize_stages(data)
+                    kkt = kkt_at(qp, data.violation, w, w_box)
+                else:
+                    kkt = KKT(*problem.kkt_residuals(data, w, w_box))
                 if kkt.ok(settings.tolerance):
                     status = "converged"
                     break
-            qp = problem.linearize(data)
-            if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
+            if qp is None:
+                qp = problem.linearize_stages(data) if sparse else problem.linearize(data)
+            if not (qp.finite() if sparse else kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = data.violation
             if iterations == 1 and not rti:
@@ -666,4 +700,4 @@ class NMPC(Controller):
         return plan, next_point
 
 
-__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at", "shift_controls"]
+__all__ = ["KKT", "MODES", "PRESETS", "QP_STRUCTURES", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at", "shift_controls"]
