@@ -2,7 +2,10 @@
 
 Measured, never asserted (tests do not time anything). ``brachio bench`` prints and
 optionally writes the JSON ``{"paper": {"median_ms", "p99_ms"}, "n50": {"median_ms",
-"p99_ms"}, "paper_run_s"}``. Step times are the controller's own ``solve_time``: the
+"p99_ms"}, "paper_run_s"}``, and the same RTI figures at the horizons of ``HORIZONS``
+(``"n25"``, ``"n100"``, ``"n200"``, ``"n400"``, each QP posed as ``qp_structure="auto"``
+chooses), plus ``"n50_condensed"`` and ``"n50_sparse"``: N = 50 on each QP structure,
+their runs alternated so that they share the machine's load alike. Step times are the controller's own ``solve_time``: the
 whole control call (guess shift, SQP iterations, QPs), as ``simulate`` records it.
 """
 
@@ -18,6 +21,8 @@ import numpy as np
 from .experiments import run_scenario
 from .robot import Robot
 from .scenarios import SCENARIOS
+
+HORIZONS = (25, 100, 200, 400)  # RTI horizons timed beside N = 50 (the linear-cost check of docs/sparse.md)
 
 
 def _step_stats(solve_time: np.ndarray) -> dict:
@@ -35,6 +40,15 @@ def _time_case(case, settings, robot: Robot, repeats: int) -> tuple[dict, list[f
         walls.append(time.perf_counter() - start)
     steps = np.concatenate([t.stats["solve_time"] for t in trajectories])
     return _step_stats(steps), walls, trajectories
+
+
+def _time_alternately(case, settings: list, robot: Robot, repeats: int) -> list[dict]:
+    """Run each of ``settings`` in turn, ``repeats`` rounds: each one's pooled step statistics."""
+    steps = [[] for _ in settings]
+    for _ in range(repeats):
+        for i, s in enumerate(settings):
+            steps[i].append(run_scenario(case, s, robot).stats["solve_time"])
+    return [_step_stats(np.concatenate(t)) for t in steps]
 
 
 def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, proxsuite_only: bool = False) -> dict:
@@ -65,7 +79,7 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
     paper = NMPCSettings.paper()
     # Load the compiled kernels first (numba's disk cache, about 0.5 s once per
     # process), so that the first timed run, the only one with --repeats 1, is like the others.
-    for settings in (paper, replace(paper, horizon=50, mode="rti")):
+    for settings in (paper, replace(paper, horizon=50, mode="rti"), replace(paper, horizon=50, mode="rti", qp_structure="sparse")):
         NMPC(robot, settings).warm_up()
     paper_stats, walls, runs = _time_case(case, paper, robot, repeats)
     n50_case, n50 = replace(case, iterations=200), replace(paper, horizon=50, mode="rti")
@@ -77,6 +91,10 @@ def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, 
         "paper_sqp_iterations_mean": float(np.mean([np.mean(t.stats["sqp_iterations"]) for t in runs])),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
     }
+    for N in HORIZONS:
+        result[f"n{N}"], _, _ = _time_case(n50_case, replace(n50, horizon=N), robot, repeats)
+    structures = [replace(n50, qp_structure=s) for s in ("condensed", "sparse")]
+    result["n50_condensed"], result["n50_sparse"] = _time_alternately(n50_case, structures, robot, repeats)
     if paper_rti:
         result["paper_rti"], _, _ = _time_case(case, replace(paper, mode="rti"), robot, repeats)
     if proxsuite_only:

@@ -59,7 +59,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
-    from .bench import bench
+    from .bench import HORIZONS, bench
 
     result = bench(repeats=args.repeats, paper_rti=True, proxsuite_only=True)
     print(f"machine: {result['machine']}")
@@ -69,6 +69,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         ("paper_rti", "paper settings, RTI"),
         ("n50", "N = 50, RTI"),
         ("n50_proxsuite_only", "  same, every QP by ProxSuite"),
+        ("n50_condensed", "  same, condensed QPs"),
+        ("n50_sparse", "  same, sparse QPs (alternated)"),
+        *((f"n{N}", f"N = {N}, RTI") for N in HORIZONS),
     )
     for name, label in cases:
         r = result[name]

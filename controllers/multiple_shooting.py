@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 # ``NMPCSettings(qp_structure="auto")`` poses the QPs of horizons of at least this many
 # knots in this form: the crossover measured in docs/sparse.md.
-SPARSE_FROM_HORIZON = 1000
+SPARSE_FROM_HORIZON = 40
 
 
 def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:

@@ -9,10 +9,14 @@ It is the same method as the condensed path's first try
 (:func:`controllers.active_set.dual_active_set`), so the two give the same solution
 to rounding: it is exact once the active set is found (no tolerance of an iterative
 method). When it gives up (H not positive definite, more than ``max_active`` active
-constraints, an infeasible QP, or a result that misses ``eps_abs``), the QP is
-condensed (:meth:`StageQP.to_condensed`, O(N²)) and handed to ``fallback``, a
-:class:`~controllers.qp.ProxQPSolver` whose infeasibility solving gives the closest
-feasible step; ``extras["method"]`` says which way it went.
+constraints, an infeasible QP, or a result that misses ``eps_abs``), a QP of at most
+``fallback_max_n`` decisions is condensed (:meth:`StageQP.to_condensed`, O(N²)) and
+handed to ``fallback``, a :class:`~controllers.qp.ProxQPSolver` whose infeasibility
+solving gives the closest feasible step; ``extras["method"]`` says which way it went.
+A larger one is reported not found (status ``"gave_up: <reason>"``): the dense
+solve of a long horizon's infeasible QP takes seconds to minutes (measured in
+``docs/sparse.md``), which no control call can wait for, and the controller's own
+fallback (the previous plan, recorded as such) is the answer then.
 
 The signature is :meth:`ProxQPSolver.solve`'s: plain data in, a :class:`QPResult`
 out (a :class:`StageQPResult`, whose residuals are computed on the stage form).
@@ -68,17 +72,22 @@ class RiccatiSolver:
         max_active: Most active constraints before the QP goes to ``fallback``. Each
             costs an LQ solve and O(k·N); at a hundred active the method still beats
             condensing at N ≥ 100 (see ``docs/sparse.md``).
+        fallback_max_n: Largest QP (decisions N·nu) handed to ``fallback`` when the
+            method gives up (100: the N = 50 QPs, whose dense solve takes milliseconds).
 
     Attributes:
         fallback: The :class:`ProxQPSolver` of the condensed form, for the QPs given up.
     """
 
-    def __init__(self, eps_abs: float = 1e-9, max_active: int = 100) -> None:
+    def __init__(self, eps_abs: float = 1e-9, max_active: int = 100, fallback_max_n: int = 100) -> None:
         if not (eps_abs > 0):
             raise ParamsError("eps_abs", eps_abs, "must be > 0")
         if not (isinstance(max_active, (int, np.integer)) and max_active >= 0):
             raise ParamsError("max_active", max_active, "must be an integer >= 0")
         self.max_active = int(max_active)
+        if not (isinstance(fallback_max_n, (int, np.integer)) and fallback_max_n >= 0):
+            raise ParamsError("fallback_max_n", fallback_max_n, "must be an integer >= 0")
+        self.fallback_max_n = int(fallback_max_n)
         self.fallback = ProxQPSolver(eps_abs=eps_abs)
         self.eps_abs = float(eps_abs)
 
@@ -121,6 +130,8 @@ class RiccatiSolver:
             qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub,
             self.max_active, self._eps_abs, K, Lu, X, U, w, w_box,
         )  # fmt: skip
+        if status != SOLVED and qp.n > self.fallback_max_n:
+            return StageQPResult(qp=qp, found=False, iterations=steps, status=f"gave_up: {STATUS[status]}", extras={"active": active})  # type: ignore[arg-type]
         if status != SOLVED:
             result = self.fallback.solve(qp.to_condensed(), z0, y0, w0, w_box0)
             result.extras["gave_up"] = STATUS[status]

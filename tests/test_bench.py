@@ -18,7 +18,7 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     calls = []
 
     def fake_run(scenario, settings, robot, progress=None):
-        calls.append((settings.horizon, settings.mode, settings.qp_active_set_first))
+        calls.append((settings.horizon, settings.mode, settings.qp_active_set_first, settings.qp_structure))
         return _FakeTrajectory([0.001, 0.002, 0.003])
 
     monkeypatch.setattr(bench_module, "run_scenario", fake_run)
@@ -28,9 +28,15 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     assert set(result["paper"]) == {"median_ms", "p99_ms"} and set(result["n50"]) == {"median_ms", "p99_ms"}
     assert result["paper"]["median_ms"] == 2.0
     assert result["paper_run_s"] >= 0.0
-    # paper (SQP), N = 50 (RTI), paper (RTI), then paper and N = 50 with every QP sent to ProxSuite
-    assert calls == [(5, "sqp", True), (50, "rti", True), (5, "rti", True), (5, "sqp", False), (50, "rti", False)]
-    for key in ("paper_rti", "paper_proxsuite_only", "n50_proxsuite_only"):
+    # paper (SQP), N = 50 (RTI), the longer RTI horizons, N = 50 condensed and sparse alternately,
+    # paper (RTI), then paper and N = 50 with every QP sent to ProxSuite
+    assert calls == [
+        (5, "sqp", True, "auto"), (50, "rti", True, "auto"),
+        (25, "rti", True, "auto"), (100, "rti", True, "auto"), (200, "rti", True, "auto"), (400, "rti", True, "auto"),
+        (50, "rti", True, "condensed"), (50, "rti", True, "sparse"),
+        (5, "rti", True, "auto"), (5, "sqp", False, "auto"), (50, "rti", False, "auto"),
+    ]  # fmt: skip
+    for key in ("paper_rti", "paper_proxsuite_only", "n50_proxsuite_only", "n25", "n100", "n200", "n400", "n50_condensed", "n50_sparse"):
         assert set(result[key]) == {"median_ms", "p99_ms"}
 
 
@@ -46,4 +52,4 @@ def test_paper_rti_is_an_extra_key_on_request(monkeypatch):
     result = bench_module.bench(repeats=1, paper_rti=True)
     assert {"paper", "n50", "paper_run_s", "paper_rti"} <= set(result)
     assert set(result["paper_rti"]) == {"median_ms", "p99_ms"}
-    assert modes == [(5, "sqp"), (50, "rti"), (5, "rti")]
+    assert modes[:2] == [(5, "sqp"), (50, "rti")] and modes[-1] == (5, "rti")
