@@ -347,7 +347,7 @@ def test_active_set_first_off_sends_every_qp_to_proxsuite_with_the_same_plan():
 
 def test_active_set_method_gives_proxsuites_controls_in_closed_loop_at_a_long_horizon():
     """N = 50 RTI from paper-1: QPs with active rows are solved by the active-set method, with ProxSuite's torques to 1e-6."""
-    settings = replace(NMPCSettings.paper(), horizon=50, mode="rti")
+    settings = replace(NMPCSettings.paper(), horizon=50, mode="rti", qp_structure="condensed")
     fast = NMPC(ROBOT, settings)
     only = NMPC(ROBOT, replace(settings, qp_active_set_first=False))
     methods = _spy(fast.solver, "solve", lambda args, kwargs, result: result.extras["method"])
@@ -357,3 +357,32 @@ def test_active_set_method_gives_proxsuites_controls_in_closed_loop_at_a_long_ho
         np.testing.assert_allclose(u_fast, u_only, rtol=0, atol=1e-6)
         x = ROBOT.rk4_step(x, u_fast, 0.02)
     assert "active_set" in methods
+
+
+@pytest.mark.parametrize("mode", ["sqp", "rti"])
+def test_sparse_and_condensed_qps_give_the_same_plans_in_closed_loop(mode):
+    """qp_structure "sparse" and "condensed" give the same torques to 1e-8 over a closed loop at N = 20."""
+    settings = replace(NMPCSettings.paper(), horizon=20, mode=mode)
+    condensed = NMPC(ROBOT, replace(settings, qp_structure="condensed"))
+    sparse = NMPC(ROBOT, replace(settings, qp_structure="sparse"))
+    methods = _spy(sparse.stage_solver, "solve", lambda args, kwargs, result: result.extras["method"])
+    x = SCENARIOS["paper-1"].initial_state
+    for k in range(8):
+        u = condensed(0.02 * k, x)
+        np.testing.assert_allclose(sparse(0.02 * k, x), u, rtol=0, atol=1e-8)
+        assert sparse.step_info()["status"] == condensed.step_info()["status"]
+        x = ROBOT.rk4_step(x, u, 0.02)
+    assert methods and set(methods) == {"riccati_active_set"}
+
+
+def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_ones():
+    """auto resolves to condensed below SPARSE_FROM_HORIZON knots (the paper's N = 5) and to sparse from there on."""
+    from brachio.controllers.multiple_shooting import SPARSE_FROM_HORIZON
+
+    assert NMPCSettings.paper().structure == "condensed"
+    assert NMPCSettings.reach().structure == "condensed"
+    assert replace(NMPCSettings.paper(), horizon=SPARSE_FROM_HORIZON - 1).structure == "condensed"
+    assert replace(NMPCSettings.paper(), horizon=SPARSE_FROM_HORIZON).structure == "sparse"
+    assert replace(NMPCSettings.paper(), horizon=5, qp_structure="sparse").structure == "sparse"
+    with pytest.raises(ParamsError, match="qp_structure"):
+        NMPCSettings(qp_structure="banded")

@@ -1,0 +1,63 @@
+"""Tests of the Riccati active-set solver: the condensed QP's exact solution, from the stage blocks."""
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError, Robot
+from brachio.controllers import NMPCSettings, ProxQPSolver, build_problem
+from brachio.controllers.riccati import RiccatiSolver, StageQPResult
+
+ROBOT = Robot()
+
+
+def _qps(horizon: int, seed: int):
+    problem = build_problem(ROBOT, NMPCSettings(horizon=horizon))
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([rng.uniform(-2.5, 2.5, 3), rng.normal(0.0, 4.0, 3)])
+    us = rng.uniform(-29.0, 29.0, (horizon, 2))
+    qp = problem.linearize(problem.rollout(x0, us, derivatives=True))
+    return qp, problem.linearize_stages(problem.rollout(x0, us, derivatives=True))
+
+
+@pytest.mark.parametrize("horizon, seed", [(5, 0), (25, 1), (50, 2), (50, 5)])
+def test_the_solution_is_the_condensed_qps_exact_one(horizon, seed):
+    """z, w and w_box equal those of the dense active-set method on the condensed QP to 1e-8."""
+    qp, stages = _qps(horizon, seed)
+    exact = ProxQPSolver(active_set_max=200).solve(qp)
+    result = RiccatiSolver().solve(stages)
+    assert exact.extras["method"] in ("active_set", "unconstrained") and result.extras["method"] == "riccati_active_set"
+    assert result.extras["active"] == exact.extras.get("active", 0)
+    np.testing.assert_allclose(result.z, exact.z, rtol=0, atol=1e-8, err_msg="Wrong z.")
+    np.testing.assert_allclose(result.w, exact.w, rtol=0, atol=1e-8, err_msg="Wrong w.")
+    np.testing.assert_allclose(result.w_box, exact.w_box, rtol=0, atol=1e-8, err_msg="Wrong w_box.")
+
+
+def test_the_result_checks_its_residuals_on_the_stage_form():
+    """A StageQPResult's primal and dual residuals are below 1e-9 and those of its z on the condensed QP agree."""
+    qp, stages = _qps(50, 2)
+    result = RiccatiSolver().solve(stages)
+    assert isinstance(result, StageQPResult) and result.extras["active"] >= 1
+    assert result.is_optimal(1e-9)
+    assert np.max(np.abs(qp.H @ result.z + qp.g + qp.C.T @ result.w + result.w_box)) <= 1e-9
+
+
+def test_a_small_qp_it_gives_up_goes_to_the_dense_fallback():
+    """With max_active = 0 a QP with an active constraint is solved by the condensed fallback, which says why."""
+    qp, stages = _qps(50, 2)
+    result = RiccatiSolver(max_active=0).solve(stages)
+    assert result.found and result.extras["gave_up"] == "too_many_active"
+    np.testing.assert_allclose(result.z, RiccatiSolver().solve(stages).z, atol=1e-6)
+
+
+def test_a_large_qp_it_gives_up_is_reported_not_found():
+    """Beyond fallback_max_n decisions a QP given up is not found, with the reason in its status."""
+    _, stages = _qps(50, 2)
+    result = RiccatiSolver(max_active=0, fallback_max_n=10).solve(stages)
+    assert not result.found and result.status == "gave_up: too_many_active"
+    assert result.primal_residual() == np.inf
+
+
+def test_bad_settings_are_refused_by_name():
+    """A negative max_active raises ParamsError naming it."""
+    with pytest.raises(ParamsError, match="max_active"):
+        RiccatiSolver(max_active=-1)
