@@ -228,16 +228,21 @@ def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragm
 @_jit
 def row_values(Cx, Cu, X, U, out):  # pragma: no cover - compiled
     r"""The rows :math:`C_{x,j}x_{j+1} + C_{u,j}u_j` at the trajectory (X, U), into out (N, m)."""
-    N, m, nx = Cx.shape
-    nu = Cu.shape[2]
+    N, m, _ = Cx.shape
     for j in range(N):
         for i in range(m):
-            s = 0.0
-            for a in range(nx):
-                s += Cx[j, i, a] * X[j, a]
-            for c in range(nu):
-                s += Cu[j, i, c] * U[j, c]
-            out[j, i] = s
+            out[j, i] = _row_value(Cx, Cu, X, U, j, i)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _row_value(Cx, Cu, X, U, j, i):  # pragma: no cover - compiled
+    r"""Row (j, i) at the trajectory (X, U): :math:`C_{x,j,i}x_{j+1} + C_{u,j,i}u_j` (inlined where it is called)."""
+    s = 0.0
+    for a in range(Cx.shape[2]):
+        s += Cx[j, i, a] * X[j, a]
+    for c in range(Cu.shape[2]):
+        s += Cu[j, i, c] * U[j, c]
+    return s
 
 
 @_jit
@@ -246,13 +251,7 @@ def _normal_dot(index, side, Cx, Cu, X, U):  # pragma: no cover - compiled
     N, m, nx = Cx.shape
     nu = Cu.shape[2]
     if index < N * m:
-        j, i = index // m, index % m
-        s = 0.0
-        for a in range(nx):
-            s += Cx[j, i, a] * X[j, a]
-        for c in range(nu):
-            s += Cu[j, i, c] * U[j, c]
-        return side * s
+        return side * _row_value(Cx, Cu, X, U, index // m, index % m)
     k = index - N * m
     return side * U[k // nu, k % nu]
 
