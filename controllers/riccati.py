@@ -4,7 +4,7 @@ r"""A structure-exploiting solver of the multiple-shooting QP: Riccati factors i
 active constraint: one Riccati factorisation of the stage blocks
 (:func:`controllers.riccati_kernels.factorize`), the unconstrained minimiser by one
 LQ solve, then Goldfarb and Idnani's dual active-set steps with every product by the
-inverse condensed Hessian made by an LQ solve (:func:`controllers.riccati_kernels.stage_active_set`).
+inverse condensed Hessian made by an LQ solve (:func:`controllers.stage_active_set.stage_active_set`).
 It is the same method as the condensed path's first try
 (:func:`controllers.active_set.dual_active_set`), so the two give the same solution
 to rounding: it is exact once the active set is found (no tolerance of an iterative
@@ -33,7 +33,7 @@ from brachio.exceptions import ParamsError
 
 from .active_set import SOLVED, STATUS
 from .qp import ProxQPSolver, QPResult
-from .riccati_kernels import stage_active_set
+from .stage_active_set import stage_active_set
 from .stage_qp import StageQP
 
 
