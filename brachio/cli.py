@@ -103,7 +103,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``brachio bench [--json FILE]``: controller step times and a whole paper run's wall time."""
-    from .bench import bench
+    from .bench import HORIZONS, bench
 
     if args.json:
         check_output_file(args.json, "--json")  # before the bench, not after
@@ -115,6 +115,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         ("paper_rti", "paper settings, RTI"),
         ("n50", "N = 50, RTI"),
         ("n50_proxsuite_only", "  same, every QP by ProxSuite"),
+        ("n50_condensed", "  same, condensed QPs"),
+        ("n50_sparse", "  same, sparse QPs (alternated)"),
+        *((f"n{N}", f"N = {N}, RTI") for N in HORIZONS),
     )
     for name, label in cases:
         r = result[name]

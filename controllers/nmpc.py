@@ -73,8 +73,13 @@ from .qp import QP, QPResult
 from .solvers import ProxSuiteSolver, QPSolver, WarmStart, check_name, make_solver
 from .soft import DEFAULT_PENALTY, QP_ITERATION_LIMITS, ElasticSolver, check_start
 
-MODES = ("sqp", "rti")
 
+from .multiple_shooting import SPARSE_FROM_HORIZON
+from .riccati import RiccatiSolver
+from .stage_qp import StageQP
+
+MODES = ("sqp", "rti")
+QP_STRUCTURES = ("auto", "condensed", "sparse")
 PRESETS = ("paper", "reach")
 
 
@@ -129,6 +134,15 @@ class NMPCSettings:
             outside its limits is steered back); the torque box stays hard. False:
             such a QP fails the call (its fallback).
         soft_penalty: ρ of the soft limits [cost per rad or rad/s of violation].
+        qp_structure: How each QP is posed and solved: ``"condensed"`` (the states
+            eliminated, a dense QP, :meth:`HorizonProblem.linearize` and
+            ``qp_solver``), ``"sparse"`` (multiple shooting, the states kept,
+            :meth:`HorizonProblem.linearize_stages` and the Riccati active-set method of
+            :class:`~brachio.controllers.riccati.RiccatiSolver`, linear in N) or
+            ``"auto"``: sparse from ``SPARSE_FROM_HORIZON`` knots on (the crossover
+            measured in ``docs/sparse.md``). Both give the same plans to rounding.
+            The default is ``"condensed"``: the sparse path has no soft limits and no
+            clearance rows yet, and gives up on the infeasible QPs of N ≥ 200.
     """
 
     horizon: int = 5
@@ -158,6 +172,7 @@ class NMPCSettings:
     budget_clock: str = "cpu"
     soft_limits: bool = True
     soft_penalty: float = DEFAULT_PENALTY
+    qp_structure: str = "condensed"
 
     def __post_init__(self, qp_active_set_first: Any = None) -> None:
         if qp_active_set_first is not None:
@@ -212,6 +227,8 @@ class NMPCSettings:
             raise ParamsError("budget_clock", self.budget_clock, f"must be one of {sorted(CLOCKS)}")
         if not (isinstance(self.soft_penalty, (int, float)) and math.isfinite(self.soft_penalty) and self.soft_penalty > 0):
             raise ParamsError("soft_penalty", self.soft_penalty, "must be a positive, finite number")
+        if self.qp_structure not in QP_STRUCTURES:
+            raise ParamsError("qp_structure", self.qp_structure, f"must be one of {QP_STRUCTURES}")
         for name in ("warm_duals", "soft_limits"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
@@ -220,6 +237,13 @@ class NMPCSettings:
     def budget(self) -> float:
         """The time budget of a call [s]: ``time_budget``, or the control interval when None."""
         return self.control_interval if self.time_budget is None else float(self.time_budget)
+
+    @property
+    def structure(self) -> str:
+        """``"condensed"`` or ``"sparse"``: ``qp_structure`` with ``"auto"`` resolved by the horizon."""
+        if self.qp_structure != "auto":
+            return self.qp_structure
+        return "sparse" if self.horizon >= SPARSE_FROM_HORIZON else "condensed"
 
     @property
     def shift(self) -> int:
@@ -405,9 +429,11 @@ def shift_controls(us: np.ndarray, shift: int) -> np.ndarray:
     return out
 
 
-def kkt_at(qp: QP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
+def kkt_at(qp: QP | StageQP, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> KKT:
     """The NLP's KKT residuals at the linearisation point of ``qp``, with multipliers ``w``, ``w_box``
-    (:func:`controllers.horizon.qp_kkt_residuals`)."""
+    (:func:`controllers.horizon.qp_kkt_residuals`, :meth:`StageQP.kkt_residuals`)."""
+    if isinstance(qp, StageQP):
+        return KKT(*qp.kkt_residuals(violation, w, w_box))
     return KKT(*qp_kkt_residuals(qp, violation, w, w_box))
 
 
@@ -436,6 +462,7 @@ class NMPC(Controller):
         self.elastic = ElasticSolver(self._settings.soft_penalty, self._settings.qp_eps_abs)
         self.qp_times = QPTimes()
         self._timed = False  # the first call loads the compiled kernels: not held to the budget
+        self.stage_solver = RiccatiSolver(eps_abs=self._settings.qp_eps_abs)
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -469,6 +496,7 @@ class NMPC(Controller):
         self.solver.eps_abs = settings.qp_eps_abs
         if (settings.soft_penalty, settings.qp_eps_abs) != (old.soft_penalty, old.qp_eps_abs):
             self.elastic = ElasticSolver(settings.soft_penalty, settings.qp_eps_abs)
+        self.stage_solver.eps_abs = settings.qp_eps_abs
         self._settings = settings
         self.problem = build_problem(self._robot, settings)
 
@@ -494,7 +522,7 @@ class NMPC(Controller):
         x = self._robot.neutral_state()
         self(0.0, x)  # a call never raises: a failure is its fallback
         self(0.0, x)  # from the shifted plan, or the RTI's prepared point
-        if self.plan is not None and self.plan.status != "fallback":
+        if self.plan is not None and self.plan.status != "fallback" and self._settings.structure == "condensed":
             self.problem.kkt_residuals(self.problem.rollout(x, self.plan.us, derivatives=True), None, None)
         self.reset()
         return time.perf_counter() - start
@@ -513,6 +541,7 @@ class NMPC(Controller):
         self.plan = None
         self._info = {}
         self.solver.reset()
+        self.stage_solver.reset()
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         """Solve from the state ``x`` and return the plan's first torques [N·m], eq. (17)."""
@@ -633,7 +662,9 @@ class NMPC(Controller):
             SolveFailed: A QP was not solved, or a number was not finite; carries the
                 QP and its result.
         """
-        settings, problem, solver = self._settings, self.problem, self.solver
+        settings, problem = self._settings, self.problem
+        sparse = settings.structure == "sparse"
+        solver = self.stage_solver if sparse else self.solver
         N, nu = problem.horizon, problem.nu
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
@@ -669,13 +700,19 @@ class NMPC(Controller):
             # anyway; after later QPs it mostly holds, and is made first by one
             # compiled call (HorizonProblem.kkt_residuals, the same numbers), the QP
             # built only when it fails.
+            qp = None
             if iterations >= 2 and not rti:
-                kkt = KKT(*problem.kkt_residuals(data, w, w_box))
+                if sparse:  # the multiple-shooting QP costs O(N): the test is made on it
+                    qp = problem.linearize_stages(data)
+                    kkt = kkt_at(qp, data.violation, w, w_box)
+                else:
+                    kkt = KKT(*problem.kkt_residuals(data, w, w_box))
                 if kkt.ok(settings.tolerance):
                     status = "converged"
                     break
-            qp = problem.linearize(data)
-            if not (kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
+            if qp is None:
+                qp = problem.linearize_stages(data) if sparse else problem.linearize(data)
+            if not (qp.finite() if sparse else kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = data.violation
             if iterations == 1 and not rti:
@@ -813,4 +850,4 @@ class NMPC(Controller):
         return plan, next_point
 
 
-__all__ = ["KKT", "MODES", "PRESETS", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at", "shift_controls"]
+__all__ = ["KKT", "MODES", "PRESETS", "QP_STRUCTURES", "NMPC", "NMPCSettings", "Plan", "build_problem", "kkt_at", "shift_controls"]
