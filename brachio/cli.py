@@ -151,6 +151,47 @@ def add_view_command(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_view)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``brachio sweep robustness --task reach --out DIR``: the six robustness scores, on Dask."""
+    from .robustness import sweep_robustness
+
+    robot = RobotParams.from_toml(args.robot) if args.robot else None
+    result = sweep_robustness(
+        args.out, task=args.task, preset=args.preset or "", axes=args.axes, scheduler=args.scheduler,
+        workers=args.workers, progress=not args.quiet, robot=robot, levels=args.levels,
+        noise_seeds=args.seeds, push_runs=args.pushes, budget=args.budget,
+    )  # fmt: skip
+    report = result["report"]
+    print(result["table"], end="")
+    state = "interrupted: rerun the same command to resume" if report.interrupted else "done"
+    print(f"{report.ran} runs in {report.seconds:.1f} s ({report.skipped} already there, {report.failed} failed); {state}")
+    for name in ("results.parquet", "scores.json", "summary.json", "scores.md"):
+        print(f"wrote {Path(args.out) / name}")
+    for path in result["figures"]:
+        print(f"wrote {path}")
+    return 130 if report.interrupted else 0
+
+
+def add_sweep_command(sub: argparse._SubParsersAction) -> None:
+    """Register ``brachio sweep robustness``."""
+    p = sub.add_parser("sweep", help="campaigns of many runs on Dask")
+    kinds = p.add_subparsers(dest="kind", required=True)
+    p = kinds.add_parser("robustness", help="the six robustness scores of a task's controller")
+    p.add_argument("--task", default="reach", help="task to score (default: reach)")
+    p.add_argument("--preset", help="controller preset (default: the task's)")
+    p.add_argument("--axes", help="comma-separated axes (default: all six)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="tcp://HOST:PORT of a Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per core)")
+    p.add_argument("--robot", metavar="FILE.toml", help="nominal robot (default: Table 1)")
+    p.add_argument("--levels", type=int, default=21, help="levels per axis (default: 21)")
+    p.add_argument("--seeds", type=int, default=10, help="seeds per noise level (default: 10)")
+    p.add_argument("--pushes", type=int, default=50, help="runs of the push axis (default: 50)")
+    p.add_argument("--budget", type=float, default=60.0, help="wall-time budget of a run [s], over it a failure (default: 60)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (resumed if it holds results)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="brachio", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -170,6 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=3, help="runs per case, step times pooled (default: 3)")
     p.set_defaults(func=cmd_bench)
     add_view_command(sub)
+    add_sweep_command(sub)
     return parser
 
 
