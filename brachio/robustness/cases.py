@@ -25,7 +25,7 @@ from brachio.robot import Robot
 
 from .budget import BudgetExceeded, call_with_budget
 from .departures import Departure, Nominal
-from .tasks import Outcome, get_task
+from .tasks import Outcome, Task, get_task
 
 FIGURES = ("final_error", "final_speed", "max_abs_q", "max_abs_v", "max_abs_u", "fallbacks")
 """Figures every row has a column for (NaN when the task does not report one)."""
@@ -36,7 +36,8 @@ class Case:
     """One run: a start of a task, on a plant departing from the model, with a seed.
 
     Attributes:
-        task: Name of a registered task (:data:`brachio.robustness.tasks.TASKS`).
+        task: Name of a registered task (:data:`brachio.robustness.tasks.TASKS`), or a
+            task itself (which the workers then need not have registered).
         start: Name of one of the task's starts.
         departure: How the plant departs (:class:`~brachio.robustness.departures.Departure`).
         seed: Seed of the departure's random draws.
@@ -45,7 +46,7 @@ class Case:
         axis, parameter, level, value: Where the case sits in a campaign (labels only).
     """
 
-    task: str
+    task: str | Task
     start: str
     departure: Departure = field(default_factory=Nominal)
     seed: int = 0
@@ -115,7 +116,7 @@ def run_case(case: Case, budget: float | None = RUN_BUDGET) -> dict[str, Any]:
         outcome = Outcome(False, f"error: {type(error).__name__}: {error}"[:300])
     row: dict[str, Any] = {
         "case_id": case.case_id,
-        "task": case.task,
+        "task": case.task.name if isinstance(case.task, Task) else case.task,
         "preset": case.preset,
         "axis": case.axis,
         "parameter": case.parameter,

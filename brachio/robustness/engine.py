@@ -31,15 +31,15 @@ class WarmKernels(WorkerPlugin):
 
     name = "brachio-warm-kernels"
 
-    def __init__(self, tasks: Sequence[str] = ("reach",)) -> None:
+    def __init__(self, tasks: Sequence[Any] = ("reach",)) -> None:
         self.tasks = tuple(tasks)
 
     def setup(self, worker: Any) -> None:
         warm_up(self.tasks)
 
 
-def warm_up(tasks: Sequence[str] = ("reach",)) -> float:
-    """Run 0.1 s of each task's first start (compiling or loading the kernels); the time taken [s]."""
+def warm_up(tasks: Sequence[Any] = ("reach",)) -> float:
+    """Run 0.1 s of each task's (names or tasks) first start, compiling or loading the kernels; the time [s]."""
     from brachio.simulate import simulate
 
     from .cases import _nominal
@@ -108,7 +108,7 @@ def run_sweep(
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool | Callable[[int, int, int], None] = True,
-    warm_tasks: Sequence[str] | None = None,
+    warm_tasks: Sequence[Any] | None = None,
     budget: float | None = RUN_BUDGET,
 ) -> SweepReport:
     """Run every case not yet in ``out_dir``'s store on Dask, writing each row as it finishes.
@@ -142,7 +142,8 @@ def run_sweep(
     client, cluster = _cluster(scheduler, workers)
     futures = []
     try:
-        client.register_plugin(WarmKernels(warm_tasks or sorted({case.task for case in todo})))
+        tasks = {repr(case.task): case.task for case in todo}
+        client.register_plugin(WarmKernels(warm_tasks or list(tasks.values())))
         report.workers = len(client.scheduler_info()["workers"])
         futures = client.map(run_case, todo, budget=budget, key=[f"brachio-run-{case.case_id}" for case in todo], pure=False)
         for future in as_completed(futures):

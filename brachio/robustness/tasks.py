@@ -108,13 +108,13 @@ class ReachTask(Task):
     speed or torque ever left its limit, and the plant did not diverge.
     """
 
-    name = "reach"
     preset = "reach"
 
     def __init__(
         self, duration: float = 5.0, distance: float = REACH_DISTANCE, speed: float = REACH_SPEED,
-        target: tuple[float, float] = (0.0, 0.0),
+        target: tuple[float, float] = (0.0, 0.0), name: str = "reach",
     ) -> None:  # fmt: skip
+        self.name = name
         for label, value in (("duration", duration), ("distance", distance), ("speed", speed)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ParamsError(label, value, "must be a positive number")
@@ -122,6 +122,12 @@ class ReachTask(Task):
         self.distance = float(distance)
         self.speed = float(speed)
         self.target = np.asarray(target, dtype=float)
+
+    def __repr__(self) -> str:
+        return (
+            f"ReachTask(duration={self.duration!r}, distance={self.distance!r}, speed={self.speed!r}, "
+            f"target={tuple(self.target.tolist())!r}, name={self.name!r})"
+        )
 
     def starts(self) -> dict[str, np.ndarray]:
         return {name: SCENARIOS[name].initial_state for name in ("paper-1", "paper-2")}
@@ -152,12 +158,14 @@ def register_task(task: Task) -> Task:
     return task
 
 
-def get_task(name: str) -> Task:
-    """The registered task called ``name``.
+def get_task(name: "str | Task") -> Task:
+    """The registered task called ``name`` (a :class:`Task` itself is returned as it is).
 
     Raises:
         ParamsError: No task has that name.
     """
+    if isinstance(name, Task):
+        return name
     if name not in TASKS:
         raise ParamsError("task", name, f"must be one of {sorted(TASKS)}")
     return TASKS[name]
