@@ -11,6 +11,7 @@ processes are daemonic, and may not have ``multiprocessing`` children.
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import select
@@ -19,6 +20,25 @@ import time
 from typing import Any, Callable
 
 from brachio.exceptions import BrachioError
+
+
+def _die_with_parent(seconds: float) -> None:
+    """In the child: end at the budget, and at once when the parent dies (Linux).
+
+    The child holds copies of the parent's sockets (a Dask worker's link to its
+    scheduler); a child outliving a killed worker would keep the worker looking alive.
+    SIGALRM's default action ends the child at the budget even inside compiled code.
+    """
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.alarm(int(math.ceil(seconds)) + 1)
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the alarm still ends it
+        pass
+    if os.getppid() == 1:  # the parent died before the request was made
+        os._exit(0)
 
 
 class BudgetExceeded(BrachioError):
@@ -42,14 +62,17 @@ def call_with_budget(function: Callable[[Any], Any], argument: Any, seconds: flo
     read_end, write_end = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: compute, send, leave without running the parent's exit handlers
-        os.close(read_end)
         try:
-            payload = pickle.dumps((True, function(argument)))
-        except BaseException as error:  # noqa: BLE001 - reported to the parent
-            payload = pickle.dumps((False, f"{type(error).__name__}: {error}"))
-        with os.fdopen(write_end, "wb") as pipe:
-            pipe.write(payload)
-        os._exit(0)
+            os.close(read_end)
+            _die_with_parent(seconds)
+            try:
+                payload = pickle.dumps((True, function(argument)))
+            except BaseException as error:  # noqa: BLE001 - reported to the parent
+                payload = pickle.dumps((False, f"{type(error).__name__}: {error}"))
+            with os.fdopen(write_end, "wb") as pipe:
+                pipe.write(payload)
+        finally:  # whatever happens (a parent gone: a broken pipe), never return into the caller
+            os._exit(0)
     os.close(write_end)
     deadline = time.monotonic() + seconds
     chunks = []
