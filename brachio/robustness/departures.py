@@ -165,26 +165,26 @@ class CoulombFriction(Departure):
 
 
 @dataclass(frozen=True)
-class VelocityNoise(Departure):
-    """Gaussian noise of ``sigma`` [rad/s] on the measured joint speeds (:class:`NoisyVelocity`)."""
+class _Noise(Departure):
+    """Gaussian noise of standard deviation ``sigma`` (≥ 0) somewhere between controller and plant."""
 
     sigma: float
 
     def __post_init__(self) -> None:
         _finite("sigma", self.sigma, 0.0)
+
+
+@dataclass(frozen=True)
+class VelocityNoise(_Noise):
+    """Gaussian noise of ``sigma`` [rad/s] on the measured joint speeds (:class:`NoisyVelocity`)."""
 
     def wrap(self, controller: Any, robot: Robot, rng: np.random.Generator) -> Any:
         return NoisyVelocity(controller, self.sigma, robot.nq, rng)
 
 
 @dataclass(frozen=True)
-class TorqueNoise(Departure):
+class TorqueNoise(_Noise):
     """Gaussian noise of ``sigma`` [N·m] on the applied torques (:class:`NoisyTorque`)."""
-
-    sigma: float
-
-    def __post_init__(self) -> None:
-        _finite("sigma", self.sigma, 0.0)
 
     def wrap(self, controller: Any, robot: Robot, rng: np.random.Generator) -> Any:
         return NoisyTorque(controller, self.sigma, rng)
