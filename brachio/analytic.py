@@ -416,7 +416,7 @@ class _HubModel:
 
 
 class BranchedThreeLink(_HubModel):
-    r"""The branched 3-link brachiation robot of ``DESIGN.md``, in closed form.
+    r"""The branched 3-link brachiation robot of ``docs/design.md``, in closed form.
 
     Link 1 (support arm) hangs from the grip at the origin; link 2 (swing arm) and
     link 3 (body) both hinge at the shoulder :math:`s = l_1(\cos\theta_1,

@@ -82,7 +82,7 @@ def continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, F, G):  # prag
 
     with the damping torque :math:`-D\dot\theta` and the actuated columns a (as
     ``Robot.continuous_derivatives``). Only the upper triangle of Pinocchio's
-    :math:`M^{-1}` is read (the lower one is not filled, ``DESIGN.md``).
+    :math:`M^{-1}` is read (the lower one is not filled, ``docs/design.md``).
     """
     _jacobians_into(1.0, 0.0, ddq_dq, ddq_dv, minv, damping, actuated, F.reshape(-1), 0, G.reshape(-1), 0)
 
@@ -222,7 +222,7 @@ def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot
         X = Pp, \quad \dot X = PR\nu, \quad \partial X/\partial\theta = PRJ_v, \quad
         \partial\dot X/\partial\theta = PR(\partial\nu/\partial\theta - [\nu]_\times J_\omega),
 
-    the LOCAL derivatives rotated (``DESIGN.md``: LOCAL_WORLD_ALIGNED's miss the
+    the LOCAL derivatives rotated (``docs/design.md``: LOCAL_WORLD_ALIGNED's miss the
     frame's rotation).
     """
     i = j - 1

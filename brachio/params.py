@@ -1,6 +1,6 @@
 r"""Physical parameters of a 3-link brachiation robot, with validation and TOML I/O.
 
-The robot (``DESIGN.md``) is a planar branched chain hanging from a line:
+The robot (``docs/design.md``) is a planar branched chain hanging from a line:
 
 - link 1, the *support arm*, hangs from the grip (joint 1, passive) at the origin;
 - link 2, the *swing arm*, and link 3, the *body*, both hinge at the far end of
@@ -200,7 +200,7 @@ class RobotParams:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "RobotParams":
-        """Build parameters from a mapping in the TOML layout of ``DESIGN.md``.
+        """Build parameters from a mapping in the TOML layout of ``docs/design.md``.
 
         Args:
             data: Mapping with a ``links`` list of three tables (``name``, ``mass``,
@@ -248,7 +248,7 @@ class RobotParams:
 
     @classmethod
     def from_toml(cls, path: str | PathLike) -> "RobotParams":
-        """Read parameters from a TOML file in the layout of ``DESIGN.md``.
+        """Read parameters from a TOML file in the layout of ``docs/design.md``.
 
         Raises:
             ParamsError: The file is not UTF-8 text or not valid TOML (the message names
@@ -281,7 +281,7 @@ class RobotParams:
     def to_toml(self, path: str | PathLike) -> None:
         """Write the parameters to a TOML file that :meth:`from_toml` reads back exactly.
 
-        The layout is that of ``DESIGN.md``: ``gravity``, one ``[[links]]`` table per
+        The layout is that of ``docs/design.md``: ``gravity``, one ``[[links]]`` table per
         link, then ``[limits]``. Floats are written with ``repr``, which round-trips.
         """
         with open(path, "w", encoding="utf-8") as file:

@@ -13,9 +13,9 @@ viscous friction coefficients (URDF ``<dynamics damping>``).
 
 Every public method speaks the paper's planar coordinates: a point's (x, y) are its
 coordinates along the plane's basis (e1, e2), which for the brachiator of
-``DESIGN.md`` are the world x and z axes, so that y = 0 is the line.
+``docs/design.md`` are the world x and z axes, so that y = 0 is the line.
 
-Pinocchio's pitfalls (``DESIGN.md``) are handled here and nowhere else:
+Pinocchio's pitfalls (``docs/design.md``) are handled here and nowhere else:
 
 - ``aba``, ``rnea`` and ``nonLinearEffects`` ignore ``model.damping``: the damping
   torque :math:`-F_v\dot\theta` is added to the input torque, and

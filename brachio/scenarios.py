@@ -2,7 +2,7 @@
 
 Plain records, no logic. ``paper-1`` starts with both arms stretched horizontally along
 the line, ``paper-2`` with the arms partially stretched; in both the body hangs
-straight down and both hands are on the line (``DESIGN.md``).
+straight down and both hands are on the line (``docs/design.md``).
 """
 
 from __future__ import annotations

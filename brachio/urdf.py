@@ -1,6 +1,6 @@
 r"""Build the brachiation robot's URDF from its parameters, with yourdfpy.
 
-The robot moves in the world x–z plane with z up (``DESIGN.md``), so that Pinocchio's
+The robot moves in the world x–z plane with z up (``docs/design.md``), so that Pinocchio's
 default gravity :math:`(0, 0, -9.81)` m/s² holds. Every joint turns about
 :math:`(0, -1, 0)`, which makes positive angles counter-clockwise in the (x, z) view,
 as in the paper. Each link's frame has its x axis along the link, so a link of
@@ -169,7 +169,7 @@ def build(params: RobotParams | None = None) -> str:
     """
     params = RobotParams.paper() if params is None else params
     urdf = yourdfpy.URDF(robot=build_robot(params), build_scene_graph=False, load_meshes=False)
-    # write_xml_string() is broken in yourdfpy (DESIGN.md): serialise with lxml.
+    # write_xml_string() is broken in yourdfpy (docs/design.md): serialise with lxml.
     text = etree.tostring(
         urdf.write_xml(), pretty_print=True, xml_declaration=True, encoding="utf-8"
     )

@@ -11,7 +11,7 @@ with a :class:`~brachio.exceptions.URDFError` naming the link or the joint:
 - an inertia tensor [kg·m²] with a non-finite entry, or not positive semidefinite
   (an eigenvalue below :math:`-10^{-12}\max(1, \lambda_{max})`). Semidefinite, not
   definite: a slender rod's zero moment about its own axis (brachio's own links,
-  ``DESIGN.md``) is physical;
+  ``docs/design.md``) is physical;
 - a joint axis that is not finite or has zero length;
 - a ``<limit>`` whose bounds are not finite, or whose ``lower`` is above ``upper``.
   (Equal bounds stay what ``Robot.from_urdf`` reads them as: no limit.)

@@ -6,7 +6,7 @@ import brachio
 from brachio.controllers import NMPC, NMPCSettings
 
 params = brachio.RobotParams.paper().replace_link(1, mass=2.0).replace_link(2, mass=3.0)
-params.to_toml("heavy.toml")  # the DESIGN.md format; edit it by hand as you like
+params.to_toml("heavy.toml")  # the docs/design.md format; edit it by hand as you like
 robot = brachio.Robot.from_toml("heavy.toml")
 
 x0 = np.array([-2.5, -1.2, 0.9, 0.0, 0.0, 0.0])  # hands apart, body hanging down

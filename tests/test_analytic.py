@@ -4,7 +4,7 @@ The closed-form M, V·θ̇ and G are checked against finite differences of the
 Lagrangian L = T − U, where T and U are computed from the link positions and
 velocities (not from M), against the rigid-body meaning of each entry (inertias and
 gravity moments about the joints), against energy balance, and on the known
-configurations of DESIGN.md.
+configurations of docs/design.md.
 """
 
 from __future__ import annotations

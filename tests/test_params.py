@@ -42,7 +42,7 @@ def test_toml_round_trip_is_exact(tmp_path):
 
 
 def test_toml_of_design_md_loads(tmp_path):
-    """The TOML layout of DESIGN.md, optional keys omitted, loads into Table 1."""
+    """The TOML layout of docs/design.md, optional keys omitted, loads into Table 1."""
     text = "\n".join(
         ["gravity = 9.81"]
         + [
