@@ -55,6 +55,18 @@ def plot_hand_paths(trajectory: Trajectory, ax: Any = None) -> Any:
     return ax
 
 
+def plot_clearance(t: np.ndarray, clearance: np.ndarray, margin: float | None = None, ax: Any = None) -> Any:
+    """The smallest clearance [m] of any link to any sphere against time [s], with the margin asked for."""
+    ax = new_axes() if ax is None else ax
+    shown = np.where(np.isfinite(clearance), clearance, np.nan)
+    ax.plot(t, shown, lw=0.8, label="smallest clearance")
+    if margin is not None:
+        ax.axhline(margin, color="0.4", ls="--", lw=0.8, label=f"margin {margin * 100:.3g} cm")
+    ax.set_yscale("log")
+    _finish(ax, "t [s]", "clearance [m]", "links to the spheres")
+    return ax
+
+
 def save_line_figures(trajectory: Trajectory, swings: Sequence[Mapping[str, float]], folder: str | PathLike, name: str) -> list[Path]:
     """Write ``{name}_distance.png``, ``{name}_energy.png`` and ``{name}_hands.png`` into ``folder``."""
     folder = Path(folder)
@@ -66,4 +78,4 @@ def save_line_figures(trajectory: Trajectory, swings: Sequence[Mapping[str, floa
     ]
 
 
-__all__ = ["plot_distance", "plot_hand_paths", "plot_swing_energy", "save_line_figures"]
+__all__ = ["plot_clearance", "plot_distance", "plot_hand_paths", "plot_swing_energy", "save_line_figures"]
