@@ -51,6 +51,10 @@ def _swing_settings() -> NMPCSettings:
         R_terminal=(30.0, 30.0),
         mode="sqp",
         max_iterations=30,
+        # A failed plan is met by damping and a new plan (below), not by the elastic QP:
+        # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
+        # row on the irregular lines.
+        soft_limits=False,
     )
 
 
@@ -133,7 +137,8 @@ class Brachiate(Controller):
             # A QP made ill-conditioned by the weights kept ProxSuite busy for minutes at
             # its default limits (seen, docs/line.md): past this it is a failed call.
             self.nmpc.solver.max_iter = self.settings.qp_max_iter
-            self.nmpc.solver.infeasibility_solving = False
+            stage = getattr(self.nmpc.solver, "proxsuite", self.nmpc.solver)  # the chain's ProxSuite stage
+            stage.infeasibility_solving = False
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
         self._us = None
