@@ -39,7 +39,7 @@ from .exceptions import ParamsError
 from .impact import FloatingRobot
 from .line import Gripper, Line
 from .params import RobotParams
-from .reroot import P, reroot_angles, swapped_params
+from .reroot import OFFSET, P, swapped_params, wrap
 from .robot import Robot
 from .simulate import _as_array, _control, _record, _steps
 from .trajectory import Trajectory
@@ -349,7 +349,7 @@ def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float):
 def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """A travel run as the robot rooted at hand A (the parameters' support hand) throughout.
 
-    Where hand B holds, the angles are mapped back (:func:`brachio.reroot.reroot_angles`,
+    Where hand B holds, the angles are mapped back (:func:`brachio.reroot.reroot_angles`'s map,
     an involution up to 2π) and hand A is the free hand, at the run's ``ee``.
 
     Returns:
@@ -358,7 +358,7 @@ def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     q = np.asarray(trajectory.q, dtype=float).copy()
     root = np.asarray(trajectory.grip, dtype=float).copy()
     other = np.asarray(trajectory.hand) == 1
-    q[other] = np.array([reroot_angles(angles) for angles in q[other]]).reshape(-1, 3)
+    q[other] = wrap(q[other] @ P.T + OFFSET)  # reroot_angles, for every such sample at once
     root[other] = np.asarray(trajectory.ee, dtype=float)[other]
     return q, root
 

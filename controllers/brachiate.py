@@ -38,6 +38,7 @@ from brachio.reroot import wrap
 
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
+from .solvers import proxsuite_stage
 
 
 def _swing_settings() -> NMPCSettings:
@@ -137,8 +138,9 @@ class Brachiate(Controller):
             # A QP made ill-conditioned by the weights kept ProxSuite busy for minutes at
             # its default limits (seen, docs/line.md): past this it is a failed call.
             self.nmpc.solver.max_iter = self.settings.qp_max_iter
-            stage = getattr(self.nmpc.solver, "proxsuite", self.nmpc.solver)  # the chain's ProxSuite stage
-            stage.infeasibility_solving = False
+            stage = proxsuite_stage(self.nmpc.solver)
+            if stage is not None:
+                stage.infeasibility_solving = False
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
         self._us = None

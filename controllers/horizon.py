@@ -231,8 +231,8 @@ class HorizonProblem:
     def rows_order(self) -> list[Constraint]:
         """The non-box constraints in the order of the QP's rows: those with a compiled
         form first, then the others, each in the order of :attr:`constraints`."""
-        rows = [c for c in self.constraints if not c.box]
-        return [c for c in rows if c.compiled() is not None] + [c for c in rows if c.compiled() is None]
+        extras = self.extra_constraints()
+        return [c for c in self.constraints if not c.box and c not in extras] + extras
 
     def _packing(self) -> tuple[_Packed | None, list[Constraint]]:
         key = (self.horizon, self.nu)
@@ -240,8 +240,9 @@ class HorizonProblem:
         if cached is not None and cached[0] == key and cached[1] == self.costs and cached[2] == self.constraints:
             return cached[3], cached[4]
         costs = [term.compiled() for term in self.costs]
-        rows = [c.compiled() for c in self.constraints if not c.box and c.compiled() is not None]
-        extras = [c for c in self.constraints if not c.box and c.compiled() is None]
+        forms = [(c, c.compiled()) for c in self.constraints if not c.box]
+        rows = [form for _, form in forms if form is not None]
+        extras = [c for c, form in forms if form is None]
         packed = None
         if not any(c is None for c in costs):
             packed = _pack(self.horizon, self.nu, costs, rows)

@@ -70,7 +70,7 @@ from .controller import Controller
 from .costs import HandPositionCost, HandVelocityCost, TorqueCost, weight_matrix
 from .horizon import INTEGRATORS, HorizonData, HorizonProblem, qp_kkt_residuals
 from .qp import QP, QPResult
-from .solvers import ProxSuiteSolver, QPSolver, WarmStart, check_name, make_solver
+from .solvers import QPSolver, WarmStart, check_name, make_solver, proxsuite_stage
 from .soft import DEFAULT_PENALTY, QP_ITERATION_LIMITS, ElasticSolver, check_start
 
 
@@ -808,7 +808,7 @@ class NMPC(Controller):
         """The QP solver of ``settings.qp_solver``; with soft limits its ProxSuite stage reports
         infeasibility at once (the elastic form follows) within bounded iterations."""
         solver = make_solver(settings.qp_solver, eps_abs=settings.qp_eps_abs)
-        proxsuite = solver if isinstance(solver, ProxSuiteSolver) else getattr(solver, "proxsuite", None)
+        proxsuite = proxsuite_stage(solver)
         if proxsuite is not None:
             # The elastic form of a QP with clearance rows is too large for a call's budget
             # (330 variables at N = 30: 1.1 s measured); ProxSuite's closest-feasible

@@ -50,6 +50,13 @@ def check_name(name: Any, field: str = "qp_solver") -> None:
         raise ParamsError(field, name, f"must be one of the QP solvers {list(available())}{hint}")
 
 
+def proxsuite_stage(solver: QPSolver) -> ProxSuiteSolver | None:
+    """The ProxSuite backend inside ``solver`` (itself, or a chain's second stage), or None."""
+    if isinstance(solver, ProxSuiteSolver):
+        return solver
+    return getattr(solver, "proxsuite", None)
+
+
 def make_solver(name: str, **options: Any) -> QPSolver:
     """A new solver of the backend ``name``, with ``options`` (``eps_abs``, ``max_iter``, ``time_limit``, ...).
 
@@ -75,6 +82,7 @@ if importlib.util.find_spec("daqp") is not None:
     register("daqp", _daqp)
 
 __all__ = [
+    "proxsuite_stage",
     "ActiveSetSolver",
     "ChainSolver",
     "ProxSuiteSolver",
