@@ -45,7 +45,8 @@ import pinocchio as pin
 
 from .exceptions import URDFError
 from .line import Sphere, closest_on_segment
-from .robot import Robot, _revolute_axis
+from .robot import Robot
+from .urdf_loading import revolute_axis
 
 
 
@@ -116,7 +117,7 @@ class Clearance:
         self._chains = []
         for capsule in self.capsules:
             chain = [j for j in model.supports[capsule.joint] if j > 0]
-            signs = [float(np.sign(self._data.oMi[j].rotation @ _revolute_axis(model.joints[j], model.joints[j].shortname()) @ normal)) for j in chain]
+            signs = [float(np.sign(self._data.oMi[j].rotation @ revolute_axis(model.joints[j], model.joints[j].shortname()) @ normal)) for j in chain]
             self._chains.append((chain, signs))
 
     @property

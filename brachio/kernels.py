@@ -25,7 +25,7 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy")  # no zero-divisi
 def euler_advance(k, N, nu, dt, ddq, consts, work):  # pragma: no cover - compiled
     r"""Euler step of eq. (19) from the work state ``(q, v)`` with acceleration ``ddq``; prepare the next torque.
 
-    On the work buffer of :func:`euler_layout` (N knots, nu controls): writes
+    On the work buffer of :func:`layout` (N knots, nu controls): writes
     :math:`x_{k+1} = (q + T\dot\theta,\ \dot\theta + T\ddot\theta)` into ``xs[k+1]``
     and into the work vectors ``q``, ``v``, and, when a step follows, the joint torque
     :math:`\tau = Bu_{k+1} - D\dot\theta_{k+1}` into ``tau`` (``tau_u`` holds :math:`Bu`;
@@ -33,8 +33,8 @@ def euler_advance(k, N, nu, dt, ddq, consts, work):  # pragma: no cover - compil
     """
     nq = ddq.shape[0]
     nx = 2 * nq
-    o = _offsets(N, nq, nu)
-    q, v, tau, tau_u = o[8], o[9], o[10], o[7]
+    o = _offsets(N, nq, nu, 0)
+    tau_u, q, v, tau = o[3], o[4], o[5], o[6]
     for i in range(nq):
         work[q + i] += dt * work[v + i]
         work[v + i] += dt * ddq[i]
@@ -88,59 +88,75 @@ def continuous_jacobians(ddq_dq, ddq_dv, minv, damping, actuated, F, G):  # prag
 
 
 @_jit
-def _offsets(N, nq, nu):  # pragma: no cover - compiled
-    """The offsets of :func:`euler_layout` as a tuple (no allocation, for the per-knot kernels)."""
+def _offsets(N, nq, nu, F):  # pragma: no cover - compiled
+    """The offsets of the fields of :data:`FIELDS` in a rollout's work buffer, and its size, as a tuple.
+
+    N knots, nu controls, F frames. The frames' fields come last, so that the kernels
+    that do not touch them (:func:`euler_advance`, :func:`euler_start`) pass F = 0.
+    Called compiled by the kernels (a tuple: no allocation) and as Python by
+    :func:`layout`.
+    """
     nx = 2 * nq
-    o1 = (N + 1) * nx
-    o2 = o1 + N * nx * nx
-    o3 = o2 + N * nx * nu
-    o4 = o3 + N * 2
-    o5 = o4 + N * 2
-    o6 = o5 + N * 2 * nq
-    o7 = o6 + N * 2 * nq
-    o8 = o7 + N * nq
-    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + nq, o8 + 2 * nq, o8 + 3 * nq)
+    o1 = (N + 1) * nx  # A
+    o2 = o1 + N * nx * nx  # B
+    o3 = o2 + N * nx * nu  # tau_u
+    o4 = o3 + N * nq  # q
+    o7 = o4 + 3 * nq  # X (after q, v, tau)
+    o8 = o7 + N * F * 2  # Xdot
+    o9 = o8 + N * F * 2  # J
+    o10 = o9 + N * F * 2 * nq  # dXdot_dq
+    return (0, o1, o2, o3, o4, o4 + nq, o4 + 2 * nq, o7, o8, o9, o10, o10 + N * F * 2 * nq)
+
+
+def layout(N: int, nq: int, nu: int, F: int) -> tuple[int, ...]:
+    """Offsets into a rollout's work buffer, in the order of :data:`FIELDS`, then its size (plain Python: nothing to compile)."""
+    return _offsets.py_func(N, nq, nu, F)
+
+
+# The arrays of a rollout, packed in one work buffer (flat, each row-major): xs (N+1, nx),
+# A (N, nx, nx), B (N, nx, nu), tau_u (N, nq), the work state q, v and torque tau (nq),
+# and for F frames at knots 1..N: X and Xdot (N, F, 2), J and dXdot_dq (N, F, 2, nq).
+FIELDS = ("xs", "A", "B", "tau_u", "q", "v", "tau", "X", "Xdot", "J", "dXdot_dq")
 
 
 @_jit
-def euler_layout(N, nq, nu):  # pragma: no cover - compiled
-    """Offsets into the work buffer of :func:`euler_knot`, in the order of :data:`EULER_FIELDS`, and its size."""
-    o = _offsets(N, nq, nu)
-    offsets = np.empty(len(o), dtype=np.int64)
-    for i in range(len(o)):
-        offsets[i] = o[i]
-    return offsets
+def euler_knot(k, N, F, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv, consts, actuated, work):  # pragma: no cover
+    r"""A knot of the Euler rollout with derivatives, on the work buffer of :func:`layout`.
 
-
-# The arrays of an Euler rollout with derivatives, packed in one work buffer (flat,
-# each row-major): xs (N+1, nx), A (N, nx, nx), B (N, nx, nu), X and Xdot (N, 2),
-# J and dXdot_dq (N, 2, nq), tau_u (N, nq), and the work state q, v and torque tau (nq).
-EULER_FIELDS = ("xs", "A", "B", "X", "Xdot", "J", "dXdot_dq", "tau_u", "q", "v", "tau")
-
-
-@_jit
-def euler_knot(k, N, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv, consts, actuated, work):  # pragma: no cover
-    r"""A knot of the Euler rollout with derivatives, on the work buffer of :func:`euler_layout`.
-
-    The hand's derivatives at :math:`x_k` (k ≥ 1, :func:`hand_derivatives`), the step
-    Jacobians :math:`A_k = I + TF`, :math:`B_k = TG` (:func:`continuous_jacobians`) and
-    the step itself (:func:`euler_advance`), from Pinocchio's outputs at :math:`x_k`.
+    The first frame's derivatives at :math:`x_k` (k ≥ 1, :func:`frame_knot`), then, for
+    k < N, the step Jacobians :math:`A_k = I + TF`, :math:`B_k = TG`
+    (:func:`continuous_jacobians`) and the step itself (:func:`euler_advance`), from
+    Pinocchio's outputs at :math:`x_k`; k = N writes the last knot's frame only.
     ``consts`` holds the damping (nv) and the plane's basis (2×3, row-major). One call
     with one buffer instead of three with a dozen arrays: numba's dispatch costs about
     60 ns an array. The buffer is indexed, not viewed: a reshaped view costs about
-    20 ns to build here, and views took 0.7 of the knot's 1.6 µs.
+    20 ns to build here.
     """
     nq = ddq.shape[0]
     nx = 2 * nq
     nu = actuated.shape[0]
-    o = _offsets(N, nq, nu)
-    if k:
-        i = k - 1
-        v, plane = work[o[9] : o[10]], consts[nq : nq + 6]
-        row, rows = 2 * i, 2 * i * nq
-        _hand_into(placement, dvel_dq, dvel_dv, v, plane, work, o[3] + row, work, o[4] + row, work, o[5] + rows, work, o[6] + rows)
-    _jacobians_into(dt, 1.0, ddq_dq, ddq_dv, minv, consts, actuated, work, o[1] + k * nx * nx, work, o[2] + k * nx * nu)
-    euler_advance(k, N, nu, dt, ddq, consts, work)
+    o = _offsets(N, nq, nu, F)
+    if k and F:
+        v, plane = work[o[5] : o[6]], consts[nq : nq + 6]
+        row, rows = 2 * (k - 1) * F, 2 * (k - 1) * F * nq
+        _frame_into(placement, dvel_dq, dvel_dv, v, plane, work, o[7] + row, work, o[8] + row, work, o[9] + rows, work, o[10] + rows)
+    if k < N:
+        _jacobians_into(dt, 1.0, ddq_dq, ddq_dv, minv, consts, actuated, work, o[1] + k * nx * nx, work, o[2] + k * nx * nu)
+        euler_advance(k, N, nu, dt, ddq, consts, work)
+
+
+@_jit
+def frame_knot(i, f, N, F, nu, placement, dvel_dq, dvel_dv, v, consts, work):  # pragma: no cover - compiled
+    r"""Frame f's planar position, velocity and their derivatives at knot i + 1, into the work buffer of :func:`layout`.
+
+    From the frame's placement (4×4) and Pinocchio's LOCAL velocity derivatives at the
+    state whose rates are ``v`` (:func:`_frame_into`); ``consts`` as in :func:`euler_knot`.
+    """
+    nq = v.shape[0]
+    o = _offsets(N, nq, nu, F)
+    row, rows = 2 * (i * F + f), 2 * (i * F + f) * nq
+    plane = consts[nq : nq + 6]
+    _frame_into(placement, dvel_dq, dvel_dv, v, plane, work, o[7] + row, work, o[8] + row, work, o[9] + rows, work, o[10] + rows)
 
 
 @_jit
@@ -149,39 +165,52 @@ def euler_start(x0, us, actuated, consts, work):  # pragma: no cover - compiled
     N, nu = us.shape
     nq = x0.shape[0] // 2
     nx = 2 * nq
-    o = _offsets(N, nq, nu)
+    o = _offsets(N, nq, nu, 0)
     for i in range(nx):
         work[o[0] + i] = x0[i]
     for i in range(nq):
-        work[o[8] + i] = x0[i]
-        work[o[9] + i] = x0[nq + i]
-    tau_u = o[7]
+        work[o[4] + i] = x0[i]
+        work[o[5] + i] = x0[nq + i]
+    tau_u = o[3]
     for j in range(N):
         for i in range(nq):
             work[tau_u + j * nq + i] = 0.0
         for c in range(nu):
             work[tau_u + j * nq + actuated[c]] = us[j, c]
     for i in range(nq):
-        work[o[10] + i] = work[tau_u + i] - consts[i] * x0[nq + i]
+        work[o[6] + i] = work[tau_u + i] - consts[i] * x0[nq + i]
 
 
 @_jit
-def hand_position_velocity(j, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
-    """Planar hand position and velocity of knot j (row j − 1) from its placement (4×4) and LWA linear velocity."""
+def frame_position_velocity(i, f, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
+    """Planar position and velocity of frame f at knot i + 1 (X, Xdot of shape (N, F, 2)) from its placement (4×4) and LWA linear velocity."""
     for r in range(2):
         p = 0.0
         w = 0.0
         for c in range(3):
             p += plane[r, c] * placement[c, 3]
             w += plane[r, c] * velocity[c]
-        X[j - 1, r] = p
-        Xdot[j - 1, r] = w
+        X[i, f, r] = p
+        Xdot[i, f, r] = w
 
 
 @_jit
-def _hand_into(placement, dvel_dq, dvel_dv, v, plane, X, x_at, Xdot, xdot_at, J, j_at, D, d_at):  # pragma: no cover
-    r"""The body of :func:`hand_derivatives` on flat arrays: X, Ẋ (2,) from ``x_at``, ``xdot_at``,
-    J and ∂Ẋ/∂θ (2, nq) row-major from ``j_at``, ``d_at``; ``plane`` flat (6,)."""
+def _frame_into(placement, dvel_dq, dvel_dv, v, plane, X, x_at, Xdot, xdot_at, J, j_at, D, d_at):  # pragma: no cover
+    r"""A frame's planar position, velocity and their derivatives, on flat arrays.
+
+    X, Ẋ (2,) from ``x_at``, ``xdot_at``; J and ∂Ẋ/∂θ (2, nq) row-major from ``j_at``,
+    ``d_at``; ``plane`` flat (6,). From the frame's placement :math:`(R, p)` and the
+    LOCAL velocity derivatives of Pinocchio (linear rows first): the LOCAL velocity
+    :math:`\nu = J_v\dot\theta`, and with the planar basis P,
+
+    .. math::
+
+        X = Pp, \quad \dot X = PR\nu, \quad \partial X/\partial\theta = PRJ_v, \quad
+        \partial\dot X/\partial\theta = PR(\partial\nu/\partial\theta - [\nu]_\times J_\omega),
+
+    the LOCAL derivatives rotated (``docs/design.md``: LOCAL_WORLD_ALIGNED's miss the
+    frame's rotation).
+    """
     nq = v.shape[0]
     # ν = J_v θ̇ (LOCAL), PR = P·R and R·ν, as scalars: no allocation in a per-knot kernel.
     nu0 = nu1 = nu2 = 0.0
@@ -207,28 +236,6 @@ def _hand_into(placement, dvel_dq, dvel_dv, v, plane, X, x_at, Xdot, xdot_at, J,
                 + pr1 * (dvel_dq[1, c] - (nu2 * w0 - nu0 * w2))
                 + pr2 * (dvel_dq[2, c] - (nu0 * w1 - nu1 * w0))
             )
-
-
-@_jit
-def hand_derivatives(j, placement, dvel_dq, dvel_dv, v, plane, X, Xdot, J, dXdot_dq):  # pragma: no cover
-    r"""The hand's planar position, velocity and their derivatives at knot j (row j − 1).
-
-    From the frame's placement :math:`(R, p)` and the LOCAL velocity derivatives of
-    Pinocchio (linear rows first): the LOCAL velocity :math:`\nu = J_v\dot\theta`, and
-    with the planar basis P,
-
-    .. math::
-
-        X = Pp, \quad \dot X = PR\nu, \quad \partial X/\partial\theta = PRJ_v, \quad
-        \partial\dot X/\partial\theta = PR(\partial\nu/\partial\theta - [\nu]_\times J_\omega),
-
-    the LOCAL derivatives rotated (``docs/design.md``: LOCAL_WORLD_ALIGNED's miss the
-    frame's rotation).
-    """
-    i = j - 1
-    nq = v.shape[0]
-    _hand_into(placement, dvel_dq, dvel_dv, v, plane.reshape(-1), X.reshape(-1), 2 * i, Xdot.reshape(-1), 2 * i,
-               J.reshape(-1), 2 * i * nq, dXdot_dq.reshape(-1), 2 * i * nq)  # fmt: skip
 
 
 @_jit
@@ -316,10 +323,14 @@ def rk4_stage_derivatives(
 
 
 __all__ = [
+    "FIELDS",
     "continuous_jacobians",
     "euler_advance",
-    "hand_derivatives",
-    "hand_position_velocity",
+    "euler_knot",
+    "euler_start",
+    "frame_knot",
+    "frame_position_velocity",
+    "layout",
     "rk4_stage",
     "rk4_stage_derivatives",
 ]
