@@ -20,113 +20,15 @@ import pytest
 from brachio.analytic import BranchedThreeLink, TwoLink, rotation
 from brachio.exceptions import ParamsError
 from brachio.params import RobotParams
+from analytic_models import (  # noqa: F401 - model and rng are fixtures
+    PI, N_STATES, cross, directional, gradient, jacobian, lagrangian, model, random_states, rng, undamped, random_two_link, MODELS,
+)
 from reference_models import (
     DOUBLE_PENDULUM_TIP,
     random_robot_params,
     double_pendulum_urdf_path,
     two_link_from_double_pendulum_urdf,
 )
-
-PI = np.pi
-N_STATES = 5  # random states per model and test
-
-# Models ---------------------------------------------------------------------------
-
-
-def random_two_link(rng: np.random.Generator) -> TwoLink:
-    """Random two-link brachiator, COMs off the link lines, gravity in any direction."""
-    gravity_angle = rng.uniform(-PI, PI)
-    return TwoLink(
-        mass=tuple(rng.uniform(0.2, 5.0, 2)),
-        com=(tuple(rng.uniform(-1.0, 1.0, 2)), tuple(rng.uniform(-1.0, 1.0, 2))),
-        inertia=tuple(rng.uniform(0.01, 1.0, 2)),
-        joint_offset=tuple(rng.uniform(-1.0, 1.0, 2)),
-        tip=tuple(rng.uniform(-1.0, 1.0, 2)),
-        damping=tuple(rng.uniform(0.0, 1.0, 2)),
-        gravity_vector=tuple(rng.uniform(1.0, 20.0) * rotation(gravity_angle) @ [1.0, 0.0]),
-        base=tuple(rng.uniform(-1.0, 1.0, 2)),
-    )
-
-
-MODELS: dict[str, Callable[[], BranchedThreeLink | TwoLink]] = {
-    "three_link_paper": lambda: BranchedThreeLink(RobotParams.paper()),
-    **{
-        f"three_link_random_{seed}": (
-            lambda seed=seed: BranchedThreeLink(random_robot_params(np.random.default_rng(seed)))
-        )
-        for seed in range(3)
-    },
-    **{
-        f"two_link_random_{seed}": (
-            lambda seed=seed: random_two_link(np.random.default_rng(100 + seed))
-        )
-        for seed in range(3)
-    },
-    "double_pendulum_urdf": lambda: two_link_from_double_pendulum_urdf(
-        double_pendulum_urdf_path()
-    ),
-}
-
-
-@pytest.fixture(params=list(MODELS))
-def model(request: pytest.FixtureRequest) -> BranchedThreeLink | TwoLink:
-    """Every model under test: Table 1, random 3-link, random 2-link, double pendulum."""
-    return MODELS[request.param]()
-
-
-@pytest.fixture
-def rng(request: pytest.FixtureRequest) -> np.random.Generator:
-    """A generator seeded from the test's name, so that every test is reproducible."""
-    return np.random.default_rng(sum(map(ord, request.node.name)))
-
-
-def random_states(model, rng: np.random.Generator, n: int = N_STATES):
-    """Yield ``n`` random (q, v, u) with |q| ≤ π, |v| ≤ 3 rad/s, |u| ≤ 5 N·m."""
-    for _ in range(n):
-        yield (
-            rng.uniform(-PI, PI, model.nq),
-            rng.uniform(-3.0, 3.0, model.nv),
-            rng.uniform(-5.0, 5.0, model.nu),
-        )
-
-
-def undamped(model):
-    """The same model with every joint damping set to zero."""
-    if isinstance(model, TwoLink):
-        return dataclasses.replace(model, damping=(0.0, 0.0))
-    links = tuple(dataclasses.replace(link, damping=0.0) for link in model.params.links)
-    return BranchedThreeLink(dataclasses.replace(model.params, links=links))
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> float:
-    """Planar cross product a_x b_y − a_y b_x."""
-    return float(a[0] * b[1] - a[1] * b[0])
-
-
-# Finite differences ---------------------------------------------------------------
-
-
-def gradient(f: Callable[[np.ndarray], float], x: np.ndarray, h: float) -> np.ndarray:
-    """Central-difference gradient of a scalar function."""
-    steps = h * np.eye(len(x))
-    return np.array([(f(x + e) - f(x - e)) / (2.0 * h) for e in steps])
-
-
-def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float) -> np.ndarray:
-    """Central-difference Jacobian of a vector function, shape (len(f), len(x))."""
-    steps = h * np.eye(len(x))
-    return np.array([(f(x + e) - f(x - e)) / (2.0 * h) for e in steps]).T
-
-
-def directional(f: Callable[[np.ndarray], np.ndarray], x, direction, h: float):
-    """Central-difference derivative of f along ``direction``: d/dt f(x + t·direction)."""
-    return (f(x + h * direction) - f(x - h * direction)) / (2.0 * h)
-
-
-def lagrangian(model, q: np.ndarray, v: np.ndarray) -> float:
-    """L = T − U from the model's own energy functions [J]."""
-    return model.kinetic_energy(q, v) - model.potential_energy(q)
-
 
 # Structure ------------------------------------------------------------------------
 
@@ -141,7 +43,7 @@ def test_analytic_imports_only_numpy_and_plain_brachio_modules():
         elif isinstance(node, ast.ImportFrom):
             imported.add("." * node.level + (node.module or ""))
     assert imported <= {"__future__", "dataclasses", "typing", "numpy", "numpy.typing",
-                        ".params", ".exceptions"}
+                        ".params", ".exceptions", ".analytic_kinematics"}
 
 
 def test_dimensions_and_input_matrix(model):
@@ -340,50 +242,6 @@ def test_energy_is_conserved_along_free_undamped_motion(model, rng):
         x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     assert energy(x) == pytest.approx(e0, rel=0, abs=1e-7 * scale)
     assert np.abs(x[model.nq:]).max() > 0.1  # it did move
-
-
-# Kinematics -----------------------------------------------------------------------
-
-
-def test_end_effector_jacobian_matches_finite_differences(model, rng):
-    """end_effector_jacobian(q) equals the central finite-difference Jacobian."""
-    for q, _, _ in random_states(model, rng):
-        J = model.end_effector_jacobian(q)
-        np.testing.assert_allclose(J, jacobian(model.end_effector, q, 1e-6), atol=1e-9)
-
-
-def test_end_effector_velocity_is_derivative_along_motion(model, rng):
-    """end_effector_velocity(q, v) = J(q) v = d/dt end_effector(q + t v) at t = 0."""
-    for q, v, _ in random_states(model, rng):
-        velocity = model.end_effector_velocity(q, v)
-        np.testing.assert_allclose(velocity, model.end_effector_jacobian(q) @ v, rtol=1e-14)
-        np.testing.assert_allclose(
-            velocity, directional(model.end_effector, q, v, 1e-6), atol=1e-8
-        )
-
-
-def test_com_jacobians_match_finite_differences(model, rng):
-    """com_jacobians(q), from which T is computed, are the derivatives of com_positions."""
-    for q, _, _ in random_states(model, rng):
-        expected = jacobian(lambda x: model.com_positions(x).ravel(), q, 1e-6)
-        np.testing.assert_allclose(
-            model.com_jacobians(q), expected.reshape(-1, 2, model.nv), atol=1e-9
-        )
-
-
-def test_link_frames_follow_the_angle_convention(model, rng):
-    """Link angles are φ_0 = q_0, φ_j = q_0 + q_j; the shoulder is at joint offset from
-    the base, turned by q_0; the support hand is the base whatever q."""
-    masses = model.link_masses
-    for q, v, _ in random_states(model, rng):
-        np.testing.assert_allclose(model.link_angles(q), np.r_[q[0], q[0] + q[1:]])
-        np.testing.assert_allclose(model.angle_jacobian() @ v, np.r_[v[0], v[0] + v[1:]])
-        base = model.support_hand(np.zeros(model.nq))
-        np.testing.assert_array_equal(model.support_hand(q), base)
-        shoulder_at_zero = model.shoulder(np.zeros(model.nq)) - base
-        np.testing.assert_allclose(model.shoulder(q), base + rotation(q[0]) @ shoulder_at_zero)
-        centre = masses @ model.com_positions(q) / masses.sum()
-        np.testing.assert_allclose(model.center_of_mass(q), centre)
 
 
 # The 3-link robot: known configurations --------------------------------------------
