@@ -173,13 +173,14 @@ def show(
     A viewer that cannot start is reported on stderr and the run goes on.
     """
     if getattr(args, "html", None):
-        from brachio.viz.viewer import export_html
+        from brachio.viz.playback import export_html
 
         print(f"wrote {export_html(trajectory, args.html, robot, target=target, line=line)}")
     if not getattr(args, "viz", False):
         return
     from brachio.viz.shutdown import closing_on_signals
-    from brachio.viz.viewer import ViewerError, play
+    from brachio.viz.playback import play
+    from brachio.viz.viewer import ViewerError
 
     interactive = sys.stdin.isatty()
     viewer = None

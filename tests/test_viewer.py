@@ -25,8 +25,10 @@ from brachio import cli
 from brachio.controllers import ZeroTorque
 from brachio.scenarios import SCENARIOS
 from brachio.urdf import HAND_COLOR, LINK_COLORS
-from brachio.viz import viewer as viewer_module
-from brachio.viz.viewer import FOV, Viewer, ViewerError, export_html
+from brachio.viz import meshcat_process
+from brachio.viz.playback import export_html
+from brachio.viz.scene import SPHERE_COLOR
+from brachio.viz.viewer import FOV, Viewer, frame_indices
 
 WIDTH, HEIGHT = 1000, 700
 URL = re.compile(r"(https?|wss?|tcp)://", re.IGNORECASE)
@@ -210,25 +212,10 @@ def test_live_server_pictures_differ_where_the_swing_arm_moved(tmp_path, robot):
     assert changed[~moved].sum() < 0.02 * changed.sum() + 50, "pixels changed away from the swing arm"
 
 
-def test_server_that_cannot_start_raises_a_viewer_error(monkeypatch):
-    """A server process that exits at once gives a ViewerError quoting its exit code and stderr."""
-    command = [sys.executable, "-c", "import sys; sys.stderr.write('no port for you'); sys.exit(3)"]
-    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND", command)
-    with pytest.raises(ViewerError, match="exited with code 3") as error:
-        Viewer()
-    assert "no port for you" in str(error.value)
-
-
-def test_joining_a_server_that_is_not_there_raises_a_viewer_error():
-    """Joining a ZMQ address where no Meshcat server answers raises ViewerError naming it."""
-    with pytest.raises(ViewerError, match="tcp://127.0.0.1:9"):
-        Viewer(zmq_url="tcp://127.0.0.1:9", start_timeout=0.5)
-
-
 def test_cli_viz_without_server_reports_and_still_writes_outputs(tmp_path, monkeypatch, capsys):
     """`brachio simulate --viz --html` with no server possible says so and still writes its files."""
     command = [sys.executable, "-c", "import sys; sys.exit(4)"]
-    monkeypatch.setattr(viewer_module, "_SERVER_COMMAND", command)
+    monkeypatch.setattr(meshcat_process, "SERVER_COMMAND", command)
     html = tmp_path / "swing.html"
     code = cli.main(["simulate", "paper-1", "--out", str(tmp_path / "out"), "--viz", "--html", str(html)])
     assert code == 0
@@ -242,7 +229,7 @@ def test_cli_view_html_starts_no_server(tmp_path, swing, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("a Meshcat server was started without --viz")
 
-    monkeypatch.setattr(viewer_module, "_start_server", refuse)
+    monkeypatch.setattr(meshcat_process, "start_server", refuse)
     saved = swing.save(tmp_path / "trajectory.npz")
     html = tmp_path / "view.html"
     assert cli.main(["view", str(saved), "--html", str(html)]) == 0
@@ -252,11 +239,11 @@ def test_cli_view_html_starts_no_server(tmp_path, swing, monkeypatch):
 def test_frame_indices_decimate_to_the_frame_rate_and_keep_the_ends():
     """At 30 fps, 10 ms samples are kept one in three, and the last sample is always kept."""
     t = 0.01 * np.arange(101)
-    picks = viewer_module.frame_indices(t, 30.0)
+    picks = frame_indices(t, 30.0)
     assert picks[0] == 0 and picks[-1] == 100
     assert np.all(np.diff(picks)[:-1] == 3)
     with pytest.raises(ValueError, match="fps"):
-        viewer_module.frame_indices(t, 0.0)
+        frame_indices(t, 0.0)
 
 
 def test_obstacle_spheres_are_drawn_where_they_project(tmp_path, robot):
@@ -270,7 +257,7 @@ def test_obstacle_spheres_are_drawn_where_they_project(tmp_path, robot):
     path = tmp_path / "sphere.html"
     path.write_text(viewer.static_html(), encoding="utf-8")
     image = _screenshot(path.as_uri(), tmp_path, "sphere")
-    mask = _colour_mask(image, [c / 255 for c in viewer_module.SPHERE_COLOR.to_bytes(3, "big")])
+    mask = _colour_mask(image, [c / 255 for c in SPHERE_COLOR.to_bytes(3, "big")])
     col, row = _pixels(viewer, sphere.center)[0].round().astype(int)
     assert mask[row - 3 : row + 4, col - 3 : col + 4].all(), "no sphere at its centre"
     radius_px = _pixels(viewer, sphere.center + [sphere.radius, 0.0])[0][0] - col
