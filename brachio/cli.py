@@ -25,7 +25,7 @@ from .params import RobotParams
 from .robot import Robot
 from .line_runs import LINE_SCENARIOS
 from .scenarios import SCENARIOS
-from .controllers.nmpc import PRESETS
+from .controllers.nmpc import PRESETS, NMPCSettings
 from .trajectory import Trajectory
 from .exceptions import BrachioError, ParamsError
 from .io import check_output_dir, check_output_file, write_text
@@ -46,8 +46,6 @@ def _robot(args: argparse.Namespace) -> Robot:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``brachio simulate SCENARIO``: the NMPC in closed loop; trajectory.npz, summary.json."""
-    from brachio.controllers import NMPCSettings
-
     if args.scenario in LINE_SCENARIOS:
         from .line_cli import simulate_line
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 from .collision import trajectory_clearance
+from .controllers.brachiate import Brachiate, BrachiateSettings
+from .exceptions import ParamsError
 from .line import Gripper, Line
 from .reroot import swapped_params
 from .robot import Robot
@@ -19,6 +21,7 @@ from .sphere_lines import SPHERE_MARGIN, sphere_line, spheres_line
 from .line_metrics import summarize_travel
 from .params import RobotParams
 from .trajectory import Trajectory
+from .travel import travel
 
 LINE_SCENARIOS = ("line-regular", "line-irregular", "line-sphere", "line-spheres", "line")
 """Scenario names of the ``brachio simulate`` command that travel along a line."""
@@ -72,8 +75,6 @@ def line_run(
     elif name == "line-spheres":
         line = spheres_line(seed, params, GRASPS)
     elif line is None:
-        from .exceptions import ParamsError
-
         raise ParamsError("line", None, "the 'line' scenario needs --line FILE.toml")
     line.check_reachable(params)
     margin = SPHERE_MARGIN if name in ("line-sphere", "line-spheres") else 0.02
@@ -84,9 +85,6 @@ def line_run(
 
 def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -> tuple[Trajectory, dict[str, Any]]:
     """Travel ``run`` with the gait layer; returns the trajectory and its summary."""
-    from .controllers.brachiate import Brachiate, BrachiateSettings
-    from .travel import travel
-
     settings = BrachiateSettings()
     controller = Brachiate(run.line, replace(settings, nmpc=replace(settings.nmpc, clearance_margin=run.margin)))
     trajectory = travel(run.params, run.line, controller, run.duration, gripper=run.gripper, progress=progress)

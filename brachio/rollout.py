@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
+from .exceptions import ParamsError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .robot import Robot
@@ -74,8 +75,6 @@ def rollout(
 ) -> Rollout:
     """Integrate from ``x0`` (2nv,) under ``us`` (N, nu) with step ``dt`` [s]; ``frames`` (names or ids) default to the hand."""
     if integrator not in _INTEGRATORS:
-        from .exceptions import ParamsError
-
         raise ParamsError("integrator", repr(integrator), f"must be one of {_INTEGRATORS}")
     ids = frame_ids(robot, frames)
     if derivatives:

@@ -2,7 +2,9 @@ r"""The hybrid simulation of travel along a line: swing, catch, impact, re-root,
 
 The plant is always the robot rooted at the hand that holds the line (``docs/design.md``
 angles), with that grip's planar world position :math:`g` carried alongside: the world
-pose of every body is the local pose translated by :math:`g`. Two robots are built from
+pose of every body is the local pose translated by :math:`g`, which the same robot on a
+base at :math:`g` gives (:meth:`brachio.robot.Robot.with_base`, for the free hand's world
+position; the controller gets the robot rooted at the origin and the grip). Two robots are built from
 the parameters, one per holding hand (:func:`brachio.reroot.swapped_params`; for Table 1
 the same model twice).
 
@@ -39,6 +41,7 @@ from .exceptions import ParamsError
 from .impact import FloatingRobot
 from .line import Gripper, Line
 from .params import RobotParams
+from .placement import Base
 from .reroot import OFFSET, P, swapped_params, wrap
 from .robot import Robot
 from .simulate import _as_array, _control, _record, _steps
@@ -134,6 +137,7 @@ class _Plant:
         self.grasps = np.asarray(line.grasps)
         self.hand, self.grasp = 0, grasp
         self.position = line.point(grasp)
+        self.placed = first.with_base(Base(*self.position))  # the holding robot, hanging at the grip
         self._inside = False
         self._last = (grasp - 1, 0.0)
         self.released: int | None = grasp - 1  # the free hand starts there: not a catch
@@ -153,7 +157,7 @@ class _Plant:
         continuous in the state, so that a root finder can locate the catch.
         """
         robot, gripper = self.robot, self.gripper
-        hand = self.position + robot.end_effector(x[:3])
+        hand = self.placed.end_effector(x[:3])
         if grasp is None:
             distance = np.hypot(self.grasps - hand[0], self.line.y - hand[1])
             distance[self.grasp] = math.inf
@@ -179,7 +183,7 @@ class _Plant:
         if not self._inside:
             return None
         grasp, speed = self._last
-        hand = self.position + self.robot.end_effector(x[:3])
+        hand = self.placed.end_effector(x[:3])
         if float(np.hypot(*(hand - self.line.point(grasp)))) <= self.gripper.capture_radius:
             return None
         self._inside = False
@@ -188,7 +192,7 @@ class _Plant:
 
     def catch(self, x: np.ndarray, grasp: int) -> tuple[np.ndarray, dict[str, Any]]:
         """Impact and re-root at ``grasp``; returns the new local state and the event."""
-        hand_position = self.position + self.robot.end_effector(x[:3])
+        hand_position = self.placed.end_effector(x[:3])
         impact = self.floating[self.hand].catch(x[:3], x[3:])
         event = {
             "kind": "catch",
@@ -200,6 +204,7 @@ class _Plant:
         }
         released = self.grasp  # the new free hand leaves it
         self.hand, self.grasp, self.position = 1 - self.hand, grasp, hand_position
+        self.placed = self.robots[self.hand].with_base(Base(*hand_position))
         self._inside = False
         self.released = released
         return impact.x_after, event
@@ -265,7 +270,7 @@ def travel(
     def record(k: int) -> None:
         robot = plant.robot
         xs[k], grips[k], grasps[k], hands[k] = x, plant.position, plant.grasp, plant.hand
-        ee[k] = plant.position + robot.end_effector(x[:3])
+        ee[k] = plant.placed.end_effector(x[:3])
         ee_vel[k] = robot.end_effector_velocity(x[:3], x[3:])
 
     for name in ("reset", "on_grip"):

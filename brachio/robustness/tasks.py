@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from brachio.controllers import NMPC, NMPCSettings
 from brachio.exceptions import ParamsError
 from brachio.experiments import REACH_DISTANCE, REACH_SPEED
 from brachio.robot import Robot
@@ -61,8 +62,6 @@ class Task(abc.ABC):
 
     def controller(self, robot: Robot, preset: str) -> Any:
         """The controller of ``preset`` on the nominal ``robot`` (the NMPC by default)."""
-        from brachio.controllers import NMPC, NMPCSettings
-
         settings = NMPCSettings.preset(preset)
         if settings.control_interval != self.control_interval:
             raise ParamsError("preset", preset, f"calls every {settings.control_interval} s, the task every {self.control_interval} s")
