@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from os import PathLike
-from typing import Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -129,58 +129,21 @@ class Robot(Dynamics):
         return cls(RobotParams.from_toml(path), base=base)
 
     @classmethod
-    def from_urdf(
-        cls,
-        source: str | PathLike,
-        *,
-        end_effector: str,
-        end_effector_offset: Sequence[float] | None = None,
-        support: str | None = None,
-        passive: Sequence[int] = (0,),
-        gravity: float | None = None,
-        package_dirs: Sequence[str | PathLike] | None = None,
-        base: Base | None = None,
-    ) -> "Robot":
-        r"""Load a planar robot of revolute joints from a URDF file or string.
+    def from_urdf(cls, source: str | PathLike, *, base: Base | None = None, **options: Any) -> "Robot":
+        r"""Load a planar robot of revolute joints from a URDF file or string, hanging from ``base``.
 
-        Args:
-            source: Path to a URDF file, or the URDF text itself.
-            end_effector: Name of the frame (link or joint) of the end effector.
-            end_effector_offset: Position [m] of the end effector point in that
-                frame; when given, a frame ``f"{end_effector}_tip"`` is added there.
-            support: Name of the support hand's frame, if the URDF has one.
-            passive: Indices in ``v`` of the unactuated joints (default: the first).
-            gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
-                default (9.81) when omitted.
-            package_dirs: Folders in which ``package://NAME/...`` mesh paths are
-                looked up (as ``NAME/...``); by default, the URDF file's own folder and
-                the installed robot data's share folder
-                (:func:`brachio.mesh_paths.default_package_dirs`). No mesh path may
-                leave these folders.
-            base: Where the root hangs; the origin when omitted.
-
-        Returns:
-            The robot, with limits read from the URDF (a zero range or zero effort
-            means "no limit" and becomes ±inf).
+        ``options`` are those of :func:`brachio.urdf_loading.load_urdf`: ``end_effector``
+        (required: the frame of the end effector), ``end_effector_offset``, ``support``,
+        ``passive`` (default: the first joint), ``gravity`` and ``package_dirs``. Limits
+        are read from the URDF (a zero range or zero effort means "no limit", ±inf).
 
         Raises:
-            URDFError: The URDF cannot be parsed, its physics is invalid (a mass
-                ≤ 0, an inertia not positive semidefinite, a zero axis, reversed
-                limits: :mod:`brachio.urdf_physics`), a joint is not revolute, the joint
-                axes are not parallel (the robot is not planar), or ``passive``
-                names a joint that does not exist.
+            URDFError: The URDF cannot be parsed, its physics is invalid, a joint is not
+                revolute, the joint axes are not parallel, or ``passive`` names a joint
+                that does not exist.
             FrameNotFound: ``end_effector`` or ``support`` is not a frame of the model.
         """
-        loaded = load_urdf(
-            source,
-            end_effector=end_effector,
-            end_effector_offset=end_effector_offset,
-            support=support,
-            passive=passive,
-            gravity=gravity,
-            package_dirs=package_dirs,
-        )
-        return cls(loaded, base=base)
+        return cls(load_urdf(source, **options), base=base)
 
     def with_base(self, base: Base) -> "Robot":
         """The same robot hanging from ``base`` (its own model and data; the dynamics are unchanged)."""

@@ -104,9 +104,29 @@ def load_urdf(
     gravity: float | None = None,
     package_dirs: Sequence[str | PathLike] | None = None,
 ) -> RobotModel:
-    """A URDF file or string in Pinocchio, checked (the arguments are :meth:`brachio.robot.Robot.from_urdf`'s).
+    """A URDF file or string in Pinocchio, checked: the model of :meth:`brachio.robot.Robot.from_urdf`.
+
+    Args:
+        source: Path to a URDF file, or the URDF text itself.
+        end_effector: Name of the frame (link or joint) of the end effector.
+        end_effector_offset: Position [m] of the end effector point in that frame; when
+            given, a frame ``f"{end_effector}_tip"`` is added there.
+        support: Name of the support hand's frame, if the URDF has one.
+        passive: Indices in ``v`` of the unactuated joints (default: the first).
+        gravity: Gravitational acceleration in [m/s²] along world −z; Pinocchio's
+            default (9.81) when omitted.
+        package_dirs: Folders in which ``package://NAME/...`` mesh paths are looked up
+            (as ``NAME/...``); by default, the URDF file's own folder and the installed
+            robot data's share folder (:func:`brachio.mesh_paths.default_package_dirs`).
+            No mesh path may leave these folders.
 
     Limits come from the URDF; a zero range or zero effort means "no limit" and becomes ±inf.
+
+    Raises:
+        URDFError: The URDF cannot be parsed, its physics is invalid (a mass ≤ 0, an
+            inertia not positive semidefinite, a zero axis, reversed limits:
+            :mod:`brachio.urdf_physics`), or ``passive`` names a joint that does not exist.
+        FrameNotFound: ``end_effector`` is not a frame of the model.
     """
     text, path = read_urdf(source)
     check_urdf_physics(text, path)
@@ -148,20 +168,10 @@ def load_urdf(
         dirs = [os.fspath(d) for d in package_dirs]
     else:
         dirs = default_package_dirs(path) if path is not None else []
-    return RobotModel(
-        model=model,
-        urdf=text,
-        end_effector=end_effector,
-        support=support,
-        passive=passive,
-        q_lower=lower,
-        q_upper=upper,
-        v_max=v_max,
-        tau_max=tau_max,
-        urdf_path=path,
-        urdf_options=options,
-        package_dirs=dirs,
-    )
+    return RobotModel(  # the fields in their order
+        model, text, end_effector, support, passive, lower, upper, v_max, tau_max,
+        urdf_path=path, urdf_options=options, package_dirs=dirs,
+    )  # fmt: skip
 
 
 def plane_of_motion(model: pin.Model) -> np.ndarray:

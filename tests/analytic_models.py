@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import pytest
 
 from brachio.analytic import BranchedThreeLink, TwoLink, rotation
-from brachio.exceptions import ParamsError
 from brachio.params import RobotParams
 from reference_models import (
-    DOUBLE_PENDULUM_TIP,
     random_robot_params,
     double_pendulum_urdf_path,
     two_link_from_double_pendulum_urdf,
@@ -119,3 +119,13 @@ def lagrangian(model, q: np.ndarray, v: np.ndarray) -> float:
     return model.kinetic_energy(q, v) - model.potential_energy(q)
 
 
+def imported_modules(module: str) -> set[str]:
+    """The modules that brachio's ``module`` (a file name) imports, relative ones with their dots."""
+    source = Path(__file__).parents[1] / "brachio" / module
+    imported = set()
+    for node in ast.walk(ast.parse(source.read_text())):
+        if isinstance(node, ast.Import):
+            imported |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            imported.add("." * node.level + (node.module or ""))
+    return imported

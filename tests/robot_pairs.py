@@ -66,6 +66,14 @@ def pair(request):
     return PAIRS[request.param]()
 
 
+def assert_matches_reference(pair, quantities: dict, quantity: str) -> None:
+    """Robot's ``quantity`` equals the hand-derived one at 200 random states, to 1e-10; its arguments named in ``quantities``."""
+    robot, reference = pair
+    for q, v, u in states(robot):
+        arguments = [{"q": q, "v": v, "u": u}[name] for name in quantities[quantity]]
+        close(getattr(robot, quantity)(*arguments), getattr(reference, quantity)(*arguments))
+
+
 def central_difference(function, x, eps=1e-6):
     """Central differences of ``function`` at ``x``, the derivative along the last axis."""
     columns = []

@@ -9,11 +9,6 @@ configurations of docs/design.md.
 
 from __future__ import annotations
 
-import ast
-import dataclasses
-from pathlib import Path
-from typing import Callable
-
 import numpy as np
 import pytest
 
@@ -21,7 +16,7 @@ from brachio.analytic import BranchedThreeLink, TwoLink, rotation
 from brachio.exceptions import ParamsError
 from brachio.params import RobotParams
 from analytic_models import (  # noqa: F401 - model and rng are fixtures
-    PI, N_STATES, cross, directional, gradient, jacobian, lagrangian, model, random_states, rng, undamped, random_two_link, MODELS,
+    imported_modules, PI, N_STATES, cross, directional, gradient, jacobian, lagrangian, model, random_states, rng, undamped,
 )
 from reference_models import (
     DOUBLE_PENDULUM_TIP,
@@ -35,13 +30,7 @@ from reference_models import (
 
 def test_analytic_imports_only_numpy_and_plain_brachio_modules():
     """brachio.analytic imports numpy and brachio's plain-data modules, never Pinocchio."""
-    source = Path(__file__).parents[1] / "brachio" / "analytic.py"
-    imported = set()
-    for node in ast.walk(ast.parse(source.read_text())):
-        if isinstance(node, ast.Import):
-            imported |= {alias.name for alias in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            imported.add("." * node.level + (node.module or ""))
+    imported = imported_modules("analytic.py")
     assert imported <= {"__future__", "dataclasses", "typing", "numpy", "numpy.typing",
                         ".params", ".exceptions", ".analytic_kinematics"}
 

@@ -2,24 +2,16 @@
 
 from __future__ import annotations
 
-import ast
-from pathlib import Path
 
 import numpy as np
-from analytic_models import directional, jacobian, model, random_states, rng  # noqa: F401 - model and rng are fixtures
+from analytic_models import directional, imported_modules, jacobian, model, random_states, rng  # noqa: F401 - model and rng are fixtures
 
 from brachio.analytic_kinematics import rotation
 
 
 def test_analytic_kinematics_imports_only_numpy_and_plain_brachio_modules():
     """brachio.analytic_kinematics imports numpy and brachio's plain-data modules, never Pinocchio."""
-    source = Path(__file__).parents[1] / "brachio" / "analytic_kinematics.py"
-    imported = set()
-    for node in ast.walk(ast.parse(source.read_text())):
-        if isinstance(node, ast.Import):
-            imported |= {alias.name for alias in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            imported.add("." * node.level + (node.module or ""))
+    imported = imported_modules("analytic_kinematics.py")
     assert imported <= {"__future__", "dataclasses", "typing", "numpy", "numpy.typing", ".exceptions"}
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from robot_pairs import central_difference, close, pair, states  # noqa: F401 - pair is a fixture
+from robot_pairs import assert_matches_reference, central_difference, close, pair, states  # noqa: F401 - pair is a fixture
 
 from brachio import LinkParams, Robot, RobotParams
 
@@ -24,12 +24,7 @@ DYNAMICS = {
 @pytest.mark.parametrize("quantity", sorted(DYNAMICS))
 def test_dynamics_match_the_hand_derived_model(pair, quantity):
     """Each quantity of Robot equals the hand-derived one at 200 random states, to 1e-10."""
-    robot, reference = pair
-    for q, v, u in states(robot):
-        arguments = [{"q": q, "v": v, "u": u}[name] for name in DYNAMICS[quantity]]
-        expected = getattr(reference, quantity)(*arguments)
-        actual = getattr(robot, quantity)(*arguments)
-        close(actual, expected)
+    assert_matches_reference(pair, DYNAMICS, quantity)
 
 
 def test_mass_matrix_is_exactly_symmetric(pair):

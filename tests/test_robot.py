@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from reference_models import DOUBLE_PENDULUM_TIP_3D, double_pendulum_urdf_path
-from robot_pairs import central_difference, close, double_pendulum_pair, pair, states  # noqa: F401 - pair is a fixture
+from robot_pairs import assert_matches_reference, central_difference, close, double_pendulum_pair, pair, states  # noqa: F401 - pair is a fixture
 
 from brachio import FrameNotFound, ParamsError, Robot, RobotParams, urdf
 from brachio.placement import Base
@@ -25,12 +25,7 @@ KINEMATICS = {
 @pytest.mark.parametrize("quantity", sorted(KINEMATICS))
 def test_kinematics_match_the_hand_derived_model(pair, quantity):
     """Each quantity of Robot equals the hand-derived one at 200 random states, to 1e-10."""
-    robot, reference = pair
-    for q, v, u in states(robot):
-        arguments = [{"q": q, "v": v, "u": u}[name] for name in KINEMATICS[quantity]]
-        expected = getattr(reference, quantity)(*arguments)
-        actual = getattr(robot, quantity)(*arguments)
-        close(actual, expected)
+    assert_matches_reference(pair, KINEMATICS, quantity)
 
 
 def test_end_effector_derivatives_agree(pair):
