@@ -267,11 +267,11 @@ class Robot(Dynamics):
             and (N, 2nv, nu); and at knots 1..N the hand's position, velocity, Jacobian
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
         """
-        return rollout.single_frame(rollout.euler_derivatives(self, x0, us, dt, (self._ee_id,)))
+        return rollout.euler_derivatives(self, x0, us, dt, (self._ee_id,), True)
 
     def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
         """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
-        return rollout.single_frame(rollout.rk4_derivatives(self, x0, us, dt, (self._ee_id,)))
+        return rollout.rk4_derivatives(self, x0, us, dt, (self._ee_id,), True)
 
     # Geometry (brachio.geometry) -----------------------------------------------------
 

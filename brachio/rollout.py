@@ -86,13 +86,10 @@ def rollout(
     return Rollout(xs=xs, X=X, Xdot=Xdot, frames=ids)
 
 
-def single_frame(arrays: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
-    """The arrays of a one-frame rollout (:func:`euler` ... :func:`rk4_derivatives`) without the frame axis (views).
-
-    ``(xs, X, Xdot)`` or ``(xs, A, B, X, Xdot, J, dXdot_dq)``: X, Xdot become (N, 2), J, dXdot_dq (N, 2, nq).
-    """
-    n = 1 if len(arrays) == 3 else 3
-    return arrays[:n] + tuple(a.reshape(a.shape[0], *a.shape[2:]) for a in arrays[n:])
+def single_frame(arrays: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(xs, X, Xdot)`` of a one-frame :func:`euler` or :func:`rk4` with X, Xdot viewed as (N, 2)."""
+    xs, X, Xdot = arrays
+    return xs, X.reshape(X.shape[0], 2), Xdot.reshape(Xdot.shape[0], 2)
 
 
 def frame_ids(robot: "Robot", frames: Sequence[str | int] | None) -> tuple[int, ...]:
@@ -103,24 +100,28 @@ def frame_ids(robot: "Robot", frames: Sequence[str | int] | None) -> tuple[int, 
 
 
 @lru_cache(maxsize=64)
-def _fields(N: int, nq: int, nu: int, F: int) -> tuple[tuple, int]:
-    """The (start, stop, shape) of each field of :data:`brachio.kernels.FIELDS`, and the buffer's size."""
+def _fields(N: int, nq: int, nu: int, F: int, single: bool) -> tuple[tuple, int]:
+    """The (start, stop, shape) of each field of :data:`brachio.kernels.FIELDS`, and the buffer's size.
+
+    With ``single`` (one frame), the frames' fields are viewed without their frame axis.
+    """
     offsets = kernels.layout(N, nq, nu, F)
     nx = 2 * nq
+    frame = (N, 2) if single else (N, F, 2)
     shapes = ((N + 1, nx), (N, nx, nx), (N, nx, nu), (N, nq), (nq,), (nq,), (nq,),
-              (N, F, 2), (N, F, 2), (N, F, 2, nq), (N, F, 2, nq))  # fmt: skip
+              frame, frame, (*frame, nq), (*frame, nq))  # fmt: skip
     return tuple(zip(offsets[:-1], offsets[1:], shapes)), offsets[-1]
 
 
-def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int) -> tuple[np.ndarray, tuple]:
+def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool = False) -> tuple[np.ndarray, tuple]:
     """A work buffer for a rollout under ``us`` (N, nu) with F frames, started at ``x0``, and its views.
 
     :func:`brachio.kernels.euler_start` writes :math:`x_0`, the work state (θ, θ̇),
     :math:`Bu` and the first joint torque. The views are in the order of
-    :data:`brachio.kernels.FIELDS`.
+    :data:`brachio.kernels.FIELDS`; with ``single`` (F = 1) the frames' views have no frame axis.
     """
     us = np.asarray(us, dtype=float)
-    fields, size = _fields(us.shape[0], robot.nq, robot.nu, F)
+    fields, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
     work = np.empty(size)
     views = tuple(work[a:b].reshape(shape) for a, b, shape in fields)
     kernels.euler_start(np.asarray(x0, dtype=float).reshape(-1), us, robot.actuated, robot._knot_consts, work)
@@ -166,17 +167,18 @@ def _frames_at(robot: "Robot", i: int, q: np.ndarray, v: np.ndarray, frames: tup
         kernels.frame_position_velocity(i, f, placement, velocity, robot.plane, X, Xdot)
 
 
-def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
+def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False):
     r"""Euler rollout with every Jacobian: ``(xs, A, B, X, Xdot, J, dXdot_dq)``, one ABA-derivatives call a step.
 
     The kinematics at :math:`x_k` that ``computeABADerivatives`` leaves in the data
     serve the frames at knot k (the same numbers as ``computeForwardKinematicsDerivatives``,
     which only the last knot needs). The first frame is written by the knot's kernel
     (:func:`brachio.kernels.euler_knot`), any other by :func:`brachio.kernels.frame_knot`.
+    With ``single`` (one frame) X, Xdot, J, dXdot_dq come without their frame axis.
     """
     model, data = robot.model, robot.data
     N, F = us.shape[0], len(frames)
-    work, (xs, A, B, _, q, v, tau, X, Xdot, J, D) = buffers(robot, x0, us, F)
+    work, (xs, A, B, _, q, v, tau, X, Xdot, J, D) = buffers(robot, x0, us, F, single)
     consts, actuated = robot._knot_consts, robot.actuated
     aba_derivatives = pin.computeABADerivatives
     velocity_derivatives, frame_placement = pin.getFrameVelocityDerivatives, pin.updateFramePlacement
@@ -210,11 +212,11 @@ def _frame_derivatives(robot: "Robot", i: int, N: int, frames: tuple[int, ...], 
         kernels.frame_knot(i, f, N, F, robot.nu, placement, dvel_dq, dvel_dv, v, robot._knot_consts, work)
 
 
-def rk4_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
+def rk4_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False):
     """RK4 rollout with its step and frame Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :func:`euler_derivatives`."""
     model, data, nq = robot.model, robot.data, robot.nq
     N, F = us.shape[0], len(frames)
-    work, (xs, A, B, tau_u, _, _, _, X, Xdot, J, D) = buffers(robot, x0, us, F)
+    work, (xs, A, B, tau_u, _, _, _, X, Xdot, J, D) = buffers(robot, x0, us, F, single)
     for k in range(N):
         x = xs[k + 1]
         rk4_step_into(robot, xs[k], tau_u[k], dt, x, A[k], B[k])
