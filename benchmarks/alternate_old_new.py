@@ -1,4 +1,4 @@
-"""One process: paper-1 closed loop twice (SQP, paper settings) and N = 50 RTI for 4 s; print the median step times [ms].
+"""One process: paper-1 closed loop twice at N = 5 (SQP, paper settings; then RTI) and N = 50 RTI for 4 s; print the median step times [ms].
 
 Alternate it between two installs (for instance a venv of the old commit and one of
 the new) in the same shell loop, and compare the pairs, as docs/speed.md does:
@@ -11,10 +11,11 @@ from brachio.controllers import NMPC, NMPCSettings
 robot = brachio.Robot()
 x0 = np.array([-np.pi, 0.0, np.pi / 2, 0, 0, 0])
 out = []
-for settings, duration in ((NMPCSettings.paper(), 5.0), (replace(NMPCSettings.paper(), horizon=50, mode="rti"), 4.0)):
+paper = NMPCSettings.paper()
+for settings, duration in ((paper, 5.0), (replace(paper, mode="rti"), 5.0), (replace(paper, horizon=50, mode="rti"), 4.0)):
     c = NMPC(robot, settings); c.warm_up()
     times = []
-    for _ in range(2 if duration == 5.0 else 1):
+    for _ in range(2 if settings.horizon == 5 else 1):
         tr = brachio.simulate(robot, x0, c, duration=duration)
         times.append(np.median(tr.stats["solve_time"]) * 1e3)
     out.append(min(times))

@@ -1,4 +1,4 @@
-r"""Compiled per-knot kernels of the Euler rollouts (numba), between Pinocchio's calls.
+r"""Compiled per-knot kernels of the rollouts (numba), between Pinocchio's calls, and their buffer's layout.
 
 A rollout of eq. (19) alternates a Pinocchio call (ABA, or its analytic derivatives)
 with a few products on 3-vectors and 6×6 matrices. Done with NumPy, each of those is
@@ -7,10 +7,10 @@ per-knot work is one compiled call (about 1 µs with its arguments), so that the
 rollout costs little more than Pinocchio itself. Pinocchio still computes every
 dynamic quantity: these kernels only integrate, copy and multiply its outputs.
 
-Profiled on the paper's N = 5: the NumPy rollout with derivatives took 85 µs, of which
-Pinocchio's calls were 18 µs (``brachio bench`` for the end-to-end effect).
-
-The functions are compiled on first use and cached on disk (numba's ``cache=True``).
+The functions are compiled on first use and cached on disk (numba's ``cache=True``); a
+run compiles only those it calls: the paper's Euler prediction with the hand needs
+:func:`euler_start`, :func:`euler_knot` and, for the plant, :func:`rk4_stage`
+(``docs/first-run.md``). The rollouts themselves are :mod:`brachio.rollout`.
 """
 
 from __future__ import annotations
