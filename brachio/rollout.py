@@ -135,10 +135,15 @@ def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tup
     work, views = buffers(robot, x0, us, 0)
     xs, q, v, tau = views[0], views[4], views[5], views[6]
     X, Xdot = np.empty((N, F, 2)), np.empty((N, F, 2))
-    aba, advance, consts = pin.aba, kernels.euler_advance, robot._knot_consts
-    for k in range(N):
+    aba, advance, consts, plane = pin.aba, kernels.euler_advance, robot._knot_consts, robot.plane
+    kinematics, placement_of, velocity_of = pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
+    write, numbered = kernels.frame_position_velocity, tuple(enumerate(frames))
+    for k in range(N):  # the line search's rollout: _frames_at inlined, its lookups hoisted
         advance(k, N, nu, dt, aba(model, data, q, v, tau), consts, work)
-        _frames_at(robot, k, q, v, frames, X, Xdot)
+        if F:
+            kinematics(model, data, q, v)
+            for f, fid in numbered:
+                write(k, f, placement_of(model, data, fid).homogeneous, velocity_of(model, data, fid, _LWA).linear, plane, X, Xdot)
     return xs, X, Xdot
 
 
