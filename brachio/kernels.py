@@ -182,16 +182,16 @@ def euler_start(x0, us, actuated, consts, work):  # pragma: no cover - compiled
 
 
 @_jit
-def frame_position_velocity(i, f, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
-    """Planar position and velocity of frame f at knot i + 1 (X, Xdot of shape (N, F, 2)) from its placement (4×4) and LWA linear velocity."""
+def frame_position_velocity(row, placement, velocity, plane, X, Xdot):  # pragma: no cover - compiled
+    """Planar position and velocity of a frame into ``row`` of X, Xdot (rows, 2), from its placement (4×4) and LWA linear velocity."""
     for r in range(2):
         p = 0.0
         w = 0.0
         for c in range(3):
             p += plane[r, c] * placement[c, 3]
             w += plane[r, c] * velocity[c]
-        X[i, f, r] = p
-        Xdot[i, f, r] = w
+        X[row, r] = p
+        Xdot[row, r] = w
 
 
 @_jit

@@ -111,6 +111,7 @@ class Robot(Dynamics):
         self.v_max, self.tau_max = loaded.v_max.copy(), loaded.tau_max.copy()
         self.end_effector_frame, self.support_frame = loaded.end_effector, loaded.support
         self._ee_id = frame_id(model, loaded.end_effector)
+        self._hand = (self._ee_id,)  # the frames of the hand's rollouts
         self._support_id = None if loaded.support is None else frame_id(model, loaded.support)
         # For brachio.rollout's kernels: the damping and the plane's basis, placeholders for
         # a frame's inputs at knot 0, and a zero acceleration.
@@ -252,11 +253,11 @@ class Robot(Dynamics):
             ``(xs, X, Xdot)``: states :math:`x_0..x_N` (N+1, 2nv), hand positions and
             velocities at knots 1..N [m], [m/s], (N, 2) each.
         """
-        return rollout.single_frame(rollout.euler(self, x0, us, dt, (self._ee_id,)))
+        return rollout.euler(self, x0, us, dt, self._hand)
 
     def rk4_rollout(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
-        return rollout.single_frame(rollout.rk4(self, x0, us, dt, (self._ee_id,)))
+        return rollout.rk4(self, x0, us, dt, self._hand)
 
     def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
         r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs (:func:`brachio.rollout.euler_derivatives`).
@@ -267,11 +268,11 @@ class Robot(Dynamics):
             and (N, 2nv, nu); and at knots 1..N the hand's position, velocity, Jacobian
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
         """
-        return rollout.euler_derivatives(self, x0, us, dt, (self._ee_id,), True)
+        return rollout.euler_derivatives(self, x0, us, dt, self._hand, True)
 
     def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
         """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
-        return rollout.rk4_derivatives(self, x0, us, dt, (self._ee_id,), True)
+        return rollout.rk4_derivatives(self, x0, us, dt, self._hand, True)
 
     # Geometry (brachio.geometry) -----------------------------------------------------
 

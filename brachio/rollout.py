@@ -83,13 +83,8 @@ def rollout(
         return Rollout(xs=xs, X=X, Xdot=Xdot, frames=ids, A=A, B=B, J=J, dXdot_dq=D)
     run = euler if integrator == "euler" else rk4
     xs, X, Xdot = run(robot, x0, us, dt, ids)
-    return Rollout(xs=xs, X=X, Xdot=Xdot, frames=ids)
-
-
-def single_frame(arrays: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(xs, X, Xdot)`` of a one-frame :func:`euler` or :func:`rk4` with X, Xdot viewed as (N, 2)."""
-    xs, X, Xdot = arrays
-    return xs, X.reshape(X.shape[0], 2), Xdot.reshape(Xdot.shape[0], 2)
+    N, F = xs.shape[0] - 1, len(ids)
+    return Rollout(xs=xs, X=X.reshape(N, F, 2), Xdot=Xdot.reshape(N, F, 2), frames=ids)
 
 
 def frame_ids(robot: "Robot", frames: Sequence[str | int] | None) -> tuple[int, ...]:
@@ -129,12 +124,15 @@ def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool
 
 
 def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
-    """Euler rollout and the frames' paths: ``(xs, X, Xdot)``; per step one ABA and one FK pass."""
+    """Euler rollout and the frames' paths: ``(xs, X, Xdot)``; per step one ABA and one FK pass.
+
+    X and Xdot have a row per knot 1..N and frame, knot-major: (N·F, 2), (N, 2) for one frame.
+    """
     model, data = robot.model, robot.data
     N, nu, F = us.shape[0], robot.nu, len(frames)
     work, views = buffers(robot, x0, us, 0)
     xs, q, v, tau = views[0], views[4], views[5], views[6]
-    X, Xdot = np.empty((N, F, 2)), np.empty((N, F, 2))
+    X, Xdot = np.empty((N * F, 2)), np.empty((N * F, 2))
     aba, advance, consts, plane = pin.aba, kernels.euler_advance, robot._knot_consts, robot.plane
     kinematics, placement_of, velocity_of = pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
     write, numbered = kernels.frame_position_velocity, tuple(enumerate(frames))
@@ -143,16 +141,16 @@ def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tup
         if F:
             kinematics(model, data, q, v)
             for f, fid in numbered:
-                write(k, f, placement_of(model, data, fid).homogeneous, velocity_of(model, data, fid, _LWA).linear, plane, X, Xdot)
+                write(k * F + f, placement_of(model, data, fid).homogeneous, velocity_of(model, data, fid, _LWA).linear, plane, X, Xdot)
     return xs, X, Xdot
 
 
 def rk4(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
-    """RK4 rollout and the frames' paths: ``(xs, X, Xdot)`` as :func:`euler`."""
+    """RK4 rollout and the frames' paths: ``(xs, X, Xdot)`` as :func:`euler` (rows knot-major)."""
     nq, N, F = robot.nq, us.shape[0], len(frames)
     views = buffers(robot, x0, us, 0)[1]
     xs, tau_u = views[0], views[3]
-    X, Xdot = np.empty((N, F, 2)), np.empty((N, F, 2))
+    X, Xdot = np.empty((N * F, 2)), np.empty((N * F, 2))
     for k in range(N):
         x = xs[k + 1]
         rk4_step_into(robot, xs[k], tau_u[k], dt, x)
@@ -161,7 +159,7 @@ def rk4(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple
 
 
 def _frames_at(robot: "Robot", i: int, q: np.ndarray, v: np.ndarray, frames: tuple[int, ...], X, Xdot) -> None:
-    """The frames' planar positions and velocities at the state (q, v) into knot row i (one FK pass)."""
+    """The frames' planar positions and velocities at the state (q, v) into the rows of knot i (one FK pass)."""
     if not frames:
         return
     model, data = robot.model, robot.data
@@ -169,7 +167,7 @@ def _frames_at(robot: "Robot", i: int, q: np.ndarray, v: np.ndarray, frames: tup
     for f, fid in enumerate(frames):
         placement = pin.updateFramePlacement(model, data, fid).homogeneous
         velocity = pin.getFrameVelocity(model, data, fid, _LWA).linear
-        kernels.frame_position_velocity(i, f, placement, velocity, robot.plane, X, Xdot)
+        kernels.frame_position_velocity(i * len(frames) + f, placement, velocity, robot.plane, X, Xdot)
 
 
 def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False):
@@ -264,5 +262,4 @@ def rk4_step_into(robot: "Robot", x: np.ndarray, tau_u: np.ndarray, dt: float, o
 
 __all__ = [
     "Rollout", "buffers", "euler", "euler_derivatives", "frame_ids", "rk4", "rk4_derivatives", "rk4_step_into", "rollout",
-    "single_frame",
 ]  # fmt: skip
