@@ -18,6 +18,13 @@ horizon settles with the hand about 0.3 m short, or folds the swing arm onto the
 support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arrival sees the
 whole swing.
 
+That first call would be an SQP solved to convergence (some 10–30 QPs, several control
+intervals): so it is made ahead. During each swing, what is left of each call's time
+budget refines the plan of the next swing from the catch the current plan predicts
+(:class:`~controllers.swing_ahead.SwingAhead`); the first call after the catch starts
+from it and corrects it in a few iterations. Every call after the run's first plan
+(made at rest, before the robot moves) is held to the NMPC's time budget.
+
 When the horizon has run out without a catch the swing is planned again from where the
 robot is (it swings back and tries again), for ever, and the retries are counted. When
 no plan can be found (the state outside the prediction's bounds), joint damping slows
@@ -27,6 +34,7 @@ the robot until one is. Past the last grasp point the layer applies no torque.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -36,9 +44,11 @@ from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 
+from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
 from .solvers import proxsuite_stage
+from .swing_ahead import SwingAhead, near_obstacles
 
 
 def _swing_settings() -> NMPCSettings:
@@ -67,6 +77,15 @@ class BrachiateSettings:
         nmpc: The swing's NMPC settings; its horizon and target are set here.
         swing_time: Duration [s] of a planned swing, from its first call to the arrival.
         tracking_iterations: SQP iterations of each call after the swing's first.
+        plan_iterations: SQP iterations of a swing's first call when it starts from the
+            plan made ahead (:mod:`controllers.swing_ahead`).
+        plan_ahead: Plan the next swing during the current one; False plans each swing
+            to convergence at its first call, which is not a real-time call.
+        ahead_share: The part of a call's time budget, tracking included, that it
+            may fill with refining the next swing's plan; the rest is left free, so
+            that calls stay well under the budget.
+        real_time: Hold every call after the run's first plan to the NMPC's time budget
+            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has.
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
         qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
         recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
@@ -75,11 +94,17 @@ class BrachiateSettings:
     nmpc: NMPCSettings = None  # type: ignore[assignment]
     swing_time: float = 1.0
     tracking_iterations: int = 2
+    plan_iterations: int = 3
+    plan_ahead: bool = True
+    ahead_share: float = 0.5
+    real_time: bool = True
     min_horizon: int = 3
     qp_max_iter: int = 300
     recover_gain: float = 2.0
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
+            raise ParamsError("ahead_share", self.ahead_share, "must be in (0, 1]")
         if self.nmpc is None:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
@@ -90,7 +115,7 @@ class BrachiateSettings:
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
             raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
-        for name in ("tracking_iterations", "min_horizon", "qp_max_iter"):
+        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")
@@ -123,12 +148,18 @@ class Brachiate(Controller):
         self._us: np.ndarray | None = None  # the swing's remaining torques
         self._plan_now = True
         self._info: dict[str, Any] = {}
+        s = self.settings
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter)
+        self._arrival: np.ndarray | None = None  # the current plan's last state
+        self._timed = False
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing and the retries."""
         self.retries = 0
         self._us = None
         self._plan_now = True
+        self._arrival, self._timed = None, False
+        self.ahead.forget()
 
     def on_grip(self, grip) -> None:
         """A new grip (:class:`brachio.travel.Grip`): new prediction model, next grasp ahead, a new swing."""
@@ -143,7 +174,8 @@ class Brachiate(Controller):
                 stage.infeasibility_solving = False
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
-        self._us = None
+        self._us = self.ahead.take(grip.grasp + 1)
+        self._arrival = None
         self._plan_now = True
 
     @property
@@ -156,25 +188,47 @@ class Brachiate(Controller):
         """Torques [N·m]: the swing's plan re-solved over its remaining knots from ``x``."""
         if self.grip is None:
             raise ParamsError("grip", None, "Brachiate needs on_grip(grip) before its first call")
+        start = time.thread_time()  # CPU time, as the budget's default clock
+        nmpc = self.settings.nmpc
+        deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
+        self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
+        u = self._control(x, deadline)
+        nxt = self.target_grasp
+        if self.settings.plan_ahead and nxt is not None and self._arrival is not None:
+            spent = time.thread_time() - start
+            ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
+            self.ahead.refine(self.grip.robot, self._arrival, nxt, ahead)
+            self._info["ahead_iterations"] = self.ahead.iterations
+        self._info["cpu_time"] = time.thread_time() - start
+        return u
+
+    def _control(self, x: np.ndarray, deadline: Deadline) -> np.ndarray:
         nxt = self.target_grasp
         if nxt is None:
             self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
             return np.zeros(self.grip.robot.nu)
-        if self._us is None or self._us.shape[0] < 1:
-            if not self._plan_now:
+        if self._us is None or self._us.shape[0] < 1 or self._plan_now:
+            iterations = self.settings.plan_iterations
+            if not self._plan_now:  # the horizon ran out without a catch: plan the way back cold
                 self.retries += 1
+                self._us = None
+                self.ahead.forget()
+            warm = self._us is not None  # from the plan made ahead
+            if not warm:
+                iterations = self.settings.nmpc.max_iterations
             self._plan_now = False
-            self._us = None
-            return self._solve(x, nxt, self.settings.knots, self.settings.nmpc.max_iterations, "plan")
+            u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline)
+            self._info["from_ahead"] = warm
+            return u
         remaining = self._us.shape[0]
         if remaining < self.settings.min_horizon:
             u = self._us[0]
             self._us = self._us[self.settings.nmpc.shift :]
             self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
             return u
-        return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track")
+        return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track", deadline)
 
-    def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str) -> np.ndarray:
+    def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
         x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
         settings = replace(
             self.settings.nmpc,
@@ -186,8 +240,9 @@ class Brachiate(Controller):
         self.nmpc.settings = settings
         guess = None if self._us is None else self._us
         try:
-            plan = self.nmpc.solve(x, guess)
+            plan = self.nmpc.solve(x, guess, deadline=deadline)
             us, status, cost = plan.us, plan.status, plan.cost
+            self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan: no torque (the robot swings on under gravity and friction)
             # and a new plan at the next call; a failed re-solve: the plan so far.
@@ -208,18 +263,8 @@ class Brachiate(Controller):
         return u
 
     def near_obstacles(self) -> tuple[Sphere, ...]:
-        """The line's spheres within the robot's reach of the grip, in the robot's local frame [m].
-
-        Only these enter the swing's QP, as clearance rows (``NMPCSettings.obstacles``).
-        """
-        params = self.grip.robot.params
-        reach = sum(link.length for link in params.links[:2]) + max(link.radius for link in params.links)
-        near = []
-        for sphere in self.line.obstacles:
-            centre = self.grip.local(sphere.center)
-            if np.hypot(*centre) < reach + sphere.radius:
-                near.append(Sphere(float(centre[0]), float(centre[1]), sphere.radius))
-        return tuple(near)
+        """The line's spheres within the robot's reach of the grip, in the robot's local frame [m]."""
+        return near_obstacles(self.line, self.grip.position, self.grip.robot)
 
     def _recover(self, x: np.ndarray) -> np.ndarray:
         r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
@@ -232,7 +277,8 @@ class Brachiate(Controller):
         return np.clip(u, -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, open_loop, hold), status, cost, horizon and retries."""
+        """The last call's phase (plan, track, open_loop, hold), status, cost, horizon, retries, CPU time [s]
+        and the SQP iterations spent so far on the next swing's plan."""
         return dict(self._info)
 
 

@@ -1,5 +1,7 @@
 """Specification of brachio.controllers.brachiate: the gait layer's plans, re-targets and retries."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,8 @@ from brachio.travel import _Plant, start_state, travel
 
 LINE = Line.regular(1.0, 4)
 PARAMS = RobotParams.paper()
+# A budget no call reaches, so that what the tests see does not depend on the machine's speed.
+UNHURRIED = BrachiateSettings(nmpc=replace(BrachiateSettings().nmpc, time_budget=60.0))
 
 
 def _gait(settings=None, grasp=1, line=LINE):
@@ -57,7 +61,7 @@ def test_a_call_before_on_grip_is_refused():
 
 def test_two_catches_in_a_row_in_closed_loop():
     """On Table 1's robot and a 1 m line the gait catches grasps 2 then 3, hand over hand, within every limit."""
-    trajectory = travel(PARAMS, LINE, Brachiate(LINE), 2.5)
+    trajectory = travel(PARAMS, LINE, Brachiate(LINE, UNHURRIED), 2.5)
     catches = [e for e in trajectory.events if e["kind"] == "catch"]
     assert [(e["grasp"], e["hand"]) for e in catches] == [(2, 1), (3, 0)]
     assert all(e["kind"] == "catch" for e in trajectory.events)
@@ -65,3 +69,58 @@ def test_two_catches_in_a_row_in_closed_loop():
     assert np.all(np.abs(trajectory.u) <= 30.0) and np.all(np.abs(trajectory.v) <= 20.0)
     assert np.all(np.abs(trajectory.q) <= np.pi)
     assert not np.any(trajectory.stats["fallback"])
+
+
+def test_the_next_swing_is_planned_during_the_current_one_from_the_catch_it_predicts():
+    """Tracking calls refine the plan from grasp 2 to 3, started at the impact map of the current plan's arrival."""
+    from brachio.impact import FloatingRobot
+    from brachio.reroot import wrap
+
+    gait, plant = _gait(UNHURRIED)
+    x = start_state(PARAMS, LINE)
+    for k in range(3):
+        gait(0.02 * k, x)
+        assert gait.step_info()["ahead_iterations"] == k + 1  # one SQP iteration a call
+    assert gait.ahead.grasp == 3 and gait.ahead.us.shape == (50, 2)
+    after = FloatingRobot(plant.robot).catch(gait._arrival[:3], gait._arrival[3:]).x_after
+    np.testing.assert_allclose(gait.ahead.x0, np.concatenate([wrap(after[:3]), after[3:]]), atol=1e-12)
+    np.testing.assert_allclose(gait.ahead.nmpc.settings.target, (1.0, 0.0))  # grasp 3 seen from grasp 2
+
+
+def test_after_a_catch_the_first_call_starts_from_the_plan_made_ahead():
+    """The swing's first call takes the plan made ahead (then forgotten) and solves at most plan_iterations QPs."""
+    trajectory = travel(PARAMS, LINE, Brachiate(LINE, replace(UNHURRIED, plan_iterations=2)), 1.2)
+    stats = trajectory.stats
+    first = np.flatnonzero((stats["phase"] == "plan") & (stats["horizon"] == 50))
+    assert first.size == 2  # the run's first plan, and the second swing's
+    assert not stats["from_ahead"][first[0]] and stats["from_ahead"][first[1]]
+    assert stats["status"][first[0]] == "converged"
+
+
+def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
+    """When the horizon runs out without a catch the way back is planned from the state, not from a stale plan."""
+    gait, _ = _gait(BrachiateSettings(swing_time=0.1, min_horizon=2))
+    x = start_state(PARAMS, LINE)
+    for k in range(6):
+        gait(0.02 * k, x)
+    info = gait.step_info()
+    assert gait.retries == 1 and info["phase"] == "plan" and not info["from_ahead"]
+
+
+@pytest.mark.parametrize(
+    "field, value", [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5)]
+)
+def test_bad_gait_settings_are_refused_by_name(field, value):
+    """Each setting is checked, and the error names it and its value."""
+    with pytest.raises(ParamsError, match=field):
+        BrachiateSettings(**{field: value})
+
+
+def test_without_planning_ahead_each_swing_is_planned_to_convergence_at_its_first_call():
+    """plan_ahead=False, real_time=False: the old gait, every swing's first call an untimed converged SQP."""
+    settings = BrachiateSettings(plan_ahead=False, real_time=False)
+    trajectory = travel(PARAMS, LINE, Brachiate(LINE, settings), 2.5)
+    stats = trajectory.stats
+    first = np.flatnonzero((stats["phase"] == "plan") & (stats["horizon"] == 50))
+    assert not np.any(stats["from_ahead"][first])
+    assert [e["grasp"] for e in trajectory.events if e["kind"] == "catch"] == [2, 3]

@@ -1,0 +1,135 @@
+r"""The next swing, planned during the current one from the catch it predicts.
+
+A swing's plan is an SQP over the whole swing (N = 50 knots) solved to convergence:
+some 10–30 QPs, several times the 20 ms control interval. It cannot be a control call.
+But the state it starts from is known, up to the tracking error, long before the catch:
+the current swing's plan ends at the next grasp point, and the catch that ends it is an
+impact map of that predicted arrival state (:meth:`brachio.impact.FloatingRobot.catch`),
+re-rooted at the new grip. :class:`SwingAhead` solves the next swing's horizon from that
+predicted state a little at a time: each control call of the current swing spends what
+is left of its time budget on SQP iterations of it (each iteration warm-started from the
+last, as the predicted state moves with the tracking). At the catch, the first call of
+the new swing starts from this plan and only corrects it for the difference between the
+predicted and the measured state, in as few iterations as a tracking call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from brachio.exceptions import SolveFailed
+from brachio.impact import FloatingRobot
+from brachio.line import Line, Sphere
+from brachio.reroot import swapped_params, wrap
+from brachio.robot import Robot
+
+from .budget import Deadline
+from .nmpc import NMPC, NMPCSettings
+
+
+def near_obstacles(line: Line, grip: np.ndarray, robot: Robot) -> tuple[Sphere, ...]:
+    """The line's spheres within ``robot``'s reach of the world point ``grip`` [m], in the frame rooted there.
+
+    Only these enter a swing's QP, as clearance rows (``NMPCSettings.obstacles``).
+    """
+    params = robot.params
+    reach = sum(link.length for link in params.links[:2]) + max(link.radius for link in params.links)
+    near = []
+    for sphere in line.obstacles:
+        centre = np.asarray(sphere.center, dtype=float) - grip
+        if np.hypot(*centre) < reach + sphere.radius:
+            near.append(Sphere(float(centre[0]), float(centre[1]), sphere.radius))
+    return tuple(near)
+
+
+class SwingAhead:
+    """The plan of the swing after the current one, refined between control calls.
+
+    Args:
+        line: The line.
+        settings: The swing NMPC's settings (horizon, target and obstacles are set here).
+        knots: N of a whole swing.
+        qp_max_iter: ProxSuite's iteration limit on its QPs.
+
+    Attributes:
+        grasp: The grasp point the planned swing goes to (the one after the catch), or None.
+        us: The plan's torques (knots, nu) [N·m], or None before its first iteration.
+        x0: The predicted state after the catch, in the new root's coordinates.
+        iterations: SQP iterations spent on this plan so far.
+        converged: The last iteration's status was ``"converged"``.
+    """
+
+    def __init__(self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int) -> None:
+        self.line, self.settings, self.knots, self.qp_max_iter = line, settings, knots, qp_max_iter
+        self._robots: dict = {}
+        self.nmpc: NMPC | None = None
+        self.forget()
+
+    def forget(self) -> None:
+        """Drop the plan (after a miss, or once it has been used)."""
+        self.grasp: int | None = None
+        self.us: np.ndarray | None = None
+        self.x0: np.ndarray | None = None
+        self.iterations = 0
+        self.converged = False
+
+    def _models(self, robot: Robot) -> tuple[FloatingRobot, Robot]:
+        """The floating model of ``robot`` (for the impact) and the robot rooted at its other hand."""
+        key = id(robot)
+        if key not in self._robots:
+            swapped = swapped_params(robot.params)
+            other = robot if swapped == robot.params else Robot(swapped)
+            self._robots[key] = (FloatingRobot(robot), other)
+        return self._robots[key]
+
+    def refine(self, robot: Robot, arrival: np.ndarray, catch_grasp: int, deadline: Deadline) -> None:
+        """Spend ``deadline``'s time on the plan of the swing from ``catch_grasp`` to the grasp after it.
+
+        Args:
+            robot: The current root's robot.
+            arrival: The current plan's predicted state at its arrival (its last knot).
+            catch_grasp: The grasp point the current swing goes to.
+            deadline: The control call's deadline; nothing is done once it has passed.
+        """
+        target_grasp = catch_grasp + 1
+        if target_grasp >= self.line.count or deadline.expired():
+            return
+        if self.grasp != target_grasp:
+            self.forget()
+            self.grasp = target_grasp
+        floating, other = self._models(robot)
+        x0 = floating.catch(arrival[:3], arrival[3:]).x_after
+        self.x0 = np.concatenate([wrap(x0[:3]), x0[3:]])
+        grip = self.line.point(catch_grasp)
+        settings = replace(
+            self.settings,
+            horizon=self.knots,
+            max_iterations=1,  # one SQP iteration a call: ~40 calls of a swing converge it many times over
+            target=tuple(self.line.point(target_grasp) - grip),
+            obstacles=near_obstacles(self.line, grip, other),
+        )
+        if self.nmpc is None:
+            self.nmpc = NMPC(other, settings)
+            self.nmpc.solver.max_iter = self.qp_max_iter
+        else:
+            if self.nmpc.robot is not other:
+                self.nmpc.robot = other
+            self.nmpc.settings = settings
+        try:
+            plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
+        except (SolveFailed, ValueError, FloatingPointError):
+            return  # kept as it was: the next call tries again
+        self.us = plan.us
+        self.iterations += plan.iterations
+        self.converged = plan.status == "converged"
+
+    def take(self, grasp: int) -> np.ndarray | None:
+        """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""
+        us = self.us if self.grasp == grasp else None
+        self.forget()
+        return us
+
+
+__all__ = ["SwingAhead", "near_obstacles"]
