@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from dataclasses import replace
@@ -40,19 +41,39 @@ def random_robot_run(seed: int) -> LineRun:
     return LineRun(f"robot-{seed}", params, line, Gripper(), travel_duration(line))
 
 
+def _percentiles(times: np.ndarray) -> tuple[float | None, float | None, float | None]:
+    """Median, 99th percentile and largest of ``times`` [s], in [ms] (None when empty)."""
+    if times.size == 0:
+        return None, None, None
+    return tuple(float(v) * 1e3 for v in (np.median(times), np.percentile(times, 99), times.max()))
+
+
 def measure(run: LineRun) -> dict:
+    """One run's summary, with its control calls' wall and CPU times by phase.
+
+    ``track`` is a call of the shrinking-horizon NMPC during a swing, ``plan`` the first
+    call of a swing, ``call`` every call that solves (plan, track and open-loop calls,
+    which refine the next swing's plan) but the run's first plan, made at rest before
+    the robot moves (``first_plan_cpu_ms``). CPU time is the calling thread's
+    (``step_info()["cpu_time"]``): on this shared machine other jobs stretch wall time.
+    """
     start = time.perf_counter()
     trajectory, summary = run_line(run)
-    phase, solve = trajectory.stats.get("phase"), trajectory.stats.get("solve_time")
-    track = solve[phase == "track"] if phase is not None else np.zeros(0)
-    plan = solve[phase == "plan"] if phase is not None else np.zeros(0)
+    stats = trajectory.stats
+    phase, wall = stats.get("phase"), stats.get("solve_time")
+    cpu = np.asarray(stats["cpu_time"], dtype=float) if "cpu_time" in stats else np.full(wall.shape, np.nan)
+    solving = np.isin(phase, ("plan", "track", "open_loop"))
+    first = int(np.argmax(solving))  # the run's first plan, made at rest before the robot moves
+    summary["first_plan_cpu_ms"] = float(cpu[first] * 1e3)
+    solving[first] = False
+    masks = {"track": phase == "track", "plan": (phase == "plan") & solving, "call": solving}
     summary.pop("swings")
+    summary.update(name=run.name, wall_s=time.perf_counter() - start)
+    for name, mask in masks.items():
+        for clock, times in (("", wall), ("cpu_", cpu)):
+            median, p99, largest = _percentiles(times[mask])
+            summary.update({f"{name}_{clock}median_ms": median, f"{name}_{clock}p99_ms": p99, f"{name}_{clock}max_ms": largest})
     summary.update(
-        name=run.name,
-        wall_s=time.perf_counter() - start,
-        track_median_ms=float(np.median(track) * 1e3) if track.size else None,
-        track_p99_ms=float(np.percentile(track, 99) * 1e3) if track.size else None,
-        plan_median_ms=float(np.median(plan) * 1e3) if plan.size else None,
         max_torque=float(np.abs(trajectory.u).max()),
         max_speed=float(np.abs(trajectory.v).max()),
         max_angle=float(np.abs(trajectory.q).max()),
@@ -77,17 +98,18 @@ def main() -> None:
         runs += [line_run("line-sphere")]
         runs += [replace(line_run("line-spheres", seed=s), name=f"line-spheres-{s}") for s in range(args.spheres)]
     rows = []
-    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks track med/p99 [ms]  plan med [ms]  clearance [m]")
+    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks  call CPU med/p99/max [ms]  wall med/p99 [ms]  clearance [m]")
     for run in runs:
         r = measure(run)
         rows.append(r)
         print(
             f"{r['name']:24s} {r['catches']:7d} {r['misses']:6d} {r['consecutive_catches']:6d} {r['distance']:8.2f} "
-            f"{r['cot']:5.3f} {r['fallbacks']:9d} {r['track_median_ms'] or 0:8.1f}/{r['track_p99_ms'] or 0:6.1f} "
-            f"{r['plan_median_ms'] or 0:10.0f}  {r.get('min_clearance', float('inf')):.4f}",
+            f"{r['cot']:5.3f} {r['fallbacks']:9d} {r['call_cpu_median_ms'] or 0:9.1f}/{r['call_cpu_p99_ms'] or 0:5.1f}/{r['call_cpu_max_ms'] or 0:6.0f} "
+            f"{r['call_median_ms'] or 0:9.1f}/{r['call_p99_ms'] or 0:6.1f}  {r.get('min_clearance', float('inf')):.4f}",
             flush=True,
         )
-    meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform()}
+    meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform(),
+            "load_average": os.getloadavg()}  # fmt: skip
     with open(args.json, "w") as file:
         json.dump({"meta": meta, "runs": rows}, file, indent=2)
     print(f"wrote {args.json}")
