@@ -36,8 +36,11 @@ import time
 class QPTimes:
     """Learns the cheapest solve of each QP size on this machine, to tell whether a QP still fits."""
 
-    def __init__(self) -> None:
+    def __init__(self, prior=None) -> None:
+        """``prior(n, m)`` [s] replaces :meth:`prior` when given (the multiple-shooting QPs cost O(N), not O(n³))."""
         self._fastest: dict[tuple[int, int], float] = {}
+        if prior is not None:
+            self.prior = prior  # type: ignore[method-assign]
 
     @staticmethod
     def prior(n: int, m: int) -> float:

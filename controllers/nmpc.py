@@ -75,7 +75,7 @@ from .soft import DEFAULT_PENALTY, QP_ITERATION_LIMITS, ElasticSolver, check_sta
 
 
 from .multiple_shooting import SPARSE_FROM_HORIZON
-from .riccati import RiccatiSolver
+from .sparse_solver import SparseSolver, stage_prior
 from .stage_qp import StageQP
 
 MODES = ("sqp", "rti")
@@ -462,7 +462,8 @@ class NMPC(Controller):
         self.elastic = ElasticSolver(self._settings.soft_penalty, self._settings.qp_eps_abs)
         self.qp_times = QPTimes()
         self._timed = False  # the first call loads the compiled kernels: not held to the budget
-        self.stage_solver = RiccatiSolver(eps_abs=self._settings.qp_eps_abs)
+        self.stage_solver = self._sparse_solver(self._settings)
+        self.stage_qp_times = QPTimes(prior=stage_prior)
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -496,6 +497,8 @@ class NMPC(Controller):
         self.solver.eps_abs = settings.qp_eps_abs
         if (settings.soft_penalty, settings.qp_eps_abs) != (old.soft_penalty, old.qp_eps_abs):
             self.elastic = ElasticSolver(settings.soft_penalty, settings.qp_eps_abs)
+        if (settings.soft_limits, settings.soft_penalty) != (old.soft_limits, old.soft_penalty):
+            self.stage_solver = self._sparse_solver(settings)
         self.stage_solver.eps_abs = settings.qp_eps_abs
         self._settings = settings
         self.problem = build_problem(self._robot, settings)
@@ -520,6 +523,9 @@ class NMPC(Controller):
         """
         start = time.perf_counter()
         x = self._robot.neutral_state()
+        if self._settings.structure == "sparse":  # its interior point may not be needed by the two calls
+            zeros = np.zeros((self.problem.horizon, self.problem.nu))
+            self.stage_solver.warm_up(self.problem.linearize_stages(self.problem.rollout(x, zeros, derivatives=True)))
         self(0.0, x)  # a call never raises: a failure is its fallback
         self(0.0, x)  # from the shifted plan, or the RTI's prepared point
         if self.plan is not None and self.plan.status != "fallback" and self._settings.structure == "condensed":
@@ -665,6 +671,7 @@ class NMPC(Controller):
         settings, problem = self._settings, self.problem
         sparse = settings.structure == "sparse"
         solver = self.stage_solver if sparse else self.solver
+        qp_times = self.stage_qp_times if sparse else self.qp_times
         N, nu = problem.horizon, problem.nu
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
@@ -726,7 +733,7 @@ class NMPC(Controller):
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
             # Even an untimed call (the first) starts no QP that could never fit in a budget.
-            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
+            if deadline is not None and not qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
                 if iterations == 0:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
@@ -737,10 +744,12 @@ class NMPC(Controller):
             else:
                 result = solver.solve(qp)
             if deadline is not None and math.isfinite(deadline.budget):
-                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
+                qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
             iterations += 1
-            if not result.found and settings.soft_limits and qp.n_in:
+            elastic = not result.found and settings.soft_limits and qp.n_in and not sparse
+            if elastic:
                 result = self._soft_solve(qp, result, deadline)  # elastic mode
+            if elastic or (sparse and result.extras.get("soft")):  # the sparse solver's is its own
                 soft_qps += 1
                 slack = max(slack, float(np.max(result.extras.get("slack", _EMPTY), initial=0.0)))
             if not result.found:
@@ -818,6 +827,11 @@ class NMPC(Controller):
                 proxsuite.max_iter, proxsuite.max_iter_in = QP_ITERATION_LIMITS
                 proxsuite.retry_cold = False  # a QP not solved goes elastic, not again from scratch
         return solver
+
+    @staticmethod
+    def _sparse_solver(settings: NMPCSettings) -> SparseSolver:
+        """The multiple-shooting QPs' solver; with soft limits its interior point solves their elastic form."""
+        return SparseSolver(eps_abs=settings.qp_eps_abs, soft=settings.soft_limits, penalty=settings.soft_penalty)
 
     def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
         """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""

@@ -1,0 +1,94 @@
+r"""The NMPC's solver of multiple-shooting QPs: the exact Riccati active set first, the interior point when it gives up.
+
+:class:`SparseSolver` tries :class:`~controllers.riccati.RiccatiSolver` (exact once its
+active set is found, O(N) per active constraint) with room for ``active_max``
+active constraints, and hands a QP it gives up on (more active constraints, or an
+infeasible QP) to :class:`~controllers.stage_ipm.StageIPMSolver`, whose iterations
+cost O(N) whatever the number of active constraints; with ``soft`` the latter solves
+the ℓ1 exact-penalty form, so every QP gets a plan. No QP goes to a dense solver.
+Measured in ``docs/sparse.md``: the active set is the faster on the few-active QPs of
+horizons up to about 50 knots, the interior point beyond.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+
+from .qp import QPResult
+from .riccati import RiccatiSolver
+from .soft import DEFAULT_PENALTY
+from .solvers import WarmStart
+from .stage_ipm import StageIPMSolver
+from .stage_qp import StageQP
+
+ACTIVE_MAX = 10
+"""Active constraints the Riccati active set may take before the interior point takes over."""
+
+
+def stage_prior(n: int, m: int) -> float:
+    r"""What a multiple-shooting QP of ``n`` controls and ``m`` rows not timed yet is taken to cost [s]: :math:`2\cdot10^{-7}(n + m)`.
+
+    About one Riccati active-set solve with few active constraints (O(N)), for
+    :class:`~controllers.budget.QPTimes`: the dense model's :math:`n^2(n + m)` would
+    refuse the long horizons this solver is for.
+    """
+    return 2e-7 * (n + m)
+
+
+class SparseSolver:
+    """Riccati active set, then the interior point (module docstring).
+
+    Args:
+        eps_abs: Tolerance of both.
+        soft: The interior point solves the elastic form (soft rows).
+        penalty: ρ of the soft rows.
+        active_max: The active set's limit (0: every QP with an active constraint goes
+            to the interior point).
+
+    Attributes:
+        active_set, interior_point: The two stages.
+    """
+
+    def __init__(self, eps_abs: float = 1e-9, soft: bool = False, penalty: float = DEFAULT_PENALTY, active_max: int = ACTIVE_MAX) -> None:
+        if not (isinstance(active_max, (int, np.integer)) and active_max >= 0):
+            raise ParamsError("active_max", active_max, "must be an integer >= 0")
+        self.active_set = RiccatiSolver(eps_abs=eps_abs, max_active=int(active_max), fallback_max_n=0)
+        self.interior_point = StageIPMSolver(eps_abs=eps_abs, soft=soft, penalty=penalty)
+
+    @property
+    def eps_abs(self) -> float:
+        """The tolerance (both stages')."""
+        return self.interior_point.eps_abs
+
+    @eps_abs.setter
+    def eps_abs(self, value: float) -> None:
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParamsError("eps_abs", value, "must be a positive, finite number")
+        self.active_set.eps_abs = self.interior_point.eps_abs = float(value)
+
+    def reset(self) -> None:
+        """Forget what past solves predict of the next QP."""
+        self.active_set.reset()
+
+    def warm_up(self, qp: StageQP) -> None:
+        """Load both stages' compiled kernels (numba's cache) for the array types of ``qp``, before a timed loop."""
+        self.active_set.solve(qp)
+        self.interior_point.solve(qp)
+
+    def solve(self, qp: StageQP, warm: WarmStart | None = None) -> QPResult:
+        """Solve ``qp``: ``extras["method"]`` says which stage did (``"riccati_active_set"``, ``"interior_point"``),
+        ``extras["gave_up"]`` why the active set did not, ``extras["soft"]`` whether a slack is used."""
+        result = self.active_set.solve(qp, warm)
+        if result.found:
+            return result
+        reason = result.status
+        result = self.interior_point.solve(qp, warm)
+        result.extras["gave_up"] = reason
+        return result
+
+
+__all__ = ["ACTIVE_MAX", "SparseSolver", "stage_prior"]
