@@ -54,10 +54,15 @@ def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
             data.X, data.Xdot, data.J, data.dXdot_dq, data.us, Q, q, R, r,
         )  # fmt: skip
         Cx, Cu, M, l, u, order = _packed_rows(packed, data.xs, nx, nu)
+        extras = problem.extra_constraints()
+        if extras:  # rows without a compiled form (clearance) follow the compiled ones, as in the condensed QP
+            Cx_e, Cu_e, l_e, u_e, order_e = _term_rows(extras, data, nx, nu)
+            Cx, Cu, l, u = (np.concatenate(pair, axis=1) for pair in ((Cx, Cx_e), (Cu, Cu_e), (l, l_e), (u, u_e)))
+            order = np.concatenate([order.reshape(N, -1), order.size + order_e.reshape(N, -1)], axis=1).reshape(-1)
     else:
         M = np.zeros((N, nu, nx))
         _term_objective(problem, data, Q, M, R, q, r)
-        Cx, Cu, l, u, order = _term_rows(problem, data, nx, nu)
+        Cx, Cu, l, u, order = _term_rows([c for c in problem.constraints if not c.box], data, nx, nu)
     free = _free_rows(A, B, Cx, Cu)
     l[free] = -np.inf
     u[free] = np.inf
@@ -139,13 +144,11 @@ def _term_objective(problem, data, Q, M, R, q, r) -> None:
         r[knots] += 2.0 * np.einsum("kic,ki->kc", Eu, e)
 
 
-def _term_rows(problem, data, nx: int, nu: int):
-    """Rows of the non-box constraints by their own values and Jacobians: ``(Cx, Cu, l − c, u − c, order)``."""
+def _term_rows(constraints, data, nx: int, nu: int):
+    """Rows of the (non-box) ``constraints`` by their own values and Jacobians: ``(Cx, Cu, l − c, u − c, order)``."""
     N = data.horizon
     parts = []
-    for constraint in problem.constraints:
-        if constraint.box:
-            continue
+    for constraint in constraints:
         c = constraint.value(data)
         jx, ju = constraint.jacobians(data)
         size = c.shape[1]

@@ -5,7 +5,10 @@ active set is found, O(N) per active constraint) with room for ``active_max``
 active constraints, and hands a QP it gives up on (more active constraints, or an
 infeasible QP) to :class:`~controllers.stage_ipm.StageIPMSolver`, whose iterations
 cost O(N) whatever the number of active constraints; with ``soft`` the latter solves
-the ℓ1 exact-penalty form, so every QP gets a plan. No QP goes to a dense solver.
+the ℓ1 exact-penalty form, so every QP gets a plan. An interior-point solve of a hard
+(slack-free) QP that stalled short of its tolerance is redone by the active set when
+the QP is small (``POLISH_MAX_N``), so that the plans stay those of the condensed path
+to 1e-8. No QP goes to a dense solver.
 Measured in ``docs/sparse.md``: the active set is the faster on the few-active QPs of
 horizons up to about 50 knots, the interior point beyond.
 """
@@ -27,6 +30,12 @@ from .stage_qp import StageQP
 
 ACTIVE_MAX = 10
 """Active constraints the Riccati active set may take before the interior point takes over."""
+
+POLISH_MAX_N = 200
+"""Largest QP (N·nu decisions) whose interior-point solve, when it stalls short of its
+tolerance (status ``"solved_inaccurate"``), is redone exactly by the active set with
+room for ``POLISH_ACTIVE`` constraints (at most a few milliseconds at that size)."""
+POLISH_ACTIVE = 100
 
 
 def stage_prior(n: int, m: int) -> float:
@@ -50,7 +59,7 @@ class SparseSolver:
             to the interior point).
 
     Attributes:
-        active_set, interior_point: The two stages.
+        active_set, interior_point: The two stages; polish: the active set with room for ``POLISH_ACTIVE``.
     """
 
     def __init__(self, eps_abs: float = 1e-9, soft: bool = False, penalty: float = DEFAULT_PENALTY, active_max: int = ACTIVE_MAX) -> None:
@@ -58,6 +67,7 @@ class SparseSolver:
             raise ParamsError("active_max", active_max, "must be an integer >= 0")
         self.active_set = RiccatiSolver(eps_abs=eps_abs, max_active=int(active_max), fallback_max_n=0)
         self.interior_point = StageIPMSolver(eps_abs=eps_abs, soft=soft, penalty=penalty)
+        self.polish = RiccatiSolver(eps_abs=eps_abs, max_active=POLISH_ACTIVE, fallback_max_n=0)
 
     @property
     def eps_abs(self) -> float:
@@ -68,7 +78,7 @@ class SparseSolver:
     def eps_abs(self, value: float) -> None:
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise ParamsError("eps_abs", value, "must be a positive, finite number")
-        self.active_set.eps_abs = self.interior_point.eps_abs = float(value)
+        self.active_set.eps_abs = self.interior_point.eps_abs = self.polish.eps_abs = float(value)
 
     def reset(self) -> None:
         """Forget what past solves predict of the next QP."""
@@ -88,7 +98,12 @@ class SparseSolver:
         reason = result.status
         result = self.interior_point.solve(qp, warm)
         result.extras["gave_up"] = reason
+        if result.status == "solved_inaccurate" and not result.extras.get("soft") and qp.n <= POLISH_MAX_N:
+            exact = self.polish.solve(qp)  # the interior point stalled short of 1e-8: the exact solution, affordable
+            if exact.found:
+                exact.extras["gave_up"] = reason
+                return exact
         return result
 
 
-__all__ = ["ACTIVE_MAX", "SparseSolver", "stage_prior"]
+__all__ = ["ACTIVE_MAX", "POLISH_ACTIVE", "POLISH_MAX_N", "SparseSolver", "stage_prior"]

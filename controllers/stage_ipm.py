@@ -44,7 +44,7 @@ TIGHTEN = 1e-2
 
 
 class StageIPMSolver:
-    """Solve :class:`StageQP` s by Mehrotra's predictor-corrector interior-point method on Riccati factors.
+    r"""Solve :class:`StageQP` s by Mehrotra's predictor-corrector interior-point method on Riccati factors.
 
     Args:
         eps_abs: Tolerance of stationarity and primal residuals.

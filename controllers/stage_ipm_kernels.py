@@ -62,6 +62,7 @@ _jit = numba.njit(cache=True, nogil=True)
 
 SOLVED, NOT_POSITIVE_DEFINITE, MAX_ITER, NOT_FINITE, ACCEPTED = 0, 1, 2, 3, 4
 STEP_FRACTION = 0.995
+CENTRALITY = 1e-3  # smallest λt kept, relative to the mean (see _keep_central)
 REGULARIZATION = 1e-9  # cap of λ/t in the Newton matrix: the Riccati recursion stays positive definite
 
 
@@ -133,6 +134,36 @@ def _max_step(t, dt, alpha):  # pragma: no cover - compiled
         if limit < alpha:
             return limit
     return alpha
+
+
+@_jit
+def _keep_central(has, is_soft, t, lam, S, lam_s, n_ineq):  # pragma: no cover - compiled
+    r"""Raise each slack (t, or s) whose :math:`\lambda t` fell below ``CENTRALITY`` times the mean to that bound.
+
+    Without it a few products race to 1e-17 while the others lag, and the weights
+    :math:`\lambda/t` of the former wreck the recursion's rounding before the latter
+    converge; the primal residual the raise makes is the next step's to remove.
+    """
+    N, p, _ = t.shape
+    m = S.shape[1]
+    mu = 0.0
+    for j in range(N):
+        for k in range(p):
+            for side in range(2):
+                if has[j, k, side]:
+                    mu += lam[j, k, side] * t[j, k, side]
+        for i in range(m):
+            if is_soft[j, i]:
+                mu += lam_s[j, i] * S[j, i]
+    floor = CENTRALITY * mu / max(n_ineq, 1)
+    for j in range(N):
+        for k in range(p):
+            for side in range(2):
+                if has[j, k, side] and lam[j, k, side] * t[j, k, side] < floor:
+                    t[j, k, side] = floor / lam[j, k, side]
+        for i in range(m):
+            if is_soft[j, i] and lam_s[j, i] * S[j, i] < floor:
+                S[j, i] = floor / lam_s[j, i]
 
 
 @_jit
@@ -398,6 +429,7 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                 if is_soft[j, i]:
                     S[j, i] += alpha * dS[j, i]
                     lam_s[j, i] += alpha * dlam_s[j, i]
+        _keep_central(has, is_soft, t, lam, S, lam_s, n_ineq)
     return _best(best, best_residual, bX, bU, bS, bw, X, U, S, w, MAX_ITER, max_iter, residual)
 
 
