@@ -42,6 +42,23 @@ from .stage_qp import StageQP
 class StageQPResult(QPResult):
     """A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order."""
 
+    @classmethod
+    def of_stages(cls, qp: StageQP, U: np.ndarray, w: np.ndarray, w_box: np.ndarray, iterations: int, status: str, extras: dict) -> "StageQPResult":
+        """A found result from stage arrays: controls U (N, nu), the rows' multipliers w (N, m, put in the condensed order), w_box (N, nu)."""
+        w_rows = np.empty(qp.n_in)
+        w_rows[qp.order] = w.reshape(-1)
+        return cls(
+            qp=qp,  # type: ignore[arg-type]
+            found=True,
+            z=U.reshape(-1),
+            y=np.zeros(0),
+            w=w_rows,
+            w_box=w_box.reshape(-1),
+            iterations=iterations,
+            status=status,
+            extras=extras,
+        )
+
     def primal_residual(self) -> float:
         r"""Largest violation of the rows and bounds, :math:`\max([Cz - u]_+, [l - Cz]_+, ...)`; ``inf`` without a solution."""
         if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
@@ -130,19 +147,7 @@ class RiccatiSolver:
             result = self.fallback.solve(qp.to_condensed(), warm)
             result.extras["gave_up"] = STATUS[status]
             return result
-        w_rows = np.empty(qp.n_in)
-        w_rows[qp.order] = w.reshape(-1)
-        return StageQPResult(
-            qp=qp,  # type: ignore[arg-type]
-            found=True,
-            z=U.reshape(-1),
-            y=np.zeros(0),
-            w=w_rows,
-            w_box=w_box.reshape(-1),
-            iterations=steps,
-            status="solved",
-            extras={"method": "riccati_active_set", "active": active},
-        )
+        return StageQPResult.of_stages(qp, U, w, w_box, steps, "solved", {"method": "riccati_active_set", "active": active})
 
 
 __all__ = ["RiccatiSolver", "StageQPResult"]

@@ -178,25 +178,17 @@ def linear_rollout(A, B, U, X):  # pragma: no cover - compiled
 
 
 @_jit
-def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragma: no cover - compiled
-    r"""The gradient in the controls of :math:`\tfrac12z^THz + g^Tz + w^TCz + w_b^Tz` at the trajectory (X, U) of z, into out (N, nu).
-
-    By the adjoint recursion: with the stage gradients
-    :math:`g_{x,j} = Q_jx_{j+1} + M_j^Tu_j + q_j + C_{x,j}^Tw_j` and
-    :math:`g_{u,j} = R_ju_j + M_jx_{j+1} + r_j + C_{u,j}^Tw_j + w_{b,j}`,
-    :math:`\lambda_{N-1} = g_{x,N-1}`, :math:`\lambda_j = g_{x,j} + A_{j+1}^T\lambda_{j+1}`
-    and :math:`\nabla_{u_j} = g_{u,j} + B_j^T\lambda_j`. At z = 0 without multipliers
-    this is the condensed QP's g; with them, its stationarity residual
-    :math:`Hz + g + C^Tw + w_b`, in O(N). ``w`` (N, m) or ``w_box`` (N, nu) with no rows
-    count as zero.
+def stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, w, w_box, gx, gu):  # pragma: no cover - compiled
+    r"""The stage gradients at the trajectory (X, U), into gx (N, nx) and gu (N, nu):
+    :math:`g_{x,j} = Q_jx_{j+1} + M_j^Tu_j + q_j + C_{x,j}^Tw_j`,
+    :math:`g_{u,j} = R_ju_j + M_jx_{j+1} + r_j + C_{u,j}^Tw_j + w_{b,j}`.
+    ``w`` (N, m) or ``w_box`` (N, nu) with no rows count as zero.
     """
-    N, nx, nu = B.shape
+    N, nx, nu = gx.shape[0], gx.shape[1], gu.shape[1]
     m = Cx.shape[1]
     rows = w.shape[0] == N
     box = w_box.shape[0] == N
-    lam = np.zeros(nx)
-    new = np.empty(nx)
-    for j in range(N - 1, -1, -1):
+    for j in range(N):
         for a in range(nx):
             s = q[j, a]
             for b in range(nx):
@@ -206,6 +198,40 @@ def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragm
             if rows:
                 for i in range(m):
                     s += Cx[j, i, a] * w[j, i]
+            gx[j, a] = s
+        for c in range(nu):
+            s = r[j, c]
+            for d in range(nu):
+                s += R[j, c, d] * U[j, d]
+            for b in range(nx):
+                s += M[j, c, b] * X[j, b]
+            if rows:
+                for i in range(m):
+                    s += Cu[j, i, c] * w[j, i]
+            if box:
+                s += w_box[j, c]
+            gu[j, c] = s
+
+
+@_jit
+def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragma: no cover - compiled
+    r"""The gradient in the controls of :math:`\tfrac12z^THz + g^Tz + w^TCz + w_b^Tz` at the trajectory (X, U) of z, into out (N, nu).
+
+    By the adjoint recursion on the stage gradients :math:`g_{x,j}, g_{u,j}` of
+    :func:`stage_gradients`: :math:`\lambda_{N-1} = g_{x,N-1}`,
+    :math:`\lambda_j = g_{x,j} + A_{j+1}^T\lambda_{j+1}` and
+    :math:`\nabla_{u_j} = g_{u,j} + B_j^T\lambda_j`. At z = 0 without multipliers
+    this is the condensed QP's g; with them, its stationarity residual
+    :math:`Hz + g + C^Tw + w_b`, in O(N).
+    """
+    N, nx, nu = B.shape
+    gx = np.empty((N, nx))
+    stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, w, w_box, gx, out)
+    lam = np.zeros(nx)
+    new = np.empty(nx)
+    for j in range(N - 1, -1, -1):
+        for a in range(nx):
+            s = gx[j, a]
             if j < N - 1:
                 for b in range(nx):
                     s += A[j + 1, b, a] * lam[b]
@@ -213,16 +239,9 @@ def reduced_gradient(A, B, Q, M, R, q, r, Cx, Cu, X, U, w, w_box, out):  # pragm
         for a in range(nx):
             lam[a] = new[a]
         for c in range(nu):
-            s = r[j, c]
-            for d in range(nu):
-                s += R[j, c, d] * U[j, d]
+            s = out[j, c]
             for b in range(nx):
-                s += M[j, c, b] * X[j, b] + B[j, b, c] * lam[b]
-            if rows:
-                for i in range(m):
-                    s += Cu[j, i, c] * w[j, i]
-            if box:
-                s += w_box[j, c]
+                s += B[j, b, c] * lam[b]
             out[j, c] = s
 
 
@@ -277,4 +296,4 @@ def row_reach(A, B, Cx, Cu, out):  # pragma: no cover - compiled
             out[j, i] = s
 
 
-__all__ = ["closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values"]
+__all__ = ["closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]

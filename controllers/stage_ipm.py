@@ -96,21 +96,10 @@ class StageIPMSolver:
         )  # fmt: skip
         if status not in (SOLVED, ACCEPTED):
             return StageQPResult(qp=qp, found=False, iterations=iterations, status=STATUS[status], extras={"method": "interior_point", "residual": residual})  # type: ignore[arg-type]
-        w_rows, slack = np.empty(qp.n_in), np.empty(qp.n_in)
-        w_rows[qp.order] = w[:, :m].reshape(-1)
+        slack = np.empty(qp.n_in)
         slack[qp.order] = S.reshape(-1)
         soft = bool(slack.size and np.max(slack) > self.eps_abs)
-        return StageQPResult(
-            qp=qp,  # type: ignore[arg-type]
-            found=True,
-            z=U.reshape(-1),
-            y=np.zeros(0),
-            w=w_rows,
-            w_box=w[:, m:].reshape(-1),
-            iterations=iterations,
-            status=STATUS[status],
-            extras={"method": "interior_point", "soft": soft, "slack": slack, "residual": residual},
-        )
-
+        extras = {"method": "interior_point", "soft": soft, "slack": slack, "residual": residual}
+        return StageQPResult.of_stages(qp, U, w[:, :m], w[:, m:], iterations, STATUS[status], extras)
 
 __all__ = ["StageIPMSolver"]

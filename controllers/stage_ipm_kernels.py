@@ -56,126 +56,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .riccati_kernels import closed_loop, factorize, lq_solve, reduced_gradient, row_values
+from .riccati_kernels import closed_loop, factorize, lq_solve, reduced_gradient, row_values, stage_gradients
+from .stage_ipm_steps import ACCEPTED, best_point, fold, keep_central, max_step
 
 _jit = numba.njit(cache=True, nogil=True)
 
-SOLVED, NOT_POSITIVE_DEFINITE, MAX_ITER, NOT_FINITE, ACCEPTED = 0, 1, 2, 3, 4
+SOLVED, NOT_POSITIVE_DEFINITE, MAX_ITER, NOT_FINITE = 0, 1, 2, 3  # and ACCEPTED (4)
 STEP_FRACTION = 0.995
-CENTRALITY = 1e-3  # smallest λt kept, relative to the mean (see _keep_central)
 REGULARIZATION = 1e-9  # cap of λ/t in the Newton matrix: the Riccati recursion stays positive definite
-
-
-@_jit
-def _fold(Q, M, R, Cx, Cu, omega, omega_box, Qt, Mt, Rt):  # pragma: no cover - compiled
-    r"""The Newton step's stage weights: :math:`\tilde Q = Q + C_x^T\Omega C_x`, :math:`\tilde M = M + C_u^T\Omega C_x`, :math:`\tilde R = R + C_u^T\Omega C_u + \Omega_b`."""
-    N, m, nx = Cx.shape
-    nu = Cu.shape[2]
-    for j in range(N):
-        Qt[j] = Q[j]
-        Mt[j] = M[j]
-        Rt[j] = R[j]
-        for i in range(m):
-            wgt = omega[j, i]
-            if wgt == 0.0:
-                continue
-            for a in range(nx):
-                ca = wgt * Cx[j, i, a]
-                if ca == 0.0:
-                    continue
-                for b in range(nx):
-                    Qt[j, a, b] += ca * Cx[j, i, b]
-                for c in range(nu):
-                    Mt[j, c, a] += Cu[j, i, c] * ca
-            for c in range(nu):
-                cc = wgt * Cu[j, i, c]
-                if cc == 0.0:
-                    continue
-                for d in range(nu):
-                    Rt[j, c, d] += cc * Cu[j, i, d]
-        for c in range(nu):
-            Rt[j, c, c] += omega_box[j, c]
-
-
-@_jit
-def _stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, w, extra, extra_box, gx, gu):  # pragma: no cover - compiled
-    r"""Stage gradients of the Lagrangian plus the rows' ``extra`` terms: :math:`g_x = Qx + M^Tu + q + C_x^T(w + \text{extra})`, :math:`g_u = Ru + Mx + r + C_u^T(w + \text{extra}) + \text{extra}_b`.
-
-    ``w`` (N, m + nu): the rows' multipliers, then the box's.
-    """
-    N, m, nx = Cx.shape
-    nu = Cu.shape[2]
-    for j in range(N):
-        for a in range(nx):
-            s = q[j, a]
-            for b in range(nx):
-                s += Q[j, a, b] * X[j, b]
-            for c in range(nu):
-                s += M[j, c, a] * U[j, c]
-            for i in range(m):
-                s += Cx[j, i, a] * (w[j, i] + extra[j, i])
-            gx[j, a] = s
-        for c in range(nu):
-            s = r[j, c] + w[j, m + c] + extra_box[j, c]
-            for d in range(nu):
-                s += R[j, c, d] * U[j, d]
-            for b in range(nx):
-                s += M[j, c, b] * X[j, b]
-            for i in range(m):
-                s += Cu[j, i, c] * (w[j, i] + extra[j, i])
-            gu[j, c] = s
-
-
-@_jit
-def _max_step(t, dt, alpha):  # pragma: no cover - compiled
-    """The largest step ≤ alpha keeping t + step·dt ≥ 0 (t > 0)."""
-    if dt < 0.0:
-        limit = -t / dt
-        if limit < alpha:
-            return limit
-    return alpha
-
-
-@_jit
-def _keep_central(has, is_soft, t, lam, S, lam_s, n_ineq):  # pragma: no cover - compiled
-    r"""Raise each slack (t, or s) whose :math:`\lambda t` fell below ``CENTRALITY`` times the mean to that bound.
-
-    Without it a few products race to 1e-17 while the others lag, and the weights
-    :math:`\lambda/t` of the former wreck the recursion's rounding before the latter
-    converge; the primal residual the raise makes is the next step's to remove.
-    """
-    N, p, _ = t.shape
-    m = S.shape[1]
-    mu = 0.0
-    for j in range(N):
-        for k in range(p):
-            for side in range(2):
-                if has[j, k, side]:
-                    mu += lam[j, k, side] * t[j, k, side]
-        for i in range(m):
-            if is_soft[j, i]:
-                mu += lam_s[j, i] * S[j, i]
-    floor = CENTRALITY * mu / max(n_ineq, 1)
-    for j in range(N):
-        for k in range(p):
-            for side in range(2):
-                if has[j, k, side] and lam[j, k, side] * t[j, k, side] < floor:
-                    t[j, k, side] = floor / lam[j, k, side]
-        for i in range(m):
-            if is_soft[j, i] and lam_s[j, i] * S[j, i] < floor:
-                S[j, i] = floor / lam_s[j, i]
-
-
-@_jit
-def _best(best, best_residual, bX, bU, bS, bw, X, U, S, w, status, iteration, residual):  # pragma: no cover - compiled
-    """The kept best point into X, U, S, w and ``(ACCEPTED, iteration, its residual)``, or ``(status, iteration, residual)`` without one."""
-    if not np.isfinite(best):
-        return status, iteration, residual
-    X[:] = bX
-    U[:] = bU
-    S[:] = bS
-    w[:] = bw
-    return ACCEPTED, iteration, best_residual
 
 
 @_jit
@@ -263,6 +151,7 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
     DS = np.zeros((N, m))
     omega = np.zeros((N, p))
     gamma = np.zeros((N, p))
+    wg = np.zeros((N, p))  # multipliers plus γ: the Newton step's linear terms
     beta = np.zeros((N, m))
     kappa = np.zeros((N, p, 2))
     kappa_s = np.zeros((N, m))
@@ -333,13 +222,13 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                     omega[j, k] = (4.0 * D[j, k, 0] * D[j, k, 1] + DS[j, k] * (D[j, k, 0] + D[j, k, 1])) / dss
                 else:
                     omega[j, k] = D[j, k, 0] + D[j, k, 1]
-        _fold(Q, M, R, Cx, Cu, omega[:, :m], omega[:, m:], Qt, Mt, Rt)
+        fold(Q, M, R, Cx, Cu, omega[:, :m], omega[:, m:], Qt, Mt, Rt)
         reg = 0.0
         while not factorize(A, B, Qt, Mt, Rt, K, Lu):
             # Rounding in the recursion under large weights: regularise the controls' pivots.
             step = REGULARIZATION if reg == 0.0 else 99.0 * reg
             if reg > 1e-2:
-                return _best(best, best_residual, bX, bU, bS, bw, X, U, S, w, NOT_POSITIVE_DEFINITE, iteration, residual)
+                return best_point(best, best_residual, bX, bU, bS, bw, X, U, S, w, NOT_POSITIVE_DEFINITE, iteration, residual)
             for j in range(N):
                 for c in range(nu):
                     Rt[j, c, c] += step
@@ -377,7 +266,10 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                         dss = D[j, k, 0] + D[j, k, 1] + DS[j, k]
                         base += (D[j, k, 0] - D[j, k, 1]) * beta[j, k] / dss
                     gamma[j, k] = base
-            _stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, w, gamma[:, :m], gamma[:, m:], gx, gu)
+            for j in range(N):
+                for k in range(p):
+                    wg[j, k] = w[j, k] + gamma[j, k]
+            stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, wg[:, :m], wg[:, m:], gx, gu)
             lq_solve(A, B, K, Lu, gx, gu, N - 1, kff, dX, dU)
             if m:
                 row_values(Cx, Cu, dX, dU, dval[:, :m])
@@ -394,16 +286,16 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                         ds = (beta[j, k] - (D[j, k, 0] - D[j, k, 1]) * d) / dss
                         dS[j, k] = ds
                         dlam_s[j, k] = kappa_s[j, k] / S[j, k] - lam_s[j, k] - DS[j, k] * ds
-                        alpha = _max_step(S[j, k], ds, alpha)
-                        alpha = _max_step(lam_s[j, k], dlam_s[j, k], alpha)
+                        alpha = max_step(S[j, k], ds, alpha)
+                        alpha = max_step(lam_s[j, k], dlam_s[j, k], alpha)
                     for side in range(2):
                         if not has[j, k, side]:
                             continue
                         step_t = (d if side == 0 else -d) + ds + rp[j, k, side]
                         dt[j, k, side] = step_t
                         dlam[j, k, side] = kappa[j, k, side] / t[j, k, side] - lam[j, k, side] - D[j, k, side] * step_t
-                        alpha = _max_step(t[j, k, side], step_t, alpha)
-                        alpha = _max_step(lam[j, k, side], dlam[j, k, side], alpha)
+                        alpha = max_step(t[j, k, side], step_t, alpha)
+                        alpha = max_step(lam[j, k, side], dlam[j, k, side], alpha)
             if not corrector:
                 aff_dt[:] = dt
                 aff_dlam[:] = dlam
@@ -429,8 +321,8 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                 if is_soft[j, i]:
                     S[j, i] += alpha * dS[j, i]
                     lam_s[j, i] += alpha * dlam_s[j, i]
-        _keep_central(has, is_soft, t, lam, S, lam_s, n_ineq)
-    return _best(best, best_residual, bX, bU, bS, bw, X, U, S, w, MAX_ITER, max_iter, residual)
+        keep_central(has, is_soft, t, lam, S, lam_s, n_ineq)
+    return best_point(best, best_residual, bX, bU, bS, bw, X, U, S, w, MAX_ITER, max_iter, residual)
 
 
 __all__ = ["ACCEPTED", "MAX_ITER", "NOT_FINITE", "NOT_POSITIVE_DEFINITE", "SOLVED", "stage_ipm"]
