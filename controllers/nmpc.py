@@ -137,12 +137,13 @@ class NMPCSettings:
         qp_structure: How each QP is posed and solved: ``"condensed"`` (the states
             eliminated, a dense QP, :meth:`HorizonProblem.linearize` and
             ``qp_solver``), ``"sparse"`` (multiple shooting, the states kept,
-            :meth:`HorizonProblem.linearize_stages` and the Riccati active-set method of
-            :class:`~brachio.controllers.riccati.RiccatiSolver`, linear in N) or
-            ``"auto"``: sparse from ``SPARSE_FROM_HORIZON`` knots on (the crossover
-            measured in ``docs/sparse.md``). Both give the same plans to rounding.
-            The default is ``"condensed"``: the sparse path has no soft limits and no
-            clearance rows yet, and gives up on the infeasible QPs of N ≥ 200.
+            :meth:`HorizonProblem.linearize_stages` and
+            :class:`~brachio.controllers.sparse_solver.SparseSolver`: the Riccati active
+            set, then an O(N)-per-iteration interior point that solves the soft form
+            itself) or ``"auto"``: sparse from ``SPARSE_FROM_HORIZON`` knots on (the
+            crossover measured in ``docs/sparse.md``). Both give the same plans to 1e-8.
+            The default is ``"condensed"``: in closed loop at N ≥ 200 the sparse path's
+            QPs are solved but the calls miss the control interval (``docs/sparse.md``).
     """
 
     horizon: int = 5
