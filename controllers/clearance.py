@@ -8,9 +8,10 @@ capsule-major, bounded below by a margin:
     d_{ks}(\theta_j) \ge d_{min} \quad \text{for every capsule } k \text{ and sphere } s,
 
 with :math:`\partial d/\partial x_j = [\partial d/\partial\theta, 0]` from the model's joint
-Jacobians. It is an ordinary :class:`~brachio.controllers.constraints.Constraint`, linearised
-into the condensed QP by the base class like the joint limits. Only the spheres given
-enter the rows: the caller passes those near the robot.
+Jacobians. It is an ordinary :class:`~brachio.controllers.constraints.Constraint` subclass
+in this one file: its :meth:`ClearanceLimit.fill` writes the rows and their Jacobians,
+and the horizon's compiled condensing linearises them into the QP like every other
+term's. Only the spheres given enter the rows: the caller passes those near the robot.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from brachio.robot import Robot
 from .constraints import FixedBounds
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .horizon import HorizonData
+    from .knots import HorizonData
 
 
 class ClearanceLimit(FixedBounds):
@@ -50,24 +51,18 @@ class ClearanceLimit(FixedBounds):
         self._upper = np.full(self.clearance.size, np.inf)
         for bound in (self._lower, self._upper):
             bound.setflags(write=False)
-        self._last: tuple[int, np.ndarray, np.ndarray] | None = None
 
-    def _rows(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
-        """Clearances (N, r) and their gradients (N, r, nq) at the knots, computed once per rollout."""
-        xs = data.xs
-        # value() and jacobians() of one linearisation share the work; compared by value,
-        # since the rollouts may reuse their buffers.
-        if self._last is not None and np.array_equal(self._last[0], xs):
-            return self._last[1], self._last[2]
-        value, grad = self.clearance.batch(xs[1:, : data.nq])
-        self._last = (xs.copy(), value, grad)
-        return value, grad
-
-    def value(self, data: "HorizonData") -> np.ndarray:
-        return self._rows(data)[0]
-
-    def jacobians(self, data: "HorizonData"):
-        return self._rows(data)[1], None
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        """The clearances of the knots 1..N and, with ``jacobians``, their gradients in θ (zero in θ̇ and u)."""
+        N, r, nq = data.horizon, self.size, data.nq
+        rows = out[start : start + N * r]
+        if not jacobians:
+            rows[:, 0] = self.clearance.batch(data.xs[1:, :nq])[0].reshape(-1)
+            return
+        value, gradient = self.clearance.batch(data.xs[1:, :nq])
+        rows[:, 0] = value.reshape(-1)
+        rows[:, 1:] = 0.0
+        rows[:, 1 : 1 + nq] = gradient.reshape(N * r, nq)
 
 
 __all__ = ["ClearanceLimit"]

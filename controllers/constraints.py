@@ -2,10 +2,11 @@ r"""Constraints of the horizon problem: rows :math:`l \le c(x_j, u_{j-1}) \le u`
 
 Eq. (8)–(9) of the paper write the limits as :math:`Cx \le c` and :math:`Du \le d`;
 here each :class:`Constraint` gives, for the knots :math:`j = 1..N` it covers, a
-value :math:`c_j` of r rows, its Jacobians in :math:`x_j` and :math:`u_{j-1}`, and
-constant bounds :math:`l \le c_j \le u` (±inf where absent), as pink's ``Limit``
-gives its :math:`(G, h)`. The base class linearises them into rows of the condensed
-QP in the step :math:`\Delta` of the controls:
+value :math:`c_j` of r rows and its Jacobians in :math:`x_j` and :math:`u_{j-1}` once,
+in :meth:`~controllers.terms.Term.fill`, with constant bounds :math:`l \le c_j \le u`
+(±inf where absent), as pink's ``Limit`` gives its :math:`(G, h)`. The compiled
+condensing (:mod:`controllers.condensing`) linearises the rows of every constraint
+into the condensed QP in the step :math:`\Delta` of the controls:
 
 .. math::
 
@@ -19,14 +20,20 @@ grasp switches will come as new subclasses.
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from .costs import control_rows
+from .terms import Term
+
 if TYPE_CHECKING:  # pragma: no cover
-    from .horizon import HorizonData
+    from .knots import HorizonData
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 def _bound(name: str, value, size: int) -> np.ndarray:
@@ -37,8 +44,8 @@ def _bound(name: str, value, size: int) -> np.ndarray:
     return array
 
 
-class Constraint(abc.ABC):
-    """Rows :math:`l \\le c_j \\le u` at every knot j = 1..N.
+class Constraint(Term):
+    """Rows :math:`l \\le c_j \\le u` at every knot j = 1..N (the last only for a terminal one).
 
     Attributes:
         name: Short name, used in reports.
@@ -58,48 +65,19 @@ class Constraint(abc.ABC):
     def upper(self) -> np.ndarray:
         """Upper bounds u, shape (r,)."""
 
-    @abc.abstractmethod
+    @property
+    def size(self) -> int:  # type: ignore[override]
+        """r, rows per knot."""
+        return self.lower.shape[0]
+
     def value(self, data: "HorizonData") -> np.ndarray:
-        """:math:`c_j` for j = 1..N, shape (N, r)."""
-
-    @abc.abstractmethod
-    def jacobians(self, data: "HorizonData") -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """``(∂c/∂x_j or None, ∂c/∂u_{j-1} or None)`` at the knots j = 1..N.
-
-        ``∂c/∂x_j`` has shape (N, r, k): the derivatives in the first k ≤ nx
-        coordinates of :math:`x_j` (the others are zero). ``∂c/∂u_{j-1}`` has shape
-        (N, r, nu). Either may be one (r, k) or (r, nu) matrix, the same at every knot.
-        """
-
-    def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(state columns, lower, upper)`` of a bound on state coordinates, for the
-        compiled path (:mod:`controllers.kernels`), or None (the default) for other rows."""
-        return None
+        """:math:`c_j` at the knots covered, shape (K, r)."""
+        return self.blocks(data)[0]
 
     def violation(self, data: "HorizonData") -> np.ndarray:
-        r"""Violation :math:`\max(c - u, l - c, 0)` per row, shape (N, r)."""
+        r"""Violation :math:`\max(c - u, l - c, 0)` per row, shape (K, r)."""
         c = self.value(data)
         return np.maximum(np.maximum(c - self.upper, self.lower - c), 0.0)
-
-    def qp_inequalities(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        r"""Rows of the condensed QP in the step :math:`\Delta`, knot-major.
-
-        Returns:
-            ``(C, l, u)`` of shapes (N·r, N·nu), (N·r,), (N·r,).
-        """
-        c = self.value(data)
-        jx, ju = self.jacobians(data)
-        N, r = c.shape
-        n_z = data.us.size
-        if jx is not None:
-            G = jx @ data.sensitivity[:, : jx.shape[-1]]
-        else:
-            G = np.zeros((N, r, n_z))
-        if ju is not None:
-            nu = ju.shape[-1]
-            idx = np.arange(N)
-            G.reshape(N, r, N, nu)[idx, :, idx, :] += ju
-        return G.reshape(N * r, n_z), (self.lower - c).reshape(-1), (self.upper - c).reshape(-1)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(lower={self.lower.tolist()}, upper={self.upper.tolist()})"
@@ -118,7 +96,6 @@ class TorqueLimit(Constraint):
 
     def __init__(self, tau_max, nu: int = 2) -> None:
         self._tau_max = _bound("tau_max", tau_max, nu)
-        self._eye = np.eye(self._tau_max.shape[0])
 
     @property
     def tau_max(self) -> np.ndarray:
@@ -133,11 +110,8 @@ class TorqueLimit(Constraint):
     def upper(self) -> np.ndarray:
         return self.tau_max
 
-    def value(self, data: "HorizonData") -> np.ndarray:
-        return data.us
-
-    def jacobians(self, data: "HorizonData"):
-        return None, self._eye
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        control_rows(data.us, 0, start, jacobians, out)
 
 
 class FixedBounds(Constraint):
@@ -155,6 +129,20 @@ class FixedBounds(Constraint):
         return self._upper
 
 
+@_jit
+def state_rows(xs, columns, first, start, jacobians, out):  # pragma: no cover - compiled
+    r"""Rows :math:`r_j = x_j[c]`, :math:`\partial r/\partial x_j = e_c^T` for the state columns c, knots ``first`` + 1..N."""
+    row = start
+    for j in range(first + 1, xs.shape[0]):
+        for i in range(columns.shape[0]):
+            out[row, 0] = xs[j, columns[i]]
+            if jacobians:
+                for c in range(1, out.shape[1]):
+                    out[row, c] = 0.0
+                out[row, 1 + columns[i]] = 1.0
+            row += 1
+
+
 class _StateBox(FixedBounds):
     """Bounds on some of the state's coordinates, at every knot."""
 
@@ -166,27 +154,13 @@ class _StateBox(FixedBounds):
         # Rows with no bound at all are left out of the QP.
         self.rows = np.flatnonzero(np.isfinite(lower) | np.isfinite(upper))
         self._lower, self._upper = lower[self.rows].copy(), upper[self.rows].copy()
-        for bound in (self._lower, self._upper):
-            bound.setflags(write=False)  # fixed: the compiled path keeps a packed copy
         self.offset = offset
-        # ∂c/∂x_j selects the bounded coordinates: the same (r, k) matrix at every knot,
-        # over the first k = offset + last row + 1 coordinates of the state.
-        columns = offset + self.rows
-        width = int(columns.max()) + 1 if columns.size else 0
-        self._selection = np.zeros((self.rows.size, width))
-        self._selection[np.arange(self.rows.size), columns] = 1.0
-        contiguous = columns.size and np.all(np.diff(columns) == 1)
-        self._columns = slice(int(columns[0]), int(columns[-1]) + 1) if contiguous else columns
-        self._compiled = (columns.astype(np.int64), self._lower, self._upper)
+        self._columns = (offset + self.rows).astype(np.int64)
+        for array in (self._lower, self._upper, self._columns):
+            array.setflags(write=False)
 
-    def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self._compiled
-
-    def value(self, data: "HorizonData") -> np.ndarray:
-        return data.xs[1:, self._columns]
-
-    def jacobians(self, data: "HorizonData"):
-        return self._selection, None
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        state_rows(data.xs, self._columns, data.horizon - self.knots(data.horizon), start, jacobians, out)
 
 
 class JointPositionLimit(_StateBox):

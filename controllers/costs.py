@@ -8,10 +8,11 @@ Every term is a weighted sum of squared residuals over the knots it covers,
 
 where a *running* term covers the knots :math:`j = 1..N` (its residual may depend on
 :math:`x_j` and on :math:`u_{j-1}`, the pairing of eq. 20) and a *terminal* term only
-:math:`j = N`. A subclass gives :meth:`CostTerm.residual` and
-:meth:`CostTerm.jacobians`; the base class turns them into the Gauss–Newton pair
-:math:`(H, c)` of the condensed QP once, for every term, as pink's ``Task`` does:
-with :math:`W = L^TL` and :math:`E = L\,\partial r/\partial z`,
+:math:`j = N`. A subclass states its residual and Jacobians per knot once, in
+:meth:`~controllers.terms.Term.fill` (the built-in terms by one compiled function
+each, below); the compiled condensing (:mod:`controllers.condensing`) turns the blocks
+of every term into the Gauss–Newton pair :math:`(H, c)` of the condensed QP, as pink's
+``Task`` does: with :math:`W = L^TL` and :math:`E = L\,\partial r/\partial z`,
 
 .. math::
 
@@ -26,18 +27,22 @@ targets and weights can be changed between control steps.
 
 from __future__ import annotations
 
-import abc
 import copy
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from brachio.exceptions import ParamsError
 
-from . import kernels
+from .knots import HAND
+from .terms import Term
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .horizon import HorizonData
+    from .knots import HorizonData
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_NO_JACOBIAN = np.zeros((0, 2, 0))
 
 
 def weight_matrix(name: str, value, size: int) -> np.ndarray:
@@ -63,11 +68,12 @@ def weight_matrix(name: str, value, size: int) -> np.ndarray:
     return array
 
 
-class CostTerm(abc.ABC):
+class CostTerm(Term):
     r"""One least-squares term :math:`\sum_j r_j^TWr_j` of the horizon cost.
 
     Attributes:
         weight: :math:`W`, shape (m, m), symmetric PSD.
+        sqrt: :math:`L` with :math:`W = L^TL`, shape (m, m).
         terminal: True for a term on the last knot only.
         name: Short name, used in cost breakdowns.
     """
@@ -80,7 +86,7 @@ class CostTerm(abc.ABC):
         self._set_weight(weight)
 
     @property
-    def terminal(self) -> bool:
+    def terminal(self) -> bool:  # type: ignore[override]
         """True for a term on the last knot only (fixed at construction)."""
         return self._terminal
 
@@ -88,6 +94,11 @@ class CostTerm(abc.ABC):
     def weight(self) -> np.ndarray:
         """:math:`W`, read-only: a term is immutable, :meth:`replaced` makes a changed copy."""
         return self._weight
+
+    @property
+    def sqrt(self) -> np.ndarray:
+        """:math:`L` with :math:`W = L^TL`, read-only."""
+        return self._sqrt
 
     def replaced(self, **changes) -> "CostTerm":
         """A copy of this term with some fields changed and validated, e.g. ``weight=5.0``
@@ -112,101 +123,65 @@ class CostTerm(abc.ABC):
         # L with W = LᵀL; the residual scaled by L makes every term a plain sum of squares.
         self._sqrt = np.sqrt(np.clip(eigenvalues, 0.0, None))[:, None] * vectors.T
         for array in (self._weight, self._sqrt):
-            array.setflags(write=False)  # never changed in place: the caches below hold
-        self._compiled: tuple | None = None
-        # Rows E of a term of the controls only with a constant ∂r/∂u: built once per
-        # (horizon, L, ∂r/∂u), see gauss_newton.
-        self._constant_rows: tuple | None = None
-
-    kind: int | None = None  # the term's kind in controllers.kernels, None for no compiled form
-
-    def compiled(self) -> tuple | None:
-        """``(kind, terminal, L, target)`` for the compiled path (:mod:`controllers.kernels`), or None.
-
-        A term is immutable, so its tuple never changes: :class:`HorizonProblem` repacks
-        only when its lists of terms do.
-        """
-        if self.kind is None:
-            return None
-        if self._compiled is None:
-            self._compiled = (self.kind, self.terminal, self._sqrt, getattr(self, "_target", None))
-        return self._compiled
-
-    def knots(self, data: "HorizonData") -> slice:
-        """The knots covered, as a slice of the arrays of knots 1..N."""
-        return slice(-1, None) if self.terminal else slice(None)
-
-    @abc.abstractmethod
-    def residual(self, data: "HorizonData") -> np.ndarray:
-        """Residuals :math:`r_j`, shape (K, m) for the K knots covered."""
-
-    @abc.abstractmethod
-    def jacobians(self, data: "HorizonData") -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        r"""``(∂r/∂x_j or None, ∂r/∂u_{j-1} or None)`` for the K knots covered.
-
-        ``∂r/∂x_j`` has shape (K, m, k): the derivatives in the first k ≤ nx
-        coordinates of :math:`x_j` (the others are zero; k = nq for a term of the
-        angles only). ``∂r/∂u_{j-1}`` has shape (K, m, nu). Either may be given as one
-        (m, k) or (m, nu) matrix when it is the same at every knot.
-        """
+            array.setflags(write=False)
 
     def value(self, data: "HorizonData") -> float:
         r"""The term's cost :math:`\sum_j r_j^TWr_j` [cost]."""
-        e = self.residual(data) @ self._sqrt.T
+        e = self.blocks(data)[0] @ self._sqrt.T
         return float(np.vdot(e, e))
-
-    def gauss_newton(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
-        r"""Scaled residuals and their Jacobian in :math:`z`: :math:`(E, e) = (L\,\partial r/\partial z, L r)`.
-
-        Uses the state sensitivities :math:`S_j = \partial x_j/\partial z` of
-        ``data.sensitivity`` (shape (N, nx, N·nu)). The horizon stacks these rows for
-        all its terms and forms :math:`H = 2E^TE`, :math:`c = 2E^Te` in one product.
-
-        Returns:
-            ``(E, e)``, shapes (K·m, N·nu) and (K·m,), knot-major.
-        """
-        L = self._sqrt
-        e = self.residual(data) @ L.T  # (K, m)
-        jx, ju = self.jacobians(data)
-        N = data.horizon
-        n_z = data.us.size
-        K = e.shape[0]
-        first = N - K
-        if jx is None and ju is not None and ju.ndim == 2:
-            # A constant block diagonal (e.g. the torque term): the same E at every call.
-            cached = self._constant_rows
-            if cached is None or cached[0] != (N, K) or cached[1] is not ju or cached[2] is not L:
-                E = np.zeros((K, self.size, N, ju.shape[-1]))
-                idx = np.arange(K)
-                E[idx, :, first + idx, :] = L @ ju
-                E = E.reshape(K * self.size, n_z)
-                E.setflags(write=False)
-                cached = self._constant_rows = ((N, K), ju, L, E)
-            return cached[3], e.reshape(-1)
-        if jx is not None:
-            # Sensitivities of the K knots covered, in the k state coordinates used.
-            E = (L @ jx) @ data.sensitivity[first:, : jx.shape[-1]]
-        else:
-            E = np.zeros((K, self.size, n_z))
-        if ju is not None:
-            # u_{j-1} is column block j-1: the block diagonal of E in (knot, control).
-            nu = ju.shape[-1]
-            idx = np.arange(K)
-            E.reshape(K, self.size, N, nu)[idx, :, first + idx, :] += L @ ju
-        return E.reshape(K * self.size, n_z), e.reshape(-1)
-
-    def qp_objective(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray]:
-        r"""Gauss–Newton pair :math:`(H, c) = (2E^TE, 2E^Te)` of the term in the controls :math:`z`.
-
-        Returns:
-            ``(H, c)``, shapes (N·nu, N·nu) and (N·nu,).
-        """
-        E, e = self.gauss_newton(data)
-        return 2.0 * (E.T @ E), 2.0 * (E.T @ e)
 
     def __repr__(self) -> str:
         kind = "terminal" if self.terminal else "running"
         return f"{type(self).__name__}({kind}, weight={self._weight.tolist()})"
+
+
+@_jit
+def frame_position_rows(X, J, target, first, start, jacobians, out):  # pragma: no cover - compiled
+    r"""Rows :math:`r_j = X_j - X_{ref}`, :math:`\partial r/\partial x_j = [J_j, 0]` of the knots ``first``..N − 1 (rows of X)."""
+    row = start
+    for j in range(first, X.shape[0]):
+        for a in range(2):
+            out[row, 0] = X[j, a] - target[a]
+            if jacobians:
+                nq = J.shape[2]
+                for c in range(1, out.shape[1]):
+                    out[row, c] = 0.0
+                for c in range(nq):
+                    out[row, 1 + c] = J[j, a, c]
+            row += 1
+
+
+@_jit
+def frame_velocity_rows(Xdot, J, dXdot_dq, first, start, jacobians, out):  # pragma: no cover - compiled
+    r"""Rows :math:`r_j = \dot X_j`, :math:`\partial r/\partial x_j = [\partial\dot X/\partial\theta, J]` of the knots ``first``..N − 1."""
+    row = start
+    for j in range(first, Xdot.shape[0]):
+        for a in range(2):
+            out[row, 0] = Xdot[j, a]
+            if jacobians:
+                nq = J.shape[2]
+                for c in range(1, out.shape[1]):
+                    out[row, c] = 0.0
+                for c in range(nq):
+                    out[row, 1 + c] = dXdot_dq[j, a, c]
+                    out[row, 1 + nq + c] = J[j, a, c]
+            row += 1
+
+
+@_jit
+def control_rows(us, first, start, jacobians, out):  # pragma: no cover - compiled
+    r"""Rows :math:`r_j = u_{j-1}`, :math:`\partial r/\partial u_{j-1} = I` of the knots ``first``..N − 1 (rows of us)."""
+    nu = us.shape[1]
+    control = out.shape[1] - nu
+    row = start
+    for j in range(first, us.shape[0]):
+        for a in range(nu):
+            out[row, 0] = us[j, a]
+            if jacobians:
+                for c in range(1, out.shape[1]):
+                    out[row, c] = 0.0
+                out[row, control + a] = 1.0
+            row += 1
 
 
 class HandPositionCost(CostTerm):
@@ -219,7 +194,7 @@ class HandPositionCost(CostTerm):
     """
 
     name = "Q"
-    kind = kernels.POSITION
+    frame = HAND
 
     def __init__(self, weight, target=(0.0, 0.0), terminal: bool = False) -> None:
         super().__init__(weight, terminal)
@@ -236,29 +211,26 @@ class HandPositionCost(CostTerm):
             raise ParamsError("target", np.asarray(value).tolist(), "must be two finite numbers (x, y) [m]")
         target.setflags(write=False)
         self._target = target
-        self._compiled = None
 
-    def residual(self, data: "HorizonData") -> np.ndarray:
-        return data.X[self.knots(data)] - self._target
-
-    def jacobians(self, data: "HorizonData"):
-        # ∂X/∂θ_j only: the first nq state coordinates.
-        return data.J[self.knots(data)], None
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        frame = data.frame(self.frame)
+        first = data.horizon - 1 if self._terminal else 0
+        frame_position_rows(frame.X, frame.J if jacobians else _NO_JACOBIAN, self._target, first, start, jacobians, out)
 
 
 class HandVelocityCost(CostTerm):
     r"""Hand velocity :math:`\dot X(\theta_j, \dot\theta_j)`, the R term of eq. (20) [cost/(m/s)²]."""
 
     name = "R"
-    kind = kernels.VELOCITY
+    frame = HAND
 
-    def residual(self, data: "HorizonData") -> np.ndarray:
-        return data.Xdot[self.knots(data)]
-
-    def jacobians(self, data: "HorizonData"):
-        knots = self.knots(data)
-        jx = np.concatenate([data.dXdot_dq[knots], data.J[knots]], axis=2)
-        return jx, None
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        frame = data.frame(self.frame)
+        first = data.horizon - 1 if self._terminal else 0
+        if jacobians:
+            frame_velocity_rows(frame.Xdot, frame.J, frame.dXdot_dq, first, start, True, out)
+        else:
+            frame_velocity_rows(frame.Xdot, _NO_JACOBIAN, _NO_JACOBIAN, first, start, False, out)
 
 
 class TorqueCost(CostTerm):
@@ -270,18 +242,13 @@ class TorqueCost(CostTerm):
     """
 
     name = "S"
-    kind = kernels.TORQUE
 
     def __init__(self, weight, nu: int = 2) -> None:
         self.size = int(nu)
         super().__init__(weight, terminal=False)
-        self._eye = np.eye(self.size)
 
-    def residual(self, data: "HorizonData") -> np.ndarray:
-        return data.us
-
-    def jacobians(self, data: "HorizonData"):
-        return None, self._eye
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        control_rows(data.us, 0, start, jacobians, out)
 
 
 __all__ = ["CostTerm", "HandPositionCost", "HandVelocityCost", "TorqueCost", "weight_matrix"]

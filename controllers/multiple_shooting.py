@@ -2,9 +2,8 @@ r"""The horizon problem's QP in multiple-shooting form (:class:`~controllers.sta
 
 The same blocks as the condensed linearisation (:meth:`HorizonProblem.linearize`),
 before condensing: the step Jacobians :math:`A_j, B_j`, each cost term's Gauss–Newton
-blocks per knot (:func:`controllers.kernels.knot_objective` for the compiled terms,
-the terms' own residuals and Jacobians otherwise), each constraint's rows per knot,
-and the torque box. Nothing is condensed, so a build is O(N).
+blocks per knot (:func:`controllers.condensing.knot_objective`, from every term's
+blocks), each constraint's rows per knot, and the torque box. Nothing is condensed, so a build is O(N).
 
 **Free rows.** The condensed QP leaves free the rows that no decision moves
 (:math:`\max_z|\partial c/\partial z| \le` ``FREE_ROW``, e.g. the angles at knot 1
@@ -19,12 +18,14 @@ could differ only on a row of entries all within a few ``FREE_ROW``.
 
 from __future__ import annotations
 
-import functools
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import kernels, riccati_kernels
+from brachio.exceptions import ParamsError
+
+from . import condensing, kernels, riccati_kernels
+from .terms import evaluate
 from .stage_qp import StageQP
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -40,24 +41,20 @@ def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
 
     Also fills ``data.free_rows`` and ``data.violation`` (condensed row order), as
     :meth:`HorizonProblem.linearize` does; ``data.sensitivity`` stays unset.
+
+    Raises:
+        ParamsError: A constraint covers the last knot only (its rows have no stage form).
     """
-    if data.A is None or data.J is None:
+    if not data.derivatives:
         problem._derivatives(data)
     A, B = data.A, data.B
     N, nx, nu = B.shape
-    packed = problem.compiled()
-    Q, q = np.empty((N, nx, nx)), np.empty((N, nx))
+    layout = problem.layout()
+    Y = evaluate(layout, data)
+    Q, q, M = np.empty((N, nx, nx)), np.empty((N, nx)), np.empty((N, nu, nx))
     R, r = np.empty((N, nu, nu)), np.empty((N, nu))
-    if packed is not None:
-        kernels.knot_objective(
-            packed.kind, packed.first, packed.size, packed.L, packed.target,
-            data.X, data.Xdot, data.J, data.dXdot_dq, data.us, Q, q, R, r,
-        )  # fmt: skip
-        Cx, Cu, M, l, u, order = _packed_rows(packed, data.xs, nx, nu)
-    else:
-        M = np.zeros((N, nu, nx))
-        _term_objective(problem, data, Q, M, R, q, r)
-        Cx, Cu, l, u, order = _term_rows(problem, data, nx, nu)
+    condensing.knot_objective(layout.index, layout.n_costs, layout.L, Y, Q, q, M, R, r)
+    Cx, Cu, l, u, order = _rows(layout, Y, N, nx)
     free = _free_rows(A, B, Cx, Cu)
     l[free] = -np.inf
     u[free] = np.inf
@@ -80,80 +77,23 @@ def _order(widths: tuple[int, ...], N: int) -> np.ndarray:
     return np.concatenate(parts, axis=1).reshape(-1) if parts else np.zeros(0, dtype=np.int64)
 
 
-@functools.lru_cache(maxsize=16)
-def _bound_structure(N: int, cols: tuple[int, ...], widths: tuple[int, ...], nx: int, nu: int):
-    """``(Cx, Cu, M, order)`` of state bounds on the columns ``cols``: constant for a horizon, built once (read-only)."""
-    m = len(cols)
-    Cx = np.zeros((N, m, nx))
-    Cx[:, np.arange(m), list(cols)] = 1.0
-    arrays = (Cx, np.zeros((N, m, nu)), np.zeros((N, nu, nx)), _order(widths, N))
-    for array in arrays:
-        array.setflags(write=False)
-    return arrays
-
-
-def _packed_rows(packed, xs: np.ndarray, nx: int, nu: int):
-    """Rows of the compiled state bounds, :math:`x_{j+1}[c]` within the bounds less its value at the rollout: ``(Cx, Cu, M, l, u, order)``."""
-    N = xs.shape[0] - 1
-    key = packed.__dict__.get("_stage_key")
-    if key is None:  # the packed terms are immutable: their key is kept on them
-        key = (tuple(packed.cols.tolist()), tuple(np.diff(packed.starts).tolist()))
-        object.__setattr__(packed, "_stage_key", key)
-    Cx, Cu, M, order = _bound_structure(N, key[0], key[1], nx, nu)
-    values = np.ascontiguousarray(xs[1:, packed.cols])
-    return Cx, Cu, M, packed.lower - values, packed.upper - values, order
-
-
-def _per_knot(jacobian, K: int, rows: int, width: int) -> np.ndarray:
-    """A Jacobian given per knot (K, rows, k ≤ width) or once (rows, k), as (K, rows, width) zero-padded."""
-    out = np.zeros((K, rows, width))
-    if jacobian is not None:
-        jacobian = np.broadcast_to(jacobian, (K, rows, jacobian.shape[-1]))
-        out[:, :, : jacobian.shape[-1]] = jacobian
-    return out
-
-
-def _term_objective(problem, data, Q, M, R, q, r) -> None:
-    r"""The per-knot Gauss–Newton blocks of the terms, by their own residuals and Jacobians.
-
-    With :math:`E_x = L\,\partial r/\partial x_j`, :math:`E_u = L\,\partial r/\partial u_{j-1}`
-    and :math:`e = Lr`: :math:`Q = 2E_x^TE_x`, :math:`M = 2E_u^TE_x`,
-    :math:`R = 2E_u^TE_u`, :math:`q = 2E_x^Te`, :math:`r = 2E_u^Te`, summed over the terms.
-    """
-    N, nx = q.shape
-    nu = r.shape[1]
-    for blocks in (Q, R, q, r):
-        blocks[:] = 0.0
-    for term in problem.costs:
-        L = term._sqrt
-        e = term.residual(data) @ L.T
-        K = e.shape[0]
-        jx, ju = term.jacobians(data)
-        Ex = L @ _per_knot(jx, K, L.shape[1], nx)
-        Eu = L @ _per_knot(ju, K, L.shape[1], nu)
-        knots = slice(N - K, N)
-        Q[knots] += 2.0 * np.einsum("kia,kib->kab", Ex, Ex)
-        M[knots] += 2.0 * np.einsum("kic,kib->kcb", Eu, Ex)
-        R[knots] += 2.0 * np.einsum("kic,kid->kcd", Eu, Eu)
-        q[knots] += 2.0 * np.einsum("kia,ki->ka", Ex, e)
-        r[knots] += 2.0 * np.einsum("kic,ki->kc", Eu, e)
-
-
-def _term_rows(problem, data, nx: int, nu: int):
-    """Rows of the non-box constraints by their own values and Jacobians: ``(Cx, Cu, l − c, u − c, order)``."""
-    N = data.horizon
-    parts = []
-    for constraint in problem.constraints:
-        if constraint.box:
-            continue
-        c = constraint.value(data)
-        jx, ju = constraint.jacobians(data)
-        size = c.shape[1]
-        parts.append((_per_knot(jx, N, size, nx), _per_knot(ju, N, size, nu), constraint.lower - c, constraint.upper - c))
-    if not parts:
-        return np.zeros((N, 0, nx)), np.zeros((N, 0, nu)), np.zeros((N, 0)), np.zeros((N, 0)), np.zeros(0, dtype=np.int64)
-    Cx, Cu, l, u = (np.concatenate(blocks, axis=1) for blocks in zip(*parts))
-    return Cx, Cu, l, u, _order(tuple(p[2].shape[1] for p in parts), N)
+def _rows(layout, Y: np.ndarray, N: int, nx: int):
+    """The constraints' rows per knot from their blocks: ``(Cx, Cu, l − c, u − c, order)``, stage-major."""
+    t0 = layout.n_costs
+    widths = []
+    for t, constraint in enumerate(layout.constraints):
+        if layout.index[1, t0 + t] != 0:
+            raise ParamsError("constraint", constraint.name, "covers the last knot only: the sparse QP has no rows for it")
+        widths.append(int(layout.index[2, t0 + t]))
+    start = layout.index[0, t0]
+    rows = Y[start:].reshape(-1, Y.shape[1])
+    order = _order(tuple(widths), N)
+    per_knot = rows[order].reshape(N, sum(widths), Y.shape[1]) if widths else np.zeros((N, 0, Y.shape[1]))
+    value = per_knot[:, :, 0]
+    lower, upper = layout.lower[order].reshape(N, -1), layout.upper[order].reshape(N, -1)
+    Cx = np.ascontiguousarray(per_knot[:, :, 1 : 1 + nx])
+    Cu = np.ascontiguousarray(per_knot[:, :, 1 + nx :])
+    return Cx, Cu, lower - value, upper - value, order
 
 
 def _free_rows(A: np.ndarray, B: np.ndarray, Cx: np.ndarray, Cu: np.ndarray) -> np.ndarray:

@@ -26,6 +26,8 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from .kkt import qp_kkt
+
 
 @dataclass
 class QP:
@@ -135,64 +137,30 @@ class QPResult:
     status: str = "not_run"
     extras: dict[str, Any] = field(default_factory=dict)
 
-    def primal_residual(self) -> float:
-        r"""Largest constraint violation, :math:`\max(|Az-b|, [Cz-u]_+, [l-Cz]_+, ...)`.
+    def residuals(self) -> tuple[float, float, float]:
+        r"""``(stationarity, primal, complementarity)`` at z (:func:`controllers.kkt.qp_kkt`, the one KKT residual); all ``inf`` without a solution.
 
-        Returns ``inf`` when there is no solution.
+        Stationarity :math:`\|Hz + g + A^Ty + C^Tw + w_b\|_\infty`; the largest violation
+        :math:`\max(|Az-b|, [Cz-u]_+, [l-Cz]_+, ...)`; the largest :math:`|w_i|` times the
+        distance of its row to the bound its sign selects (a positive multiplier belongs
+        on the upper bound, a negative one on the lower, module docstring), so a
+        multiplier of the wrong sign, or on a row off its bound, shows there.
         """
         if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp, z = self.qp, self.z
-        residual = 0.0
-        if qp.A is not None and qp.n_eq:
-            residual = max(residual, float(np.max(np.abs(qp.A @ z - qp.b))))
-        if qp.C is not None and qp.n_in:
-            cz = qp.C @ z
-            residual = max(residual, float(np.max(np.maximum(cz - qp.u, qp.l - cz))))
-        if qp.lb is not None:
-            residual = max(residual, float(np.max(qp.lb - z)))
-        if qp.ub is not None:
-            residual = max(residual, float(np.max(z - qp.ub)))
-        return max(residual, 0.0)
+            return math.inf, math.inf, math.inf
+        return qp_kkt(self.qp, np.asarray(self.z, dtype=float), self.w, self.w_box, self.y)
+
+    def primal_residual(self) -> float:
+        """Largest constraint violation (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[1]
 
     def dual_residual(self) -> float:
-        r"""Stationarity :math:`\|Hz + g + A^Ty + C^Tw + w_b\|_\infty`; ``inf`` without a solution."""
-        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp = self.qp
-        r = qp.H @ self.z + qp.g
-        if qp.A is not None and qp.n_eq and self.y is not None:
-            r = r + qp.A.T @ self.y
-        if qp.C is not None and qp.n_in and self.w is not None:
-            r = r + qp.C.T @ self.w
-        if self.w_box is not None:
-            r = r + self.w_box
-        return float(np.max(np.abs(r))) if r.size else 0.0
+        """Stationarity (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[0]
 
     def complementarity(self) -> float:
-        r"""Largest :math:`|w_i|` times the distance of its row to the bound its sign selects; ``inf`` without a solution.
-
-        A positive multiplier belongs on the upper bound, a negative one on the lower
-        bound (module docstring), so a multiplier of the wrong sign, or on a row off
-        its bound, shows here. Equality rows are complementary by construction.
-        """
-        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp, worst = self.qp, 0.0
-        pairs = []
-        if qp.C is not None and qp.n_in and self.w is not None:
-            pairs.append((qp.C @ self.z, self.w, qp.l, qp.u))
-        if self.w_box is not None:
-            n = qp.n
-            lb = np.full(n, -np.inf) if qp.lb is None else qp.lb
-            ub = np.full(n, np.inf) if qp.ub is None else qp.ub
-            pairs.append((self.z, self.w_box, lb, ub))
-        for value, multiplier, lower, upper in pairs:
-            bound = np.where(multiplier > 0, upper, lower)
-            on = multiplier != 0
-            if np.any(on):
-                worst = max(worst, float(np.max(np.abs(multiplier[on]) * np.abs(value[on] - bound[on]))))
-        return worst
+        """Complementarity (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[2]
 
     def is_optimal(self, eps_abs: float) -> bool:
         """True when both residuals are below ``eps_abs``."""

@@ -31,7 +31,8 @@ import numpy as np
 from brachio.exceptions import ParamsError
 
 from . import riccati_kernels
-from .kernels import all_finite, primal_and_complementarity
+from .kernels import all_finite
+from .kkt import primal_and_complementarity
 from .qp import QP
 
 
@@ -142,19 +143,20 @@ class StageQP:
     def kkt_residuals(
         self, violation: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None
     ) -> tuple[float, float, float]:
-        r"""The NLP's KKT residuals at the linearisation point, as :func:`controllers.horizon.qp_kkt_residuals` gives them for the condensed form.
+        r"""The NLP's KKT residuals at the linearisation point, as :func:`controllers.kkt.qp_kkt` gives them for the condensed form.
 
         Stationarity :math:`\|g + C^Tw + w_b\|_\infty` by the adjoint pass, the primal
         residual and the complementarity by
-        :func:`controllers.kernels.primal_and_complementarity` (``violation``: the rows',
-        in any order).
+        :func:`controllers.kkt.primal_and_complementarity` at Δ = 0, whose rows'
+        residuals are their violations (``violation``, kept for the callers, is not read).
         """
         stat = self.stationarity_vector(np.zeros(self.n), w, w_box)
         stationarity = float(np.max(np.abs(stat))) if stat.size else 0.0
         w_rows = np.zeros(0) if w is None else self.stage_multipliers(w).reshape(-1)
         w_bounds = np.zeros(0) if w_box is None else np.asarray(w_box, dtype=float).reshape(-1)
+        none = np.zeros(0)
         primal, comp = primal_and_complementarity(
-            self.l.reshape(-1), self.u.reshape(-1), self.lb.reshape(-1), self.ub.reshape(-1), w_rows, w_bounds, violation
+            none, self.l.reshape(-1), self.u.reshape(-1), self.lb.reshape(-1), self.ub.reshape(-1), none, w_rows, w_bounds
         )
         return stationarity, primal, comp
 

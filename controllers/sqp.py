@@ -1,0 +1,245 @@
+r"""The SQP (or RTI) iteration of one horizon: the body of :meth:`NMPC.solve` (see :mod:`controllers.nmpc`).
+
+:class:`SQP` is the part of :class:`~controllers.nmpc.NMPC` that solves a horizon from a
+measured state: QPs by the backend, the ℓ1-merit line search, the convergence tests,
+the elastic retry of an infeasible QP and the RTI's next linearisation point. It reads
+the controller's ``problem``, ``solver``, ``stage_solver``, ``elastic``, ``qp_times``
+and settings.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from brachio.exceptions import ParamsError, SolveFailed
+
+from . import kernels
+from .budget import Deadline
+from .knots import HorizonData
+from .plan import KKT, Plan, kkt_at, shift_controls
+from .qp import QP, QPResult
+from .solvers import WarmStart
+
+_EMPTY = np.zeros(0)
+
+
+class SQP:
+    """The horizon solve of the NMPC (a base of :class:`~controllers.nmpc.NMPC`)."""
+
+    def solve(
+        self,
+        x0: np.ndarray,
+        us: np.ndarray | None = None,
+        w: np.ndarray | None = None,
+        w_box: np.ndarray | None = None,
+        prepared: HorizonData | None = None,
+        deadline: Deadline | None = None,
+    ) -> Plan:
+        """Solve the horizon from ``x0`` by SQP (or one RTI step).
+
+        The RTI step: linearise at ``prepared`` embedded at ``x0``
+        (:meth:`HorizonProblem.embed`) or, without it, at the rollout of ``us`` from
+        ``x0``; solve one QP; take the full step. Then integrate the new plan from
+        ``x0`` for one control interval (s knots, the plan's first states) and, with its
+        derivatives, on from the state it reaches under the plan shifted by s
+        (:func:`shift_controls`): that second rollout gives the plan's remaining states
+        and is the next call's linearisation point (``Plan.prepared``). A call thus
+        integrates N + s knots, as many as without the preparation (N with derivatives,
+        then N for the plan's cost), less N − s.
+
+        Args:
+            x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
+            us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
+            w, w_box: Initial guesses of the multipliers (rows of C, bounds) for the
+                first QP; None (the default) solves it cold.
+            prepared: RTI only: a linearisation point with derivatives over the
+                horizon (the previous call's ``Plan.prepared``); its controls are the
+                guess, and ``us`` is ignored.
+            deadline: When to stop (:class:`~brachio.controllers.budget.Deadline`); None
+                for no time limit.
+
+        Returns:
+            The :class:`Plan`.
+
+        Raises:
+            SolveFailed: A QP was not solved, or a number was not finite; carries the
+                QP and its result.
+        """
+        settings, problem = self._settings, self.problem
+        sparse = settings.structure == "sparse"
+        solver = self.stage_solver if sparse else self.solver
+        N, nu = problem.horizon, problem.nu
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (self._robot.nq + self._robot.nv,):
+            raise ParamsError("x0", x0.tolist(), f"must have {self._robot.nq + self._robot.nv} entries")
+        if not kernels.all_finite(x0, _EMPTY):
+            raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
+        lo, hi = problem.control_bounds()
+        rti = settings.mode == "rti"
+        if rti and prepared is not None and prepared.us.shape == (N, nu) and prepared.A is not None:
+            data = problem.embed(prepared, x0)
+            us = data.us
+        else:
+            us = np.zeros((N, nu)) if us is None else np.minimum(np.maximum(np.asarray(us, dtype=float).reshape(N, nu), lo), hi)
+            # The first linearisation needs the derivatives: integrate with them at once.
+            data = problem.rollout(x0, us, derivatives=True)
+        cost = problem.cost(data)
+        if not math.isfinite(cost):
+            raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
+        mu = 0.0
+        status = "max_iter"
+        kkt = KKT()
+        result: QPResult | None = None
+        next_point = None
+        soft_qps, slack = 0, 0.0
+        iterations = 0  # QPs solved
+        while True:
+            # Convergence test before another QP: the NLP's KKT residuals at the new
+            # iterate (its exact gradient and constraint Jacobian, those of the QP
+            # there) with the last QP's multipliers. When they hold, that QP would only
+            # confirm Δ ≈ 0. After the first QP the test mostly fails (the shifted
+            # plan is off by the new state: 78 and 98 % of the calls of paper-1 and
+            # paper-2 take a second QP), so it is made on the QP that is needed then
+            # anyway; after later QPs it mostly holds, and is made first by one
+            # compiled call (HorizonProblem.kkt_residuals, the same numbers), the QP
+            # built only when it fails.
+            qp = None
+            if iterations >= 2 and not rti:
+                if sparse:  # the multiple-shooting QP costs O(N): the test is made on it
+                    qp = problem.linearize_stages(data)
+                    kkt = kkt_at(qp, data.violation, w, w_box)
+                else:
+                    kkt = KKT(*problem.kkt_residuals(data, w, w_box))
+                if kkt.ok(settings.tolerance):
+                    status = "converged"
+                    break
+            if qp is None:
+                qp = problem.linearize_stages(data) if sparse else problem.linearize(data)
+            if not (qp.finite() if sparse else kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
+                raise SolveFailed("the linearised QP is not finite", qp=qp)
+            violation = data.violation
+            if iterations == 1 and not rti:
+                kkt = kkt_at(qp, violation, w, w_box)
+                if kkt.ok(settings.tolerance):
+                    status = "converged"
+                    break
+            if iterations >= settings.max_iterations:
+                break
+            # Only the first QP of a call takes the given dual guess: between SQP
+            # iterations the cold start (ProxSuite's box and its own initial guess) took
+            # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
+            # Even an untimed call (the first) starts no QP that could never fit in a budget.
+            if deadline is not None and not self.qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
+                if iterations == 0:
+                    raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
+                status = "time_budget"
+                break
+            qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
+            if iterations == 0 and (w is not None or w_box is not None):
+                result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
+            else:
+                result = solver.solve(qp)
+            if deadline is not None and math.isfinite(deadline.budget):
+                self.qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
+            iterations += 1
+            if not result.found and settings.soft_limits and qp.n_in:
+                result = self._soft_solve(qp, result, deadline)  # elastic mode
+                soft_qps += 1
+                slack = max(slack, float(np.max(result.extras.get("slack", _EMPTY), initial=0.0)))
+            if not result.found:
+                raise SolveFailed(f"QP not solved: {result.status}", qp=qp, result=result)
+            w, w_box = result.w, result.w_box
+            kkt = kkt_at(qp, violation, w, w_box)
+            if not rti and kkt.ok(settings.tolerance):
+                status = "converged"
+                break
+            delta = result.z
+            if rti:
+                us = kernels.clipped_step(us, delta, 1.0, lo, hi)
+                data, next_point = self._plan_and_next_point(x0, us)
+                cost = problem.cost(data)
+                status = "rti"
+                break
+            # Line search on the ℓ1 merit function. The full step, usually accepted,
+            # is integrated with its derivatives, ready for the next linearisation.
+            v1 = kernels.total_and_largest(violation)[0]
+            mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
+            merit = cost + mu * v1
+            slope = float(qp.g @ delta) - mu * v1
+            alpha = 1.0
+            out_of_time = False
+            while True:
+                trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
+                trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
+                trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
+                trial_merit = trial_cost + mu * trial_violation
+                if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
+                    break
+                alpha *= 0.5
+                if alpha < settings.min_step:
+                    break
+                if deadline is not None and deadline.expired():
+                    out_of_time = True
+                    break
+            if out_of_time:
+                status = "time_budget"  # out of time in the line search: keep the last iterate
+                break
+            if not math.isfinite(trial_cost):
+                raise SolveFailed("a line-search trial is not finite", qp=qp, result=result)
+            us, data, cost = trial_us, trial, trial_cost
+            if alpha < settings.min_step:
+                status = "stalled"
+                break
+        # No copies: the rollout, the controls and the multipliers are this call's own.
+        return Plan(
+            xs=data.xs,
+            us=us,
+            X=data.X,
+            cost=float(cost),
+            kkt=kkt,
+            status=status,
+            iterations=iterations,
+            qp_status=result.status if result is not None else "",
+            w=w,
+            w_box=w_box,
+            prepared=next_point,
+            soft_qps=soft_qps,
+            slack=slack,
+        )
+
+
+    def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
+        """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
+        n, m = qp.n + qp.n_in, 2 * qp.n_in
+        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining(), self._settings.budget):
+            return hard
+        start = time.perf_counter()
+        result = self.elastic.solve(qp)
+        if deadline is not None and math.isfinite(deadline.budget):
+            self.qp_times.record(n, m, time.perf_counter() - start)
+        return result
+
+    def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
+        """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`)."""
+        problem = self.problem
+        N = problem.horizon
+        s = self._settings.shift
+        if s >= N:
+            return problem.rollout(x0, us), None
+        head = problem.rollout(x0, us[:s])
+        next_point = problem.rollout(head.xs[s], shift_controls(us, s), derivatives=True)
+        tail = N - s  # the plan's knots s+1..N are the next point's 1..N−s
+        plan = HorizonData(
+            x0=head.x0,
+            us=us,
+            xs=np.concatenate([head.xs, next_point.xs[1 : tail + 1]]),
+            X=np.concatenate([head.X, next_point.X[:tail]]),
+            Xdot=np.concatenate([head.Xdot, next_point.Xdot[:tail]]),
+        )
+        return plan, next_point
+
+
+__all__ = ["SQP"]

@@ -1,0 +1,161 @@
+r"""The one form of a horizon term: its residual and Jacobians per knot, written into shared blocks.
+
+Every cost term and every constraint of the horizon is a :class:`Term`. At each knot
+:math:`j` it covers (all of 1..N, or the last alone for a terminal term) it states, once,
+
+.. math::
+
+    r_j \in \mathbb R^m, \qquad
+    \frac{\partial r_j}{\partial x_j} \in \mathbb R^{m\times n_x}, \qquad
+    \frac{\partial r_j}{\partial u_{j-1}} \in \mathbb R^{m\times n_u},
+
+from the knot data (:class:`~controllers.knots.HorizonData`: the state, the control and
+the kinematics of the frames it names). :meth:`Term.fill` writes them as rows of one
+block array ``out`` of shape (rows, 1 + nx + nu): column 0 the residual, columns
+1..nx its state Jacobian, the last nu its control Jacobian, knot-major from row
+``start``. The horizon lays every term's rows out in one such array
+(:class:`Layout`), evaluates them once per rollout (:func:`evaluate`), and one compiled
+condensing (:mod:`controllers.condensing`) turns the blocks of every term, built-in or
+new, into the QP: a cost term's weight :math:`W = L^TL` scales its rows there, a
+constraint's bounds :math:`l \le r_j \le u` bound them.
+
+A new term is a subclass in one file with ``size``, ``terminal`` and :meth:`Term.fill`
+(the built-in terms call one compiled function there, vectorised over the knots);
+:mod:`controllers.clearance` is one. Terms are immutable: the problem replaces them
+(:meth:`HorizonProblem.set_target`, :meth:`HorizonProblem.replace_term`).
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .knots import HorizonData
+
+
+class Term(abc.ABC):
+    """A residual of ``size`` rows per knot with its Jacobians, at every knot or the last.
+
+    Attributes:
+        name: Short name, used in reports and error messages.
+        size: m, rows per knot.
+        terminal: True for a term on the last knot only.
+    """
+
+    name: str = "term"
+    size: int = 1
+    terminal: bool = False
+
+    def knots(self, horizon: int) -> int:
+        """K, the number of knots covered."""
+        return 1 if self.terminal else horizon
+
+    @abc.abstractmethod
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        r"""Write the rows of the K knots covered into ``out[start : start + K·m]``, knot-major.
+
+        Row ``start + k·m + a`` is row a of the k-th knot covered: column 0
+        :math:`r_{j,a}`, columns 1..nx :math:`\partial r_{j,a}/\partial x_j`, the last nu
+        :math:`\partial r_{j,a}/\partial u_{j-1}`. Every column is written when
+        ``jacobians`` (zeros included); only column 0 otherwise (``data`` may then have
+        no derivatives).
+        """
+
+    def blocks(self, data: "HorizonData") -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        r"""``(r, ∂r/∂x, ∂r/∂u)`` of shapes (K, m), (K, m, nx), (K, m, nu); the Jacobians None without derivatives."""
+        K, m, nx, nu = self.knots(data.horizon), self.size, data.nx, data.us.shape[1]
+        out = np.empty((K * m, 1 + nx + nu))
+        jacobians = data.derivatives
+        self.fill(data, out, 0, jacobians)
+        out = out.reshape(K, m, -1)
+        if not jacobians:
+            return out[:, :, 0], None, None
+        return out[:, :, 0], out[:, :, 1 : 1 + nx], out[:, :, 1 + nx :]
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    r"""Where each term's rows lie in the block array of a horizon, costs first, then constraints.
+
+    Attributes:
+        costs: The cost terms, in the problem's order.
+        constraints: The non-box constraints, in the problem's order (the QP's row order).
+        index: (3, T + 1) integers: row 0 each term's first row (and the total at T),
+            row 1 its first knot (0, or N − 1 for a terminal term), row 2 its size m.
+        L: The cost terms' weight roots :math:`W = L^TL`, zero-padded, (T_c, m, m).
+        lower, upper: Each constraint row's bounds, in the QP's row order, (rows_c,).
+        n_costs: T_c.
+        n_rows: The QP's rows of C (the constraints' rows).
+        width: 1 + nx + nu.
+    """
+
+    costs: tuple
+    constraints: tuple
+    index: np.ndarray
+    L: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    n_costs: int
+    n_rows: int
+    width: int
+
+    @classmethod
+    def of(cls, costs, constraints, horizon: int, nx: int, nu: int) -> "Layout":
+        """The layout of ``costs`` and ``constraints`` over ``horizon`` knots."""
+        terms = list(costs) + list(constraints)
+        index = np.zeros((3, len(terms) + 1), dtype=np.int64)
+        for t, term in enumerate(terms):
+            K = term.knots(horizon)
+            index[1, t], index[2, t] = horizon - K, term.size
+            index[0, t + 1] = index[0, t] + K * term.size
+        m = max([1] + [term.size for term in costs])
+        L = np.zeros((len(costs), m, m))
+        for t, term in enumerate(costs):
+            L[t, : term.size, : term.size] = term.sqrt
+        bounds = [
+            (np.tile(c.lower, c.knots(horizon)), np.tile(c.upper, c.knots(horizon))) for c in constraints
+        ]
+        lower = np.concatenate([b[0] for b in bounds]) if bounds else np.zeros(0)
+        upper = np.concatenate([b[1] for b in bounds]) if bounds else np.zeros(0)
+        n_costs = len(costs)
+        return cls(
+            costs=tuple(costs),
+            constraints=tuple(constraints),
+            index=index,
+            L=L,
+            lower=lower.astype(float),
+            upper=upper.astype(float),
+            n_costs=n_costs,
+            n_rows=int(index[0, -1] - index[0, n_costs]),
+            width=1 + nx + nu,
+        )
+
+
+def evaluate(layout: Layout, data: "HorizonData") -> np.ndarray:
+    """The block array of every term at ``data`` (with Jacobians when ``data`` has derivatives), kept on ``data``.
+
+    Evaluated once per layout and point: the cost, the KKT test and the QP of one
+    rollout share it.
+    """
+    jacobians = data.derivatives
+    kept = data.blocks
+    if kept is not None and kept[0] is layout and (kept[1] or not jacobians):
+        return kept[2]
+    out = np.empty((layout.index[0, -1], layout.width))
+    start = layout.index[0]
+    t = 0
+    for term in layout.costs:
+        term.fill(data, out, start[t], jacobians)
+        t += 1
+    for term in layout.constraints:
+        term.fill(data, out, start[t], jacobians)
+        t += 1
+    data.blocks = (layout, jacobians, out)
+    return out
+
+
+__all__ = ["Layout", "Term", "evaluate"]
