@@ -7,7 +7,8 @@ against the record:
     python benchmarks/compare_old_new.py check /tmp/old_loops.npz
 
 ``record`` runs paper-1 and paper-2 (paper settings), N = 50 RTI from paper-1 and the
-``reach`` preset from paper-1 and paper-2, 5 s each, and keeps every control call's
+``reach`` preset from paper-1 and paper-2, 5 s each, without a time budget (so that
+the machine's load cuts no call short), and keeps every control call's
 state and control and the hand's path. ``check`` replays each recorded sequence of
 states through a new controller (so that its warm starts are those of the recorded
 run) and compares the controls, then runs its own closed loops and compares the hand
@@ -15,6 +16,7 @@ paths; it prints the largest differences and exits 1 when a control differs by m
 than 1e-8 or a path by more than 1 mm.
 """
 
+import math
 import sys
 from dataclasses import replace
 
@@ -26,13 +28,15 @@ from brachio.scenarios import SCENARIOS
 
 
 def _cases():
-    paper = NMPCSettings.paper()
+    # No time budget: a call cut short by the machine's load would make the runs differ by chance.
+    paper = replace(NMPCSettings.paper(), time_budget=math.inf)
+    reach = replace(NMPCSettings.reach(), time_budget=math.inf)
     return {
         "paper-1": ("paper-1", paper),
         "paper-2": ("paper-2", paper),
         "N50-rti": ("paper-1", replace(paper, horizon=50, mode="rti")),
-        "reach-1": ("paper-1", NMPCSettings.reach()),
-        "reach-2": ("paper-2", NMPCSettings.reach()),
+        "reach-1": ("paper-1", reach),
+        "reach-2": ("paper-2", reach),
     }
 
 

@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from horizon_reference import reference_qp
 
 import brachio
 from brachio import ParamsError
@@ -21,18 +22,44 @@ def robot():
     return brachio.Robot()
 
 
-def test_rows_meet_finite_differences_of_the_rollout(robot):
-    """The condensed QP rows of the clearance are the derivative of its values in the controls."""
+def test_jacobians_meet_finite_differences_of_the_clearances(robot):
+    """The term's own ∂d/∂x_j is the central difference of its clearances in the angles (and zero in the speeds)."""
+    problem = build_problem(robot, NMPCSettings(horizon=4))
+    limit = ClearanceLimit(robot, [SPHERE, Sphere(0.5, -1.5, 0.3)], margin=0.02)
+    data = problem.rollout(PAPER_2, np.random.default_rng(1).normal(0.0, 3.0, (4, 2)), derivatives=True)
+    value, jx, ju = limit.blocks(data)
+    assert value.shape == (4, limit.size) and np.all(ju == 0.0) and np.all(jx[:, :, 3:] == 0.0)
+    h = 1e-6
+    for k in range(3):
+        moved = []
+        for sign in (1.0, -1.0):
+            xs = data.xs.copy()
+            xs[1:, k] += sign * h
+            moved.append(limit.blocks(type(data)(x0=data.x0, us=data.us, xs=xs, X=data.X, Xdot=data.Xdot))[0])
+        np.testing.assert_allclose(jx[:, :, k], (moved[0] - moved[1]) / (2 * h), atol=1e-7, err_msg=f"∂d/∂θ{k + 1}")
+
+
+def test_rows_meet_finite_differences_of_the_rollout_on_the_path_of_every_term(robot):
+    """Appended to a problem, the clearance is laid out with the built-in terms and its QP rows, from the one
+    compiled condensing, are the derivative of its values in the controls."""
     problem = build_problem(robot, NMPCSettings(horizon=8))
     limit = ClearanceLimit(robot, [SPHERE, Sphere(0.5, -1.5, 0.3)], margin=0.02)
+    problem.constraints.append(limit)
+    layout = problem.layout()
+    assert layout.constraints[-1] is limit and len(layout.constraints) == 3  # after the angle and speed limits
     rng = np.random.default_rng(0)
     us = rng.normal(0.0, 3.0, (8, 2))
     data = problem.rollout(PAPER_2, us, derivatives=True)
-    problem.linearize(data)
-    G, lower, upper = limit.qp_inequalities(data)
+    qp = problem.linearize(data)
+    rows = slice(qp.n_in - 8 * limit.size, qp.n_in)
+    G, lower, upper = qp.C[rows], qp.l[rows], qp.u[rows]
     value = limit.value(data).reshape(-1)
-    np.testing.assert_allclose(lower, 0.02 - value)
+    knot_1 = np.arange(value.size) < limit.size  # under Euler the angles at knot 1 are constants: free rows
+    assert np.all(np.isinf(lower[knot_1])) and np.all(data.free_rows[rows][knot_1]) and not data.free_rows[rows][~knot_1].any()
+    np.testing.assert_allclose(lower[~knot_1], 0.02 - value[~knot_1])
     assert np.all(np.isinf(upper))
+    H, g, C, l, u, free = reference_qp(problem, problem.rollout(PAPER_2, us, derivatives=True))
+    np.testing.assert_allclose(qp.C, C, rtol=0, atol=1e-12)
     h = 1e-6
     numeric = np.empty_like(G)
     for i in range(us.size):

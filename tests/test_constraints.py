@@ -34,7 +34,10 @@ def test_violation_is_the_distance_outside_the_bounds():
 def test_rows_are_the_sensitivities_of_the_bounded_coordinates():
     """The speed limit's QP rows are the velocity rows of ∂x_j/∂z, with bounds ±v_max − v_j."""
     data = _data(1)
-    C, l, u = JointVelocityLimit(ROBOT.v_max).qp_inequalities(data)
+    problem = build_problem(ROBOT, NMPCSettings(horizon=data.horizon))
+    problem.constraints = [JointVelocityLimit(ROBOT.v_max)]
+    qp = problem.linearize(data)
+    C, l, u = qp.C, qp.l, qp.u
     np.testing.assert_allclose(C, data.sensitivity[:, 3:, :].reshape(-1, data.us.size))
     np.testing.assert_allclose(u, (20.0 - data.xs[1:, 3:]).reshape(-1))
     np.testing.assert_allclose(l, (-20.0 - data.xs[1:, 3:]).reshape(-1))

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, Robot
-from brachio.controllers import NMPCSettings, build_problem
+from horizon_reference import reference_qp
+
+from brachio.controllers import CostTerm, NMPCSettings, build_problem
 from brachio.controllers.horizon import HorizonProblem
 
 ROBOT = Robot()
@@ -107,44 +109,39 @@ def test_linearize_matches_the_rollout_states():
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
-def test_compiled_path_agrees_with_the_terms_own_numpy_methods(integrator):
-    """The kernels' QP, cost and violations equal those built term by term in NumPy, to 1e-12."""
+def test_compiled_condensing_agrees_with_dense_numpy_from_the_terms_blocks(integrator):
+    """The QP, cost and violations equal those stacked densely in NumPy from each term's blocks, to 1e-12."""
     problem = _problem(integrator, horizon=6)
-    assert problem.compiled() is not None
-    reference = _problem(integrator, horizon=6)
-    reference.compiled = lambda: None  # every term by its own methods
     x0, us = _point(3, problem.horizon)
     us[2] = 40.0  # outside the torque box
     x0[4] = 30.0  # beyond the 20 rad/s speed limit: violated rows too
-    data, data_ref = problem.rollout(x0, us), reference.rollout(x0, us)
-    qp, qp_ref = problem.linearize(data), reference.linearize(data_ref)
-    for name in ("H", "g", "C", "l", "u", "lb", "ub"):
-        a, b = getattr(qp, name), getattr(qp_ref, name)
+    data = problem.rollout(x0, us)
+    qp = problem.linearize(data)
+    H, g, C, l, u, free = reference_qp(problem, problem.rollout(x0, us))
+    for name, b in (("H", H), ("g", g), ("C", C), ("l", l), ("u", u)):
+        a = getattr(qp, name)
         scale = max(1.0, float(np.abs(b[np.isfinite(b)]).max()))
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=f"QP field {name}")
-    np.testing.assert_array_equal(data.free_rows, data_ref.free_rows)
-    assert problem.cost(data) == pytest.approx(reference.cost(data_ref), rel=1e-12)
+    np.testing.assert_array_equal(data.free_rows, free)
+    expected_cost = sum(term.value(data) for term in problem.costs)
+    assert problem.cost(data) == pytest.approx(expected_cost, rel=1e-12)
     violation = problem.violation(data, data.free_rows)
     assert violation.sum() > 0  # the test sees violated rows
-    np.testing.assert_allclose(violation, reference.violation(data_ref, data_ref.free_rows), atol=1e-12)
+    expected = np.concatenate([c.violation(data).reshape(-1) for c in problem.rows_order()])
+    expected[free] = 0.0
+    np.testing.assert_allclose(violation, expected, atol=1e-12)
     # linearize leaves the same violations in the data, and the merit's two numbers agree.
     np.testing.assert_array_equal(data.violation, violation)
-    np.testing.assert_allclose(data_ref.violation, violation, atol=1e-12)
     cost, total = problem.cost_and_violation(data, data.free_rows)
     assert cost == problem.cost(data) and total == pytest.approx(violation.sum(), rel=1e-14)  # summed in another order
-    np.testing.assert_allclose(
-        reference.cost_and_violation(data_ref, data_ref.free_rows), (problem.cost(data), violation.sum()), rtol=1e-12
-    )
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 def test_kkt_residuals_in_one_call_are_those_of_the_qp(integrator):
-    """kkt_residuals(data, w, w_box) equals kkt_at on linearize's QP bit for bit, also with active multipliers and by NumPy."""
+    """kkt_residuals(data, w, w_box) equals kkt_at on linearize's QP bit for bit, also with active multipliers."""
     from brachio.controllers.nmpc import kkt_at
 
     problem = _problem(integrator, horizon=6)
-    reference = _problem(integrator, horizon=6)
-    reference.compiled = lambda: None  # every term by its own methods
     x0, us = _point(5, problem.horizon)
     us[1] = 40.0  # outside the torque box: the bounds' residuals count too
     rng = np.random.default_rng(6)
@@ -157,29 +154,56 @@ def test_kkt_residuals_in_one_call_are_those_of_the_qp(integrator):
         expected = kkt_at(qp, violation, *multipliers)
         got = problem.kkt_residuals(problem.rollout(x0, us, derivatives=True), *multipliers)
         assert got == (expected.stationarity, expected.primal, expected.complementarity)
-        by_numpy = reference.kkt_residuals(reference.rollout(x0, us, derivatives=True), *multipliers)
-        np.testing.assert_allclose(by_numpy, got, rtol=1e-12, atol=1e-12)
-    assert expected.stationarity > 0 and expected.primal > 0 and expected.complementarity > 0
+    assert expected.primal == max(violation.max(), 40.0 - ROBOT.tau_max[0])  # the rows' and the box's violations at Δ = 0
+    assert expected.stationarity > 0 and expected.complementarity > 0
 
 
-def test_changing_a_term_repacks_the_compiled_problem():
-    """A new target or a replaced term reaches the kernels at the next call; a term without a compiled form turns them off."""
+class _ControlWeightedSpeed(CostTerm):
+    """A test term of state and control at once: r_j = Ẋ_j + u_{j-1} (both in the plane), in NumPy."""
+
+    name = "mixed"
+
+    def fill(self, data, out, start, jacobians):
+        hand = data.frame("swing_hand")
+        N, nq, nu = data.horizon, data.nq, data.us.shape[1]
+        rows = out[start : start + 2 * N]
+        rows[:, 0] = (hand.Xdot + data.us).reshape(-1)
+        if jacobians:
+            rows[:, 1:] = 0.0
+            block = rows.reshape(N, 2, -1)
+            block[:, :, 1 : 1 + nq] = hand.dXdot_dq
+            block[:, :, 1 + nq : 1 + 2 * nq] = hand.J
+            block[:, :, 1 + 2 * nq :] = np.eye(nu)
+
+
+def test_a_new_term_takes_the_same_compiled_path_and_a_change_reaches_it():
+    """A new target, a replaced term and an appended subclass (of state and control) reach the QP at the next call."""
     problem = _problem()
     x0, us = _point(4, problem.horizon)
     data = problem.rollout(x0, us)
     before = problem.cost(data)
     problem.set_target((0.3, -0.1))
     problem.replace_term(problem.costs[2], problem.costs[2].replaced(weight=5.0))
+    data = problem.rollout(x0, us)
     expected = sum(term.value(data) for term in problem.costs)
     assert problem.cost(data) == pytest.approx(expected, rel=1e-12)
     assert problem.cost(data) != pytest.approx(before)
-
-    class Custom(type(problem.costs[1])):
-        kind = None
-
-    problem.costs.append(Custom(1.0))
-    assert problem.compiled() is None
+    problem.costs.append(_ControlWeightedSpeed(np.array([[2.0, 0.5], [0.5, 1.0]])))
+    assert problem.layout().costs[-1] is problem.costs[-1]
+    data = problem.rollout(x0, us)
     assert problem.cost(data) == pytest.approx(expected + problem.costs[-1].value(data), rel=1e-12)
+    qp = problem.linearize(data)
+    H, g, *_ = reference_qp(problem, problem.rollout(x0, us))
+    np.testing.assert_allclose(qp.H, H, rtol=0, atol=1e-12 * np.abs(H).max())
+    np.testing.assert_allclose(qp.g, g, rtol=0, atol=1e-12 * np.abs(g).max())
+
+
+def test_a_term_asking_for_an_unknown_frame_is_refused_naming_it():
+    """Knot data carry the hand's frame; another name is a ParamsError naming it."""
+    problem = _problem()
+    data = problem.rollout(*_point(4, problem.horizon))
+    with pytest.raises(ParamsError, match="elbow"):
+        data.frame("elbow")
 
 
 def test_shift_duals_moves_knots_forward():

@@ -5,7 +5,7 @@ import pytest
 
 from brachio import ParamsError, Robot
 from brachio.controllers import NMPCSettings, build_problem
-from brachio.controllers.horizon import qp_kkt_residuals
+from brachio.controllers.kkt import qp_kkt
 
 ROBOT = Robot()
 
@@ -33,13 +33,13 @@ def test_condensing_the_stage_qp_gives_the_horizons_condensed_qp(integrator):
 
 
 def test_kkt_residuals_match_the_condensed_ones():
-    """StageQP.kkt_residuals (adjoint pass) equals qp_kkt_residuals of the condensed QP for the same multipliers."""
+    """StageQP.kkt_residuals (adjoint pass) equals qp_kkt of the condensed QP at Δ = 0 for the same multipliers."""
     problem, qp, stages = _pair("euler", seed=3)
     rng = np.random.default_rng(1)
     w = rng.normal(size=qp.n_in) * (rng.uniform(size=qp.n_in) < 0.2)
     w_box = rng.normal(size=qp.n) * (rng.uniform(size=qp.n) < 0.2)
     violation = rng.uniform(size=qp.n_in)
-    expected = qp_kkt_residuals(qp, violation, w, w_box)
+    expected = qp_kkt(qp, None, w, w_box)
     np.testing.assert_allclose(stages.kkt_residuals(violation, w, w_box), expected, rtol=1e-12, atol=1e-12)
 
 
