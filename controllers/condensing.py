@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import FREE_ROW, jit, sensitivities, step_bounds, total_and_largest
+from .kernels import FREE_ROW, all_finite, jit, sensitivities, step_bounds, total_and_largest
 from .kkt import kkt_residuals
 
 
@@ -281,12 +281,16 @@ def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g,
     :func:`sensitivities` into S, :func:`condensed_objective` into H and g (g alone when
     H has shape (0, 0)), :func:`constraint_rows` into C, l, u and ``free``, the step's
     box into lb, ub (``lo``, ``hi``: the controls' box), :func:`violation`.
+
+    Returns:
+        True when H, g and C are finite.
     """
     sensitivities(A, B, S)
     condensed_objective(index, n_costs, L, Y, A, B, S, H, g)
     constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free)
     step_bounds(lo, hi, us, lb, ub)
     violation(n_costs, index, lower, upper, Y, free, out)
+    return all_finite(H, g) and all_finite(C, g)
 
 
 @jit

@@ -160,7 +160,7 @@ class _StateBox(FixedBounds):
             array.setflags(write=False)
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        state_rows(data.xs, self._columns, data.horizon - self.knots(data.horizon), start, jacobians, out)
+        state_rows(data.xs, self._columns, data.us.shape[0] - 1 if self.terminal else 0, start, jacobians, out)
 
 
 class JointPositionLimit(_StateBox):

@@ -214,7 +214,7 @@ class HandPositionCost(CostTerm):
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         frame = data.frame(self.frame)
-        first = data.horizon - 1 if self._terminal else 0
+        first = data.us.shape[0] - 1 if self._terminal else 0
         frame_position_rows(frame.X, frame.J if jacobians else _NO_JACOBIAN, self._target, first, start, jacobians, out)
 
 
@@ -226,7 +226,7 @@ class HandVelocityCost(CostTerm):
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         frame = data.frame(self.frame)
-        first = data.horizon - 1 if self._terminal else 0
+        first = data.us.shape[0] - 1 if self._terminal else 0
         if jacobians:
             frame_velocity_rows(frame.Xdot, frame.J, frame.dXdot_dq, first, start, True, out)
         else:

@@ -187,7 +187,9 @@ class HorizonProblem:
     def cost(self, data: HorizonData) -> float:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
         layout = self.layout()
-        return condensing.cost_value(layout.index, layout.n_costs, layout.L, evaluate(layout, data))
+        # A point with derivatives is about to be linearised: evaluate every term there, once.
+        Y = evaluate(layout, data, costs_only=not data.derivatives)
+        return condensing.cost_value(layout.index, layout.n_costs, layout.L, Y)
 
     def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
         """Violations of the non-box rows, in the QP's row order, shape (m,).
@@ -267,11 +269,11 @@ class HorizonProblem:
         H, g = np.empty((n, n)), np.empty(n)
         C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
         data.free_rows, data.violation = np.empty(m, dtype=np.bool_), np.empty(m)
-        condensing.linearization(
+        finite = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
             S, H, g, C, l, u, data.free_rows, lb, ub, data.violation,
         )  # fmt: skip
-        return QP._of_shapes_known(H, g, C, l, u, lb, ub)
+        return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite)
 
     def linearize_stages(self, data: HorizonData) -> "StageQP":
         r"""The same QP as :meth:`linearize` in multiple-shooting form, states kept: a :class:`~controllers.stage_qp.StageQP`.

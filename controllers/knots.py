@@ -103,7 +103,10 @@ class HorizonData:
         """
         if name != HAND:
             raise ParamsError("frame", name, f"is not a frame of the rollouts (they carry {HAND!r})")
-        return FrameData(self.X, self.Xdot, self.J, self.dXdot_dq)
+        kept = self.__dict__.get("_hand")  # made once per point: several terms read it
+        if kept is None or kept.X is not self.X or kept.J is not self.J or kept.Xdot is not self.Xdot:
+            kept = self.__dict__["_hand"] = FrameData(self.X, self.Xdot, self.J, self.dXdot_dq)
+        return kept
 
 
 __all__ = ["FrameData", "HAND", "HorizonData"]

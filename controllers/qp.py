@@ -26,6 +26,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from .kernels import all_finite
 from .kkt import qp_kkt
 
 
@@ -70,11 +71,19 @@ class QP:
                 raise ParamsError(f"QP.{name}", vector.shape, f"must have shape ({n},)")
 
     @classmethod
-    def _of_shapes_known(cls, H, g, C, l, u, lb, ub) -> "QP":
-        """A QP whose shapes its builder guarantees (:meth:`HorizonProblem.linearize`), without the checks (1 µs)."""
+    def _of_shapes_known(cls, H, g, C, l, u, lb, ub, finite: bool) -> "QP":
+        """A QP whose shapes its builder guarantees (:meth:`HorizonProblem.linearize`), without the checks (1 µs),
+        and whether H, g and C are finite (:meth:`finite`), as the builder found."""
         qp = object.__new__(cls)
-        qp.__dict__.update(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub, A=None, b=None)
+        qp.__dict__.update(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub, A=None, b=None, _finite=finite)
         return qp
+
+    def finite(self) -> bool:
+        """True when H, g and C (if any) are finite (no NaN, no ±inf)."""
+        known = self.__dict__.get("_finite")
+        if known is not None:
+            return known
+        return all_finite(self.H, self.g) and (self.C is None or all_finite(self.C, self.g))
 
     @property
     def n(self) -> int:
@@ -99,7 +108,7 @@ class QP:
         """Write the QP to a ``.npz`` file (atomically, :func:`brachio.io.save_npz`), to replay a failing solve."""
         from brachio.io import save_npz
 
-        save_npz(path, {k: v for k, v in self.__dict__.items() if v is not None})
+        save_npz(path, {k: v for k, v in self.__dict__.items() if v is not None and not k.startswith("_")})
 
     @classmethod
     def load(cls, path) -> "QP":

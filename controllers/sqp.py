@@ -118,7 +118,7 @@ class SQP:
                     break
             if qp is None:
                 qp = problem.linearize_stages(data) if sparse else problem.linearize(data)
-            if not (qp.finite() if sparse else kernels.all_finite(qp.H, qp.g) and kernels.all_finite(qp.C, _EMPTY)):
+            if not qp.finite():
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = data.violation
             if iterations == 1 and not rti:

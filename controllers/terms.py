@@ -91,6 +91,8 @@ class Layout:
         n_costs: T_c.
         n_rows: The QP's rows of C (the constraints' rows).
         width: 1 + nx + nu.
+        fills: ``(term.fill, first row)`` of every term, costs first.
+        shape: The block array's shape (rows, width).
     """
 
     costs: tuple
@@ -102,6 +104,8 @@ class Layout:
     n_costs: int
     n_rows: int
     width: int
+    fills: tuple
+    shape: tuple
 
     @classmethod
     def of(cls, costs, constraints, horizon: int, nx: int, nu: int) -> "Layout":
@@ -132,29 +136,27 @@ class Layout:
             n_costs=n_costs,
             n_rows=int(index[0, -1] - index[0, n_costs]),
             width=1 + nx + nu,
+            fills=tuple((term.fill, int(index[0, t])) for t, term in enumerate(terms)),
+            shape=(int(index[0, -1]), 1 + nx + nu),
         )
 
 
-def evaluate(layout: Layout, data: "HorizonData") -> np.ndarray:
+def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> np.ndarray:
     """The block array of every term at ``data`` (with Jacobians when ``data`` has derivatives), kept on ``data``.
 
     Evaluated once per layout and point: the cost, the KKT test and the QP of one
-    rollout share it.
+    rollout share it. With ``costs_only``, the constraints' rows may be left unwritten
+    (for :func:`controllers.condensing.cost_value` alone).
     """
     jacobians = data.derivatives
     kept = data.blocks
-    if kept is not None and kept[0] is layout and (kept[1] or not jacobians):
-        return kept[2]
-    out = np.empty((layout.index[0, -1], layout.width))
-    start = layout.index[0]
-    t = 0
-    for term in layout.costs:
-        term.fill(data, out, start[t], jacobians)
-        t += 1
-    for term in layout.constraints:
-        term.fill(data, out, start[t], jacobians)
-        t += 1
-    data.blocks = (layout, jacobians, out)
+    if kept is not None and kept[0] is layout and (kept[1] or not jacobians) and (kept[2] or costs_only):
+        return kept[3]
+    out = np.empty(layout.shape)
+    fills = layout.fills[: layout.n_costs] if costs_only else layout.fills
+    for fill, start in fills:
+        fill(data, out, start, jacobians)
+    data.blocks = (layout, jacobians, not costs_only, out)
     return out
 
 
