@@ -219,7 +219,11 @@ def condensed_objective(index, n_costs, L, Y, A, B, S, H, g):  # pragma: no cove
 
 @jit
 def constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free):  # pragma: no cover - compiled
-    r"""Rows :math:`J_xS_j\Delta + J_u\Delta_{j-1}` with bounds :math:`l - c_j`, :math:`u - c_j`, into C, l, u, ``free``."""
+    r"""Rows :math:`J_xS_j\Delta + J_u\Delta_{j-1}` with bounds :math:`l - c_j`, :math:`u - c_j`, into C, l, u, ``free``.
+
+    Only the first (j + 1)·nu columns of knot j's rows can be nonzero (S is block lower
+    triangular); a row of a single unit entry in :math:`J_x` is a copy of a row of S.
+    """
     N, nx, n = S.shape
     nu = n // N
     offset = index[0, n_costs]
@@ -227,19 +231,30 @@ def constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free):  # pragm
         m = index[2, t]
         row = index[0, t]
         for j in range(index[1, t], N):
+            width = (j + 1) * nu
             for a in range(m):
                 q = row - offset
-                for z in range(n):
-                    C[q, z] = 0.0
+                written = False
                 for c in range(nx):
                     d = Y[row, 1 + c]
-                    if d != 0.0:
-                        for z in range(n):
+                    if d == 0.0:
+                        continue
+                    if written:
+                        for z in range(width):
                             C[q, z] += d * S[j, c, z]
+                    else:
+                        for z in range(width):
+                            C[q, z] = d * S[j, c, z]
+                        written = True
+                if not written:
+                    for z in range(width):
+                        C[q, z] = 0.0
+                for z in range(width, n):
+                    C[q, z] = 0.0
                 for c in range(nu):
                     C[q, j * nu + c] += Y[row, 1 + nx + c]
                 moves = False
-                for z in range(n):
+                for z in range(width):
                     if abs(C[q, z]) > FREE_ROW:
                         moves = True
                         break
@@ -275,7 +290,7 @@ def cost_and_violation(index, n_costs, L, lower, upper, Y, free):  # pragma: no 
 
 
 @jit
-def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g, C, l, u, free, lb, ub, out):  # pragma: no cover
+def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g, C, l, u, free, lb, ub, out, check):  # pragma: no cover
     r"""The QP of :meth:`HorizonProblem.linearize` and its rows' violations (into ``out``), in one call.
 
     :func:`sensitivities` into S, :func:`condensed_objective` into H and g (g alone when
@@ -283,14 +298,14 @@ def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g,
     box into lb, ub (``lo``, ``hi``: the controls' box), :func:`violation`.
 
     Returns:
-        True when H, g and C are finite.
+        With ``check``, True when H, g and C are finite (True without ``check``).
     """
     sensitivities(A, B, S)
     condensed_objective(index, n_costs, L, Y, A, B, S, H, g)
     constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free)
     step_bounds(lo, hi, us, lb, ub)
     violation(n_costs, index, lower, upper, Y, free, out)
-    return all_finite(H, g) and all_finite(C, g)
+    return not check or (all_finite(H, g) and all_finite(C, g))
 
 
 @jit
@@ -313,7 +328,7 @@ def rollout_kkt(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, w, w_box):
     ub = np.empty(n)
     out = np.empty(m)
     empty = np.empty((0, 0))
-    linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, empty, g, C, l, u, free, lb, ub, out)
+    linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, empty, g, C, l, u, free, lb, ub, out, False)
     return kkt_residuals(empty, g, C, l, u, lb, ub, np.empty(0), w, w_box)
 
 

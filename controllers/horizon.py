@@ -271,7 +271,7 @@ class HorizonProblem:
         data.free_rows, data.violation = np.empty(m, dtype=np.bool_), np.empty(m)
         finite = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
-            S, H, g, C, l, u, data.free_rows, lb, ub, data.violation,
+            S, H, g, C, l, u, data.free_rows, lb, ub, data.violation, True,
         )  # fmt: skip
         return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite)
 
