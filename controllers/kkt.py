@@ -39,6 +39,8 @@ def primal_and_complementarity(values, l, u, lb, ub, z, w, w_box):  # pragma: no
     rows = values.shape[0] == m
     for i in range(m):
         v = values[i] if rows else 0.0
+        if v != v:  # NaN: max() would skip it
+            primal = np.inf
         primal = max(primal, l[i] - v, v - u[i])
         if w.shape[0] == m:
             wi = w[i]
@@ -50,6 +52,8 @@ def primal_and_complementarity(values, l, u, lb, ub, z, w, w_box):  # pragma: no
         at = z.shape[0] == nb
         for k in range(nb):
             v = z[k] if at else 0.0
+            if v != v:
+                primal = np.inf
             primal = max(primal, lb[k] - v, v - ub[k])
             if w_box.shape[0] == nb:
                 wk = w_box[k]
@@ -64,7 +68,7 @@ def kkt_residuals(H, g, C, l, u, lb, ub, z, w, w_box):  # pragma: no cover - com
     r"""``(stationarity, primal, complementarity)`` of the module docstring, without equality rows.
 
     ``z`` of size 0 is the point Δ = 0 (H unused); ``w``, ``w_box``, ``lb``/``ub`` of
-    size 0 count as absent.
+    size 0 count as absent. A NaN makes its residual infinite.
     """
     n = g.shape[0]
     m = C.shape[0]
@@ -86,7 +90,10 @@ def kkt_residuals(H, g, C, l, u, lb, ub, z, w, w_box):  # pragma: no cover - com
             r[k] += w_box[k]
     stat = 0.0
     for k in range(n):
-        stat = max(stat, abs(r[k]))
+        a = abs(r[k])
+        if a != a:  # NaN: max() would skip it
+            stat = np.inf
+        stat = max(stat, a)
     values = np.zeros(m if at else 0)
     if at:
         for i in range(m):

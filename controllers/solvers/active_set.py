@@ -48,6 +48,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from ..kkt import kkt_residuals
 from ..qp import QP, QPResult
 from .base import MAX_ITER, QPSolver, WarmStart
 
@@ -166,8 +167,8 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
         max_steps: Give up (:data:`STEP_LIMIT`) after more steps than this, when it is
             below 4·max_active + 8.
         eps: Tolerance of the result, as a solver's absolute tolerance: the stationarity
-            residual :math:`\|Hz + g + C^Tw + w_b\|_\infty`, every violation and every
-            active constraint's distance to its bound must be at most eps (constraints
+            residual :math:`\|Hz + g + C^Tw + w_b\|_\infty`, every violation and the
+            complementarity (:func:`controllers.kkt.kkt_residuals`) must be at most eps (constraints
             are added while violated by more than :math:`10^{-12}(1 + |b|)`).
         L: (n, n) work array, the Cholesky factor of H on return.
         z, w, w_box: The solution and multipliers (ProxSuite's signs: positive on an
@@ -297,37 +298,11 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
             w[index[a]] = value
         else:
             w_box[index[a] - m] = value
-    # The KKT conditions, each residual at most eps, written so that a NaN fails (max()
-    # would skip it); the multipliers' signs hold by construction.
-    for i in range(n):
-        t = g[i] + (w_box[i] if nb else 0.0)
-        for j in range(n):
-            t += H[i, j] * z[j]
-        for j in range(m):
-            t += C[j, i] * w[j]
-        if not abs(t) <= eps:
-            return INEXACT, steps, k
-    for j in range(m):
-        t = 0.0
-        for i in range(n):
-            t += C[j, i] * z[i]
-        if not (t - u[j] <= eps and l[j] - t <= eps):
-            return INEXACT, steps, k
-    for i in range(nb):
-        if not (z[i] - ub[i] <= eps and lb[i] - z[i] <= eps):
-            return INEXACT, steps, k
-    for a in range(k):  # complementarity: every active constraint on its bound
-        j = index[a]
-        value = z[j - m] if j >= m else 0.0
-        if j < m:
-            for i in range(n):
-                value += C[j, i] * z[i]
-        if j < m:
-            bound = u[j] if sides[a] > 0.0 else l[j]
-        else:
-            bound = ub[j - m] if sides[a] > 0.0 else lb[j - m]
-        if not abs(value - bound) <= eps:
-            return INEXACT, steps, k
+    # The KKT conditions, each residual at most eps (controllers.kkt, the one KKT residual;
+    # a NaN fails): stationarity, feasibility, and every active constraint on its bound.
+    stat, primal, comp = kkt_residuals(H, g, C, l, u, lb, ub, z, w, w_box)
+    if not (stat <= eps and primal <= eps and comp <= eps):
+        return INEXACT, steps, k
     return SOLVED, steps, k
 
 
