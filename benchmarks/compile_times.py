@@ -4,7 +4,7 @@ Numba's cache goes to a new temporary directory (``NUMBA_CACHE_DIR``), so every 
 the run needs is compiled and no file of the install is touched. Each compilation is
 timed in the process's CPU time by numba's ``numba:compile`` events; a kernel's time
 excludes the kernels it compiles on the way (they count for their own modules). Prints
-one line per module and the total [s]:
+one line per module and the total, then one per brachio kernel [s]:
 
     python benchmarks/compile_times.py
 """
@@ -24,7 +24,7 @@ class _Exclusive(event.Listener):
     """CPU seconds of each compilation less those of the compilations nested in it, by module."""
 
     def __init__(self):
-        self.stack, self.by_module = [], defaultdict(float)
+        self.stack, self.by_module, self.by_function = [], defaultdict(float), defaultdict(float)
 
     def on_start(self, ev):
         self.stack.append([time.process_time(), 0.0])
@@ -34,8 +34,11 @@ class _Exclusive(event.Listener):
         spent = time.process_time() - start
         if self.stack:
             self.stack[-1][1] += spent
-        module = getattr(getattr(ev.data.get("dispatcher"), "py_func", None), "__module__", "?")
+        function = getattr(ev.data.get("dispatcher"), "py_func", None)
+        module = getattr(function, "__module__", "?")
         self.by_module[module] += spent - nested
+        if module.startswith("brachio"):
+            self.by_function[f"{module}.{function.__name__}"] += spent - nested
 
 
 listener = _Exclusive()
@@ -46,3 +49,6 @@ with event.install_listener("numba:compile", listener):
 for module, seconds in sorted(listener.by_module.items(), key=lambda item: -item[1]):
     print(f"{module:40s} {seconds:6.1f}")
 print(f"{'total':40s} {sum(listener.by_module.values()):6.1f}")
+print()
+for function, seconds in sorted(listener.by_function.items(), key=lambda item: -item[1]):
+    print(f"{function:60s} {seconds:6.1f}")

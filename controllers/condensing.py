@@ -282,54 +282,39 @@ def violation(n_costs, index, lower, upper, Y, free, out):  # pragma: no cover -
 
 
 @jit
-def cost_and_violation(index, n_costs, L, lower, upper, Y, free):  # pragma: no cover - compiled
-    r"""``(Φ, Σ violations)``: :func:`cost_value` and the sum of :func:`violation`, the ℓ1 merit's two numbers."""
-    out = np.empty(lower.shape[0])
+def cost_and_violation(index, n_costs, L, lower, upper, Y, free, rows):  # pragma: no cover - compiled
+    r"""``(Φ, Σ violations)``: :func:`cost_value` and, with ``rows``, the sum of :func:`violation` (0 without).
+
+    The ℓ1 merit's two numbers at a line-search trial; the cost alone for a plan's.
+    """
+    out = np.empty(lower.shape[0] if rows else 0)
     violation(n_costs, index, lower, upper, Y, free, out)
     return cost_value(index, n_costs, L, Y), total_and_largest(out)[0]
 
 
 @jit
-def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g, C, l, u, free, lb, ub, out, check):  # pragma: no cover
-    r"""The QP of :meth:`HorizonProblem.linearize` and its rows' violations (into ``out``), in one call.
+def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g, C, l, u, free, lb, ub, out, check, w, w_box):  # pragma: no cover
+    r"""The QP of :meth:`HorizonProblem.linearize`, its rows' violations (into ``out``) and the NLP's KKT residuals, in one call.
 
     :func:`sensitivities` into S, :func:`condensed_objective` into H and g (g alone when
-    H has shape (0, 0)), :func:`constraint_rows` into C, l, u and ``free``, the step's
-    box into lb, ub (``lo``, ``hi``: the controls' box), :func:`violation`.
+    H has shape (0, 0): the KKT test), :func:`constraint_rows` into C, l, u and
+    ``free``, the step's box into lb, ub (``lo``, ``hi``: the controls' box),
+    :func:`violation`, and the KKT residuals with the multipliers ``w``, ``w_box`` (size
+    0: absent) at Δ = 0 (:func:`controllers.kkt.kkt_residuals`). One compiled function
+    for both uses, so that it is compiled once.
 
     Returns:
-        With ``check``, True when H, g and C are finite (True without ``check``).
+        ``(finite, stationarity, primal, complementarity)``; ``finite``: with ``check``,
+        True when H, g and C are finite (True without ``check``).
     """
     sensitivities(A, B, S)
     condensed_objective(index, n_costs, L, Y, A, B, S, H, g)
     constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free)
     step_bounds(lo, hi, us, lb, ub)
     violation(n_costs, index, lower, upper, Y, free, out)
-    return not check or (all_finite(H, g) and all_finite(C, g))
-
-
-@jit
-def rollout_kkt(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, w, w_box):  # pragma: no cover - compiled
-    r"""The NLP's KKT residuals at a rollout with derivatives: :func:`linearization` without H, then the QP's at Δ = 0.
-
-    Returns:
-        ``(stationarity, primal, complementarity)`` (:func:`controllers.kkt.kkt_residuals`).
-    """
-    N, nx, nu = B.shape
-    n = N * nu
-    m = lower.shape[0]
-    S = np.empty((N, nx, n))
-    g = np.empty(n)
-    C = np.empty((m, n))
-    l = np.empty(m)
-    u = np.empty(m)
-    free = np.empty(m, dtype=np.bool_)
-    lb = np.empty(n)
-    ub = np.empty(n)
-    out = np.empty(m)
-    empty = np.empty((0, 0))
-    linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, empty, g, C, l, u, free, lb, ub, out, False)
-    return kkt_residuals(empty, g, C, l, u, lb, ub, np.empty(0), w, w_box)
+    finite = not check or (all_finite(H, g) and all_finite(C, g))
+    stat, primal, comp = kkt_residuals(H, g, C, l, u, lb, ub, np.empty(0), w, w_box)
+    return finite, stat, primal, comp
 
 
 __all__ = [
@@ -339,6 +324,5 @@ __all__ = [
     "cost_value",
     "knot_objective",
     "linearization",
-    "rollout_kkt",
     "violation",
 ]

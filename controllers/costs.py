@@ -43,6 +43,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _NO_JACOBIAN = np.zeros((0, 2, 0))
+_AT_REST = np.zeros(2)
 
 
 def weight_matrix(name: str, value, size: int) -> np.ndarray:
@@ -136,35 +137,24 @@ class CostTerm(Term):
 
 
 @_jit
-def frame_position_rows(X, J, target, first, start, jacobians, out):  # pragma: no cover - compiled
-    r"""Rows :math:`r_j = X_j - X_{ref}`, :math:`\partial r/\partial x_j = [J_j, 0]` of the knots ``first``..N − 1 (rows of X)."""
+def frame_rows(V, target, J1, J2, first, start, jacobians, out):  # pragma: no cover - compiled
+    r"""Rows :math:`r_j = V_j - t`, :math:`\partial r/\partial x_j = [J_{1,j}, J_{2,j}, 0]` of the knots ``first``..N − 1 (rows of V).
+
+    A frame's position :math:`X - X_{ref}` (J1 = J, J2 of width 0) or velocity
+    :math:`\dot X` (t = 0, J1 = ∂Ẋ/∂θ, J2 = J): the Jacobians' columns are the state's first ones.
+    """
     row = start
-    for j in range(first, X.shape[0]):
+    k1, k2 = J1.shape[2], J2.shape[2]
+    for j in range(first, V.shape[0]):
         for a in range(2):
-            out[row, 0] = X[j, a] - target[a]
+            out[row, 0] = V[j, a] - target[a]
             if jacobians:
-                nq = J.shape[2]
                 for c in range(1, out.shape[1]):
                     out[row, c] = 0.0
-                for c in range(nq):
-                    out[row, 1 + c] = J[j, a, c]
-            row += 1
-
-
-@_jit
-def frame_velocity_rows(Xdot, J, dXdot_dq, first, start, jacobians, out):  # pragma: no cover - compiled
-    r"""Rows :math:`r_j = \dot X_j`, :math:`\partial r/\partial x_j = [\partial\dot X/\partial\theta, J]` of the knots ``first``..N − 1."""
-    row = start
-    for j in range(first, Xdot.shape[0]):
-        for a in range(2):
-            out[row, 0] = Xdot[j, a]
-            if jacobians:
-                nq = J.shape[2]
-                for c in range(1, out.shape[1]):
-                    out[row, c] = 0.0
-                for c in range(nq):
-                    out[row, 1 + c] = dXdot_dq[j, a, c]
-                    out[row, 1 + nq + c] = J[j, a, c]
+                for c in range(k1):
+                    out[row, 1 + c] = J1[j, a, c]
+                for c in range(k2):
+                    out[row, 1 + k1 + c] = J2[j, a, c]
             row += 1
 
 
@@ -215,7 +205,7 @@ class HandPositionCost(CostTerm):
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         frame = data.frame(self.frame)
         first = data.us.shape[0] - 1 if self._terminal else 0
-        frame_position_rows(frame.X, frame.J if jacobians else _NO_JACOBIAN, self._target, first, start, jacobians, out)
+        frame_rows(frame.X, self._target, frame.J if jacobians else _NO_JACOBIAN, _NO_JACOBIAN, first, start, jacobians, out)
 
 
 class HandVelocityCost(CostTerm):
@@ -228,9 +218,9 @@ class HandVelocityCost(CostTerm):
         frame = data.frame(self.frame)
         first = data.us.shape[0] - 1 if self._terminal else 0
         if jacobians:
-            frame_velocity_rows(frame.Xdot, frame.J, frame.dXdot_dq, first, start, True, out)
+            frame_rows(frame.Xdot, _AT_REST, frame.dXdot_dq, frame.J, first, start, True, out)
         else:
-            frame_velocity_rows(frame.Xdot, _NO_JACOBIAN, _NO_JACOBIAN, first, start, False, out)
+            frame_rows(frame.Xdot, _AT_REST, _NO_JACOBIAN, _NO_JACOBIAN, first, start, False, out)
 
 
 class TorqueCost(CostTerm):

@@ -189,7 +189,7 @@ class HorizonProblem:
         layout = self.layout()
         # A point with derivatives is about to be linearised: evaluate every term there, once.
         Y = evaluate(layout, data, costs_only=not data.derivatives)
-        return condensing.cost_value(layout.index, layout.n_costs, layout.L, Y)
+        return condensing.cost_and_violation(layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, _NO_ROWS, False)[0]
 
     def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
         """Violations of the non-box rows, in the QP's row order, shape (m,).
@@ -211,7 +211,7 @@ class HorizonProblem:
         layout = self.layout()
         free = free_rows if free_rows is not None else _NO_ROWS
         return condensing.cost_and_violation(
-            layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data), free
+            layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data), free, True
         )
 
     def kkt_residuals(
@@ -221,17 +221,10 @@ class HorizonProblem:
 
         ``(stationarity, primal, complementarity)``, bit for bit those of
         :func:`controllers.kkt.qp_kkt` on :meth:`linearize`'s QP at Δ = 0, in one
-        compiled call (:func:`controllers.condensing.rollout_kkt`) that does not keep
-        the QP.
+        compiled call (:func:`controllers.condensing.linearization` without H) that
+        does not keep the QP.
         """
-        if not data.derivatives:
-            self._derivatives(data)
-        layout = self.layout()
-        lo, hi = self.control_bounds()
-        return condensing.rollout_kkt(
-            layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data),
-            data.A, data.B, data.us, lo, hi, _EMPTY if w is None else w, _EMPTY if w_box is None else w_box,
-        )  # fmt: skip
+        return self._linearization(data, False, _EMPTY if w is None else w, _EMPTY if w_box is None else w_box)[1]
 
     # Linearisation ------------------------------------------------------------------
 
@@ -253,6 +246,10 @@ class HorizonProblem:
         ``data.sensitivity``, ``data.free_rows`` and ``data.violation`` (the rows'
         violations there).
         """
+        return self._linearization(data, True, _EMPTY, _EMPTY)[0]
+
+    def _linearization(self, data: HorizonData, hessian: bool, w: np.ndarray, w_box: np.ndarray) -> tuple[QP, tuple]:
+        """:func:`controllers.condensing.linearization` at ``data``: the QP (H when ``hessian``) and the KKT residuals with ``w``, ``w_box``."""
         N, nu = self.horizon, self.nu
         if not data.derivatives:
             self._derivatives(data)
@@ -262,18 +259,18 @@ class HorizonProblem:
         n, m = N * nu, layout.n_rows
         # S[k] holds ∂x_{k+1}/∂(u_0..u_k), zero in the later columns (module docstring).
         S = np.empty((N, nx, n))
-        data.sensitivity = S
-        data.linearized = True
         lo, hi = self.control_bounds()
         lb, ub = np.empty(n), np.empty(n)  # the box at the iterate, never infeasible (kernels.step_bounds)
-        H, g = np.empty((n, n)), np.empty(n)
+        H, g = np.empty((n, n) if hessian else (0, 0)), np.empty(n)
         C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
-        data.free_rows, data.violation = np.empty(m, dtype=np.bool_), np.empty(m)
-        finite = condensing.linearization(
+        free, violation = np.empty(m, dtype=np.bool_), np.empty(m)
+        finite, *kkt = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
-            S, H, g, C, l, u, data.free_rows, lb, ub, data.violation, True,
+            S, H, g, C, l, u, free, lb, ub, violation, hessian, w, w_box,
         )  # fmt: skip
-        return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite)
+        if hessian:
+            data.sensitivity, data.free_rows, data.violation, data.linearized = S, free, violation, True
+        return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite), tuple(kkt)
 
     def linearize_stages(self, data: HorizonData) -> "StageQP":
         r"""The same QP as :meth:`linearize` in multiple-shooting form, states kept: a :class:`~controllers.stage_qp.StageQP`.

@@ -10,7 +10,34 @@ with bounds :math:`l - c`, :math:`u - c`, free (±inf) when no entry exceeds
 
 import numpy as np
 
+from brachio.controllers import CostTerm
 from brachio.controllers.kernels import FREE_ROW
+
+
+class HandPlusTorque(CostTerm):
+    """A test cost of state and control at once, :math:`r_j = X_j + u_{j-1}` (or :math:`\\dot X_j + u_{j-1}`
+    with ``velocity``), written in NumPy as a new term would be: its blocks have a cross term M."""
+
+    name = "mixed"
+
+    def __init__(self, weight, velocity: bool = False) -> None:
+        super().__init__(weight)
+        self.velocity = velocity
+
+    def fill(self, data, out, start, jacobians):
+        hand = data.frame("swing_hand")
+        N, nq = data.horizon, data.nq
+        rows = out[start : start + 2 * N]
+        rows[:, 0] = ((hand.Xdot if self.velocity else hand.X) + data.us).reshape(-1)
+        if jacobians:
+            rows[:, 1:] = 0.0
+            block = rows.reshape(N, 2, -1)
+            if self.velocity:
+                block[:, :, 1 : 1 + nq], block[:, :, 1 + nq : 1 + 2 * nq] = hand.dXdot_dq, hand.J
+            else:
+                block[:, :, 1 : 1 + nq] = hand.J
+            block[:, :, 1 + 2 * nq :] = np.eye(2)
+
 
 
 def _rows(term, data):

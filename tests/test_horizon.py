@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, Robot
-from horizon_reference import reference_qp
+from horizon_reference import HandPlusTorque, reference_qp
 
-from brachio.controllers import CostTerm, NMPCSettings, build_problem
+from brachio.controllers import NMPCSettings, build_problem
 from brachio.controllers.horizon import HorizonProblem
 
 ROBOT = Robot()
@@ -158,24 +158,6 @@ def test_kkt_residuals_in_one_call_are_those_of_the_qp(integrator):
     assert expected.stationarity > 0 and expected.complementarity > 0
 
 
-class _ControlWeightedSpeed(CostTerm):
-    """A test term of state and control at once: r_j = Ẋ_j + u_{j-1} (both in the plane), in NumPy."""
-
-    name = "mixed"
-
-    def fill(self, data, out, start, jacobians):
-        hand = data.frame("swing_hand")
-        N, nq, nu = data.horizon, data.nq, data.us.shape[1]
-        rows = out[start : start + 2 * N]
-        rows[:, 0] = (hand.Xdot + data.us).reshape(-1)
-        if jacobians:
-            rows[:, 1:] = 0.0
-            block = rows.reshape(N, 2, -1)
-            block[:, :, 1 : 1 + nq] = hand.dXdot_dq
-            block[:, :, 1 + nq : 1 + 2 * nq] = hand.J
-            block[:, :, 1 + 2 * nq :] = np.eye(nu)
-
-
 def test_a_new_term_takes_the_same_compiled_path_and_a_change_reaches_it():
     """A new target, a replaced term and an appended subclass (of state and control) reach the QP at the next call."""
     problem = _problem()
@@ -188,7 +170,7 @@ def test_a_new_term_takes_the_same_compiled_path_and_a_change_reaches_it():
     expected = sum(term.value(data) for term in problem.costs)
     assert problem.cost(data) == pytest.approx(expected, rel=1e-12)
     assert problem.cost(data) != pytest.approx(before)
-    problem.costs.append(_ControlWeightedSpeed(np.array([[2.0, 0.5], [0.5, 1.0]])))
+    problem.costs.append(HandPlusTorque(np.array([[2.0, 0.5], [0.5, 1.0]]), velocity=True))
     assert problem.layout().costs[-1] is problem.costs[-1]
     data = problem.rollout(x0, us)
     assert problem.cost(data) == pytest.approx(expected + problem.costs[-1].value(data), rel=1e-12)

@@ -1,28 +1,12 @@
 """Tests of the multiple-shooting linearisation: the same rows, free rows and violations as the condensed one."""
 
 import numpy as np
+from horizon_reference import HandPlusTorque
 
 from brachio import Robot
-from brachio.controllers import CostTerm, NMPCSettings, build_problem
+from brachio.controllers import NMPCSettings, build_problem
 
 ROBOT = Robot()
-
-
-class _PositionPlusTorque(CostTerm):
-    """A test cost of state and control at once, r_j = X_j + u_{j-1}, in NumPy: its blocks have a cross term M."""
-
-    name = "mixed"
-
-    def fill(self, data, out, start, jacobians):
-        hand = data.frame("swing_hand")
-        N, nq = data.horizon, data.nq
-        rows = out[start : start + 2 * N]
-        rows[:, 0] = (hand.X + data.us).reshape(-1)
-        if jacobians:
-            rows[:, 1:] = 0.0
-            block = rows.reshape(N, 2, -1)
-            block[:, :, 1 : 1 + nq] = hand.J
-            block[:, :, 1 + 2 * nq :] = np.eye(2)
 
 
 def test_free_rows_and_violations_are_the_condensed_ones():
@@ -42,7 +26,7 @@ def test_free_rows_and_violations_are_the_condensed_ones():
 def test_a_new_term_of_state_and_control_gives_the_same_qp():
     """With a new cost term of state and control (M ≠ 0), the stage blocks condense to linearize's QP."""
     problem = build_problem(ROBOT, NMPCSettings(horizon=5, Q_terminal=2.0))
-    problem.costs[0] = _PositionPlusTorque((5.0, 15.0))
+    problem.costs[0] = HandPlusTorque((5.0, 15.0))
     rng = np.random.default_rng(4)
     x0 = np.concatenate([rng.uniform(-2.0, 2.0, 3), rng.normal(0.0, 1.0, 3)])
     us = rng.uniform(-10.0, 10.0, (5, 2))
