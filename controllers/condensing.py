@@ -301,12 +301,25 @@ def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g,
     ``free``, the step's box into lb, ub (``lo``, ``hi``: the controls' box),
     :func:`violation`, and the KKT residuals with the multipliers ``w``, ``w_box`` (size
     0: absent) at Δ = 0 (:func:`controllers.kkt.kkt_residuals`). One compiled function
-    for both uses, so that it is compiled once.
+    for both uses, so that it is compiled once. An output array of the wrong shape
+    (e.g. size 0, for the KKT test, which keeps none) is replaced by one of its own.
 
     Returns:
         ``(finite, stationarity, primal, complementarity)``; ``finite``: with ``check``,
         True when H, g and C are finite (True without ``check``).
     """
+    N, nx, nu = B.shape
+    n, m = N * nu, lower.shape[0]
+    if S.shape[0] != N or S.shape[2] != n:
+        S = np.empty((N, nx, n))
+    if g.shape[0] != n:
+        g = np.empty(n)
+    if C.shape[0] != m or C.shape[1] != n:
+        C = np.empty((m, n))
+    if l.shape[0] != m:
+        l, u, free, out = np.empty(m), np.empty(m), np.empty(m, dtype=np.bool_), np.empty(m)
+    if lb.shape[0] != n:
+        lb, ub = np.empty(n), np.empty(n)
     sensitivities(A, B, S)
     condensed_objective(index, n_costs, L, Y, A, B, S, H, g)
     constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free)

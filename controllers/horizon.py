@@ -59,6 +59,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 INTEGRATORS = ("euler", "rk4")
 _EMPTY = np.zeros(0)
+_EMPTY_2 = np.zeros((0, 0))
+_EMPTY_3 = np.zeros((0, 0, 0))
 _NO_ROWS = np.zeros(0, dtype=bool)
 
 
@@ -224,7 +226,16 @@ class HorizonProblem:
         compiled call (:func:`controllers.condensing.linearization` without H) that
         does not keep the QP.
         """
-        return self._linearization(data, False, _EMPTY if w is None else w, _EMPTY if w_box is None else w_box)[1]
+        if not data.derivatives:
+            self._derivatives(data)
+        layout = self.layout()
+        lo, hi = self.control_bounds()
+        # No outputs kept: the kernel makes its own arrays for the empty ones.
+        return condensing.linearization(
+            layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data), data.A, data.B,
+            data.us, lo, hi, _EMPTY_3, _EMPTY_2, _EMPTY, _EMPTY_2, _EMPTY, _EMPTY, _NO_ROWS, _EMPTY, _EMPTY, _EMPTY, False,
+            _EMPTY if w is None else w, _EMPTY if w_box is None else w_box,
+        )[1:]  # fmt: skip
 
     # Linearisation ------------------------------------------------------------------
 
@@ -246,10 +257,6 @@ class HorizonProblem:
         ``data.sensitivity``, ``data.free_rows`` and ``data.violation`` (the rows'
         violations there).
         """
-        return self._linearization(data, True, _EMPTY, _EMPTY)[0]
-
-    def _linearization(self, data: HorizonData, hessian: bool, w: np.ndarray, w_box: np.ndarray) -> tuple[QP, tuple]:
-        """:func:`controllers.condensing.linearization` at ``data``: the QP (H when ``hessian``) and the KKT residuals with ``w``, ``w_box``."""
         N, nu = self.horizon, self.nu
         if not data.derivatives:
             self._derivatives(data)
@@ -261,16 +268,15 @@ class HorizonProblem:
         S = np.empty((N, nx, n))
         lo, hi = self.control_bounds()
         lb, ub = np.empty(n), np.empty(n)  # the box at the iterate, never infeasible (kernels.step_bounds)
-        H, g = np.empty((n, n) if hessian else (0, 0)), np.empty(n)
+        H, g = np.empty((n, n)), np.empty(n)
         C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
         free, violation = np.empty(m, dtype=np.bool_), np.empty(m)
-        finite, *kkt = condensing.linearization(
+        finite = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
-            S, H, g, C, l, u, free, lb, ub, violation, hessian, w, w_box,
-        )  # fmt: skip
-        if hessian:
-            data.sensitivity, data.free_rows, data.violation, data.linearized = S, free, violation, True
-        return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite), tuple(kkt)
+            S, H, g, C, l, u, free, lb, ub, violation, True, _EMPTY, _EMPTY,
+        )[0]  # fmt: skip
+        data.sensitivity, data.free_rows, data.violation, data.linearized = S, free, violation, True
+        return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite)
 
     def linearize_stages(self, data: HorizonData) -> "StageQP":
         r"""The same QP as :meth:`linearize` in multiple-shooting form, states kept: a :class:`~controllers.stage_qp.StageQP`.
