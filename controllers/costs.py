@@ -44,6 +44,7 @@ if TYPE_CHECKING:  # pragma: no cover
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _NO_JACOBIAN = np.zeros((0, 2, 0))
 _AT_REST = np.zeros(2)
+_AT_REST.setflags(write=False)  # as the targets: one signature of frame_rows (alternating two costs ~5 µs a call)
 
 
 def weight_matrix(name: str, value, size: int) -> np.ndarray:

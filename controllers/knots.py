@@ -10,7 +10,7 @@ A term (:mod:`controllers.terms`) states its residual and Jacobians from a knot'
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Optional
+from typing import Optional, Protocol
 
 import numpy as np
 
@@ -19,8 +19,8 @@ from brachio.exceptions import ParamsError
 HAND = "swing_hand"
 
 
-class FrameData(NamedTuple):
-    """A frame's planar kinematics at the knots 1..N (index j − 1).
+class FrameData(Protocol):
+    """A frame's planar kinematics at the knots 1..N (index j − 1), as :meth:`HorizonData.frame` gives it.
 
     Attributes:
         X: Positions (x, y) [m], shape (N, 2).
@@ -103,10 +103,7 @@ class HorizonData:
         """
         if name != HAND:
             raise ParamsError("frame", name, f"is not a frame of the rollouts (they carry {HAND!r})")
-        kept = self.__dict__.get("_hand")  # made once per point: several terms read it
-        if kept is None or kept.X is not self.X or kept.J is not self.J or kept.Xdot is not self.Xdot:
-            kept = self.__dict__["_hand"] = FrameData(self.X, self.Xdot, self.J, self.dXdot_dq)
-        return kept
+        return self  # the hand's arrays are the data's own (nothing made: terms ask at every point)
 
 
 __all__ = ["FrameData", "HAND", "HorizonData"]

@@ -75,7 +75,7 @@ class SQP:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self._robot.nq + self._robot.nv,):
             raise ParamsError("x0", x0.tolist(), f"must have {self._robot.nq + self._robot.nv} entries")
-        if not kernels.all_finite(x0, _EMPTY):
+        if not kernels.all_finite(x0.reshape(1, -1), _EMPTY):  # 2-D: the one signature called from Python
             raise SolveFailed(f"x0 = {x0.tolist()} is not finite")
         lo, hi = problem.control_bounds()
         rti = settings.mode == "rti"
