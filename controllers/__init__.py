@@ -1,9 +1,12 @@
 """Controllers for brachiation robots: the interface and the NMPC of the paper.
 
-The NMPC is built from small parts, each its own module: cost terms (``costs``),
-constraints (``constraints``), the condensed horizon problem and its QP
-(``horizon``), the QP data (``qp``), the QP backends behind one interface
-(``solvers``), and the SQP/RTI controller (``nmpc``).
+The NMPC is built from small parts, each its own module: the term interface
+(``terms``: a residual and its Jacobians per knot, written once) and the knot data
+(``knots``), cost terms (``costs``), constraints (``constraints``), the condensed
+horizon problem (``horizon``) and its one compiled condensing (``condensing``), the QP
+data (``qp``) and its KKT residuals (``kkt``), the QP backends behind one interface
+(``solvers``), the settings (``settings``), plans (``plan``), the SQP/RTI iteration
+(``sqp``) and the controller (``nmpc``).
 """
 
 from .brachiate import Brachiate, BrachiateSettings
