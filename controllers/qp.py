@@ -26,6 +26,9 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from .kernels import all_finite
+from .kkt import qp_kkt
+
 
 @dataclass
 class QP:
@@ -68,11 +71,19 @@ class QP:
                 raise ParamsError(f"QP.{name}", vector.shape, f"must have shape ({n},)")
 
     @classmethod
-    def _of_shapes_known(cls, H, g, C, l, u, lb, ub) -> "QP":
-        """A QP whose shapes its builder guarantees (:meth:`HorizonProblem.linearize`), without the checks (1 µs)."""
+    def _of_shapes_known(cls, H, g, C, l, u, lb, ub, finite: bool) -> "QP":
+        """A QP whose shapes its builder guarantees (:meth:`HorizonProblem.linearize`), without the checks (1 µs),
+        and whether H, g and C are finite (:meth:`finite`), as the builder found."""
         qp = object.__new__(cls)
-        qp.__dict__.update(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub, A=None, b=None)
+        qp.__dict__.update(H=H, g=g, C=C, l=l, u=u, lb=lb, ub=ub, A=None, b=None, _finite=finite)
         return qp
+
+    def finite(self) -> bool:
+        """True when H, g and C (if any) are finite (no NaN, no ±inf)."""
+        known = self.__dict__.get("_finite")
+        if known is not None:
+            return known
+        return all_finite(self.H, self.g) and (self.C is None or all_finite(self.C, self.g))
 
     @property
     def n(self) -> int:
@@ -97,7 +108,7 @@ class QP:
         """Write the QP to a ``.npz`` file (atomically, :func:`brachio.io.save_npz`), to replay a failing solve."""
         from brachio.io import save_npz
 
-        save_npz(path, {k: v for k, v in self.__dict__.items() if v is not None})
+        save_npz(path, {k: v for k, v in self.__dict__.items() if v is not None and not k.startswith("_")})
 
     @classmethod
     def load(cls, path) -> "QP":
@@ -135,64 +146,30 @@ class QPResult:
     status: str = "not_run"
     extras: dict[str, Any] = field(default_factory=dict)
 
-    def primal_residual(self) -> float:
-        r"""Largest constraint violation, :math:`\max(|Az-b|, [Cz-u]_+, [l-Cz]_+, ...)`.
+    def residuals(self) -> tuple[float, float, float]:
+        r"""``(stationarity, primal, complementarity)`` at z (:func:`controllers.kkt.qp_kkt`, the one KKT residual); all ``inf`` without a solution.
 
-        Returns ``inf`` when there is no solution.
+        Stationarity :math:`\|Hz + g + A^Ty + C^Tw + w_b\|_\infty`; the largest violation
+        :math:`\max(|Az-b|, [Cz-u]_+, [l-Cz]_+, ...)`; the largest :math:`|w_i|` times the
+        distance of its row to the bound its sign selects (a positive multiplier belongs
+        on the upper bound, a negative one on the lower, module docstring), so a
+        multiplier of the wrong sign, or on a row off its bound, shows there.
         """
         if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp, z = self.qp, self.z
-        residual = 0.0
-        if qp.A is not None and qp.n_eq:
-            residual = max(residual, float(np.max(np.abs(qp.A @ z - qp.b))))
-        if qp.C is not None and qp.n_in:
-            cz = qp.C @ z
-            residual = max(residual, float(np.max(np.maximum(cz - qp.u, qp.l - cz))))
-        if qp.lb is not None:
-            residual = max(residual, float(np.max(qp.lb - z)))
-        if qp.ub is not None:
-            residual = max(residual, float(np.max(z - qp.ub)))
-        return max(residual, 0.0)
+            return math.inf, math.inf, math.inf
+        return qp_kkt(self.qp, np.asarray(self.z, dtype=float), self.w, self.w_box, self.y)
+
+    def primal_residual(self) -> float:
+        """Largest constraint violation (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[1]
 
     def dual_residual(self) -> float:
-        r"""Stationarity :math:`\|Hz + g + A^Ty + C^Tw + w_b\|_\infty`; ``inf`` without a solution."""
-        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp = self.qp
-        r = qp.H @ self.z + qp.g
-        if qp.A is not None and qp.n_eq and self.y is not None:
-            r = r + qp.A.T @ self.y
-        if qp.C is not None and qp.n_in and self.w is not None:
-            r = r + qp.C.T @ self.w
-        if self.w_box is not None:
-            r = r + self.w_box
-        return float(np.max(np.abs(r))) if r.size else 0.0
+        """Stationarity (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[0]
 
     def complementarity(self) -> float:
-        r"""Largest :math:`|w_i|` times the distance of its row to the bound its sign selects; ``inf`` without a solution.
-
-        A positive multiplier belongs on the upper bound, a negative one on the lower
-        bound (module docstring), so a multiplier of the wrong sign, or on a row off
-        its bound, shows here. Equality rows are complementary by construction.
-        """
-        if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
-            return math.inf
-        qp, worst = self.qp, 0.0
-        pairs = []
-        if qp.C is not None and qp.n_in and self.w is not None:
-            pairs.append((qp.C @ self.z, self.w, qp.l, qp.u))
-        if self.w_box is not None:
-            n = qp.n
-            lb = np.full(n, -np.inf) if qp.lb is None else qp.lb
-            ub = np.full(n, np.inf) if qp.ub is None else qp.ub
-            pairs.append((self.z, self.w_box, lb, ub))
-        for value, multiplier, lower, upper in pairs:
-            bound = np.where(multiplier > 0, upper, lower)
-            on = multiplier != 0
-            if np.any(on):
-                worst = max(worst, float(np.max(np.abs(multiplier[on]) * np.abs(value[on] - bound[on]))))
-        return worst
+        """Complementarity (:meth:`residuals`); ``inf`` without a solution."""
+        return self.residuals()[2]
 
     def is_optimal(self, eps_abs: float) -> bool:
         """True when both residuals are below ``eps_abs``."""
