@@ -126,7 +126,7 @@ class Clearance:
         return len(self.capsules) * len(self.spheres)
 
     def _end_points(self, Q: np.ndarray, jacobians: bool):
-        """Planar end points (K, C, 2, 2) at the angles ``Q`` (K, nq), and, if asked, their
+        r"""Planar end points (K, C, 2, 2) at the angles ``Q`` (K, nq), and, if asked, their
         Jacobians (K, C, 2, 2, nq): a point p on a link moves with joint j, an ancestor of
         the link, as :math:`\partial p/\partial\theta_j = s_j\,(p - o_j)^\perp` (the
         joint's origin :math:`o_j`, :math:`(x, y)^\perp = (-y, x)`, :math:`s_j = \pm1` its
