@@ -1,0 +1,111 @@
+"""The state observer in front of a controller (brachio.controllers.observer)."""
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError, Robot, simulate
+from brachio.controllers.observer import ObserverGains, StateObserver
+from brachio.robustness.wrappers import DelayedState
+
+ROBOT = Robot()
+HANGING = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])  # both arms and the body straight down: at rest
+SWINGING = np.array([-2.0, 0.5, 1.0, 0.0, 0.0, 0.0])  # released away from rest: it swings
+
+
+class Seen:
+    """A controller that records what it sees and sends a fixed torque."""
+
+    def __init__(self, u=(0.0, 0.0)):
+        self.x = []
+        self.u = np.asarray(u, dtype=float)
+
+    def __call__(self, t, x):
+        self.x.append(np.array(x))
+        return self.u.copy()
+
+
+def test_pass_through_gains_show_the_measurement():
+    """L_v = 1, L_q = L_d = 0 and no delay: the controller sees the measured state."""
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=1.0, angle=0.0))
+    for k, speed in enumerate((0.3, -0.2, 0.5)):
+        x = HANGING + np.array([0, 0, 0, speed, 0, 0])
+        observer(0.02 * k, x)
+        np.testing.assert_allclose(inner.x[-1], x, atol=1e-12)
+
+
+def test_speed_noise_is_cut_to_a_tenth_at_rest():
+    """At rest, speed noise of 0.5 rad/s reaches the controller with under a tenth of its spread; angles as measured."""
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT)
+    observer.reset(HANGING)
+    rng = np.random.default_rng(0)
+    for k in range(200):
+        x = HANGING.copy()
+        x[3:] += 0.5 * rng.standard_normal(3)
+        observer(0.02 * k, x)
+    seen = np.array(inner.x[20:])
+    np.testing.assert_array_equal(seen[:, :3], np.tile(HANGING[:3], (len(seen), 1)))
+    assert seen[:, 3:].std() < 0.05
+
+
+def _seen_against_truth(delay, gains, tau_ext=None, u=(0.0, 0.0), duration=1.0):
+    """Run the swinging robot with its sensor ``delay`` late; what the controller saw and the true states."""
+    inner = Seen(u)
+    observer = StateObserver(inner, ROBOT, gains, delay=delay)
+    sensor = DelayedState(observer, delay, ROBOT.nq)
+    ext = np.zeros(3) if tau_ext is None else np.asarray(tau_ext, dtype=float)
+
+    def disturbance(t, x):
+        sensor.record(t, x)
+        return ext
+
+    trajectory = simulate(ROBOT.copy(), SWINGING, sensor, duration, dt=0.01, control_interval=0.02, disturbance=disturbance)
+    truth = trajectory.x[::2][: len(inner.x)]
+    return np.array(inner.x), truth, observer
+
+
+def test_a_known_delay_is_predicted_over():
+    """40 ms late, the controller sees the present state within 1 mrad and 10 mrad/s, where the late state is 0.1 rad off."""
+    seen, truth, _ = _seen_against_truth(0.04, ObserverGains())
+    error = np.abs(seen[5:] - truth[5:])
+    assert error[:, :3].max() < 1e-3 and error[:, 3:].max() < 1e-2
+    bare = Seen()
+    sensor = DelayedState(bare, 0.04, ROBOT.nq)
+    trajectory = simulate(ROBOT.copy(), SWINGING, sensor, 1.0, dt=0.01, control_interval=0.02,
+                          disturbance=lambda t, x: sensor.record(t, x) or np.zeros(3))  # fmt: skip
+    late = np.array(bare.x)
+    assert np.abs(late[5:, :3] - trajectory.x[::2][5 : len(late), :3]).max() > 0.1
+
+
+def test_the_offset_estimate_finds_a_constant_joint_torque():
+    """A constant external torque on every joint: the offset estimate settles within 10 % of it."""
+    tau = np.array([0.5, -1.0, 2.0])
+    _, _, observer = _seen_against_truth(0.0, ObserverGains(offset=0.3), tau_ext=tau, duration=2.0)
+    np.testing.assert_allclose(observer.offset, tau, rtol=0.1, atol=0.05)
+
+
+def test_cancel_takes_the_actuated_offset_off_the_command():
+    """With cancel, the command is the inner torque minus the actuated part of the offset."""
+    observer = StateObserver(Seen((1.0, 1.0)), ROBOT, ObserverGains(offset=0.3, cancel=True))
+    observer.offset = np.array([5.0, 0.2, -0.3])
+    np.testing.assert_allclose(observer(0.0, HANGING), [0.8, 1.3])
+
+
+def test_the_observer_keeps_its_own_pinocchio_data():
+    """The inner controller keeps state in its robot's data between calls: the observer works on a copy."""
+    observer = StateObserver(Seen(), ROBOT)
+    assert observer.robot.data is not ROBOT.data
+
+
+@pytest.mark.parametrize("field, value", [("speed", 1.5), ("angle", -0.1), ("offset", 2.0), ("max_step", 0.0), ("cancel", 1)])
+def test_bad_gains_are_refused_by_name(field, value):
+    """A gain out of its range raises a ParamsError naming it."""
+    with pytest.raises(ParamsError, match=field):
+        ObserverGains(**{field: value})
+
+
+def test_a_negative_delay_is_refused():
+    """expect_delay refuses a negative delay, naming it."""
+    with pytest.raises(ParamsError, match="delay"):
+        StateObserver(Seen(), ROBOT).expect_delay(-0.01)
