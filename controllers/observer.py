@@ -35,6 +35,7 @@ import numpy as np
 from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
+from .actuator_estimate import FirstOrderActuatorEstimate
 from .wrapper import ControllerWrapper
 
 
@@ -47,6 +48,11 @@ class ObserverGains:
         angle: :math:`L_q` ≥ 0, speed correction per rad of angle innovation, times h.
         offset: :math:`L_d` in [0, 1], fraction of the acceleration defect taken into :math:`\\hat d`.
         cancel: Take the actuated part of :math:`\\hat d` off the command.
+        actuator: Learn a first-order actuator and command through its inverse
+            (:class:`~brachio.controllers.actuator_estimate.FirstOrderActuatorEstimate`),
+            the applied torque read from the angle and speed innovations (with no sensor delay only).
+        actuator_gate: Largest residual [rad/s] of that reading, and of its running mean
+            (factor 0.8 per call), for it to be learnt from.
         max_step: Longest RK4 step of the predictions [s].
     """
 
@@ -54,17 +60,20 @@ class ObserverGains:
     angle: float = 1.0
     offset: float = 0.0
     cancel: bool = False
+    actuator: bool = False
+    actuator_gate: float = 0.01
     max_step: float = 0.01
 
     def __post_init__(self) -> None:
-        for name, low, high in (("speed", 0.0, 1.0), ("angle", 0.0, math.inf), ("offset", 0.0, 1.0)):
+        for name, low, high in (("speed", 0.0, 1.0), ("angle", 0.0, math.inf), ("offset", 0.0, 1.0), ("actuator_gate", 0.0, math.inf)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (low <= value <= high):
                 raise ParamsError(f"gains.{name}", value, f"must be a number in [{low}, {high}]")
         if not (isinstance(self.max_step, (int, float)) and math.isfinite(self.max_step) and self.max_step > 0):
             raise ParamsError("gains.max_step", self.max_step, "must be a positive number of seconds")
-        if not isinstance(self.cancel, bool):
-            raise ParamsError("gains.cancel", self.cancel, "must be True or False")
+        for name in ("cancel", "actuator"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParamsError(f"gains.{name}", getattr(self, name), "must be True or False")
 
 
 class StateObserver(ControllerWrapper):
@@ -94,6 +103,8 @@ class StateObserver(ControllerWrapper):
         self.offset = np.zeros(self.robot.nv)
         self._times: list[float] = []
         self._torques: list[np.ndarray] = []
+        self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
+        self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
 
     def expect_delay(self, delay: float) -> None:
         """Tell the observer that measurements arrive ``delay`` [s] late (≥ 0)."""
@@ -136,6 +147,15 @@ class StateObserver(ControllerWrapper):
             estimate = self._x.copy()
         else:
             predicted = self.predict(self._x, self._s, s)
+            if self.actuator is not None and not self.delay:
+                applied, residual = self._applied_torque(predicted, y, h)
+                # only what the actuated torques explain, in a run whose readings keep explaining it
+                # (a noisy speed reading has by chance a small residual now and then)
+                self._residual = residual if self._residual is None else 0.8 * self._residual + 0.2 * residual
+                if max(residual, self._residual) <= gains.actuator_gate:
+                    self.actuator.observe(applied)
+                else:
+                    self.actuator.skip()
             estimate = y.copy()
             v_pred = predicted[nq:]
             estimate[nq:] = v_pred + gains.speed * (y[nq:] - v_pred) + gains.angle / h * (y[:nq] - predicted[:nq])
@@ -146,17 +166,45 @@ class StateObserver(ControllerWrapper):
             self._x, self._s = estimate, s
         return self.predict(estimate, s, t) if t > s else estimate.copy()
 
+    def _applied_torque(self, predicted: np.ndarray, y: np.ndarray, h: float) -> tuple[np.ndarray, float]:
+        r"""The torque held over the last interval: the one expected plus :math:`\delta`.
+
+        A speed error :math:`e` of the last estimate moves the predicted angles by
+        :math:`he` and the speeds by :math:`e`; a torque error :math:`\delta` moves them
+        by :math:`S_\theta\delta` and :math:`S_{\dot\theta}\delta` (finite differences of
+        1 N·m). So :math:`(\dot\theta - \dot\theta^{pred}) - (\theta - \theta^{pred})/h
+        \approx (S_{\dot\theta} - S_\theta/h)\,\delta`, free of :math:`e`, is solved for
+        :math:`\delta` by least squares (nv equations, nu unknowns); also returned, the
+        largest residual [rad/s]: large when the speeds are noisy or something else than
+        the actuated torques departs.
+        """
+        nq, expected = self.robot.nq, self._torques[-1]
+        sensitivity = np.empty((nq, self.robot.nu))
+        for j in range(self.robot.nu):
+            nudged = expected.copy()
+            nudged[j] += 1.0
+            self._torques[-1] = nudged
+            moved = self.predict(self._x, self._s, self._s + h) - predicted
+            self._torques[-1] = expected
+            sensitivity[:, j] = moved[nq:] - moved[:nq] / h
+        innovation = (y[nq:] - predicted[nq:]) - (y[:nq] - predicted[:nq]) / h
+        delta = np.linalg.lstsq(sensitivity, innovation, rcond=None)[0]
+        return expected + delta, float(np.max(np.abs(sensitivity @ delta - innovation)))
+
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         state = self.estimate(t, x)
         u = super().__call__(t, state)
         if self.gains.cancel:
             u = u - self.robot.B.T @ self.offset
         u = np.clip(u, -self.robot.tau_max, self.robot.tau_max)
+        expected = u
+        if self.actuator is not None and not self.delay:
+            u, expected = self.actuator.command(u)
         horizon = t - self.delay - 1e-9
         while len(self._times) > 1 and self._times[1] <= horizon:  # keep what the next prediction needs
             del self._times[0], self._torques[0]
         self._times.append(float(t))
-        self._torques.append(u.copy())
+        self._torques.append(expected.copy())
         return u
 
 

@@ -209,7 +209,8 @@ class Delay(Departure):
     """The controller sees the state ``delay`` [s] late (:class:`DelayedState`).
 
     The wrapper learns the plant's samples through the disturbance hook, which only
-    records them (:meth:`DelayedState.record`) and adds no torque.
+    records them (:meth:`DelayedState.record`) and adds no torque. A controller with an
+    ``expect_delay(delay)`` method is told the delay, as the benchmarks let it know.
     """
 
     delay: float
@@ -218,6 +219,9 @@ class Delay(Departure):
         _finite("delay", self.delay, 0.0)
 
     def apply(self, robot: Robot, controller: Any, rng: np.random.Generator, dt: float) -> "World":
+        expect_delay = getattr(controller, "expect_delay", None)
+        if callable(expect_delay):  # the delay is known to the controller (a StateObserver predicts over it)
+            expect_delay(self.delay)
         wrapped = DelayedState(controller, self.delay, robot.nq)
         zero = np.zeros(robot.nv)
 

@@ -22,6 +22,7 @@ from brachio.simulate import simulate
 from brachio.trajectory import Trajectory
 
 from .departures import Disturbance
+from .robust import RobustSettings, robust_controller
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,8 @@ class Task(abc.ABC):
         preset: The controller preset used when a sweep names none.
         duration: Simulated time of a run [s].
         dt: Sampling time [s]; control_interval: the controller's period [s].
+        robust: The margin and observer the task's controller adds to the preset's NMPC
+            (:func:`~brachio.robustness.robust.robust_controller`); None is the bare NMPC.
     """
 
     name: str
@@ -54,19 +57,20 @@ class Task(abc.ABC):
     duration: float
     dt: float = 0.01
     control_interval: float = 0.02
+    robust: RobustSettings | None = None
 
     @abc.abstractmethod
     def starts(self) -> dict[str, np.ndarray]:
         """Initial states (θ, θ̇) [rad, rad/s] by name; every one must succeed."""
 
     def controller(self, robot: Robot, preset: str) -> Any:
-        """The controller of ``preset`` on the nominal ``robot`` (the NMPC by default)."""
+        """The controller of ``preset`` on the nominal ``robot``: its NMPC, behind ``robust`` when set."""
         from brachio.controllers import NMPC, NMPCSettings
 
         settings = NMPCSettings.preset(preset)
         if settings.control_interval != self.control_interval:
             raise ParamsError("preset", preset, f"calls every {settings.control_interval} s, the task every {self.control_interval} s")
-        return NMPC(robot, settings)
+        return NMPC(robot, settings) if self.robust is None else robust_controller(robot, preset, self.robust)
 
     def run(self, plant: Robot, controller: Any, x0: np.ndarray, disturbance: Disturbance | None) -> Trajectory:
         """Simulate one start on ``plant`` (through :func:`brachio.simulate`)."""
@@ -90,7 +94,7 @@ def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str,
     }
     tolerance = 1e-9
     if not trajectory.success:
-        return trajectory.status, figures
+        return "; ".join(trajectory.failures), figures
     if np.any(trajectory.q > robot.q_upper + tolerance) or np.any(trajectory.q < robot.q_lower - tolerance):
         return f"joint limit: max |θ| = {figures['max_abs_q']:.4f} rad", figures
     if np.any(np.abs(trajectory.v) > robot.v_max + tolerance):
@@ -103,6 +107,10 @@ def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str,
 class ReachTask(Task):
     """``reach``: from the paper's two states, the hand at the grip at the end, limits kept.
 
+    Its controller is the preset's NMPC behind ``robust`` (by default the state
+    observer with the actuator estimate, :class:`~brachio.robustness.robust.RobustSettings`);
+    ``reach-nmpc`` is the same task with the bare NMPC.
+
     Success: after ``duration`` seconds the swing hand is within ``distance`` [m] of the
     target (the grip, (0, 0)) and slower than ``speed`` [m/s], and no joint angle, joint
     speed or torque ever left its limit, and the plant did not diverge.
@@ -113,8 +121,12 @@ class ReachTask(Task):
     def __init__(
         self, duration: float = 5.0, distance: float = REACH_DISTANCE, speed: float = REACH_SPEED,
         target: tuple[float, float] = (0.0, 0.0), name: str = "reach",
+        robust: RobustSettings | None = RobustSettings(),
     ) -> None:  # fmt: skip
         self.name = name
+        if robust is not None and not isinstance(robust, RobustSettings):
+            raise ParamsError("robust", robust, "must be a RobustSettings or None")
+        self.robust = robust
         for label, value in (("duration", duration), ("distance", distance), ("speed", speed)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ParamsError(label, value, "must be a positive number")
@@ -126,7 +138,7 @@ class ReachTask(Task):
     def __repr__(self) -> str:
         return (
             f"ReachTask(duration={self.duration!r}, distance={self.distance!r}, speed={self.speed!r}, "
-            f"target={tuple(self.target.tolist())!r}, name={self.name!r})"
+            f"target={tuple(self.target.tolist())!r}, name={self.name!r}, robust={self.robust!r})"
         )
 
     def starts(self) -> dict[str, np.ndarray]:
@@ -172,5 +184,6 @@ def get_task(name: "str | Task") -> Task:
 
 
 register_task(ReachTask())
+register_task(ReachTask(name="reach-nmpc", robust=None))  # the bare NMPC, to measure what the observer and margin add
 
 __all__ = ["Outcome", "ReachTask", "TASKS", "Task", "get_task", "limits_outcome", "register_task"]

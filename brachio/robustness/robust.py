@@ -1,0 +1,65 @@
+"""The robust controller of a task: the preset's NMPC behind a state observer, with a margin.
+
+A robustness campaign scores the controller a robot would be fielded with, not the
+bare NMPC: :func:`robust_controller` puts the preset's NMPC (its joint angle bounds
+tightened to ``q_margin``) behind a :class:`~brachio.controllers.observer.StateObserver`
+(speeds through the model, an optional torque offset, prediction over a known delay).
+The presets themselves, and so the paper's runs, are left as they are.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from brachio.controllers.observer import ObserverGains, StateObserver
+from brachio.exceptions import ParamsError
+from brachio.robot import Robot
+
+
+@dataclass(frozen=True)
+class RobustSettings:
+    """What :func:`robust_controller` adds to a preset.
+
+    Attributes:
+        q_margin: Tightening of the joint angle bounds in the NMPC's prediction [rad]
+            (the larger of it and the preset's own; 0 keeps the preset's: a wider one
+            moved the hand's resting point off the grip without keeping the pushes off
+            the limit, ``docs/robustness.md``).
+        gains: The observer's gains (by default with the actuator estimate).
+        time_budget: The NMPC's time budget per call [s] (``NMPCSettings.time_budget``);
+            ``math.inf`` (the default here) lets every QP run, so that a run's outcome does
+            not depend on the other load of the machine (a QP first timed while the
+            process was descheduled had its size refused for the rest of the run,
+            ``docs/robustness.md``); the run's own wall-time budget still bounds it.
+    """
+
+    q_margin: float = 0.0
+    gains: ObserverGains = field(default_factory=lambda: ObserverGains(actuator=True))
+    time_budget: float = math.inf
+
+    def __post_init__(self) -> None:
+        if isinstance(self.q_margin, bool) or not isinstance(self.q_margin, (int, float)) or not (
+            math.isfinite(self.q_margin) and self.q_margin >= 0
+        ):
+            raise ParamsError("q_margin", self.q_margin, "must be a finite number >= 0 [rad]")
+        if isinstance(self.time_budget, bool) or not isinstance(self.time_budget, (int, float)) or not self.time_budget > 0:
+            raise ParamsError("time_budget", self.time_budget, "must be a positive number of seconds or math.inf")
+        if not isinstance(self.gains, ObserverGains):
+            raise ParamsError("gains", self.gains, "must be an ObserverGains")
+
+
+def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None = None) -> Any:
+    """The NMPC of ``preset`` on the nominal ``robot``, with the margin and the observer of ``settings``."""
+    from brachio.controllers import NMPC, NMPCSettings
+
+    settings = RobustSettings() if settings is None else settings
+    nmpc_settings = NMPCSettings.preset(preset)
+    margin = max(nmpc_settings.q_margin, settings.q_margin)
+    nmpc = NMPC(robot, dataclasses.replace(nmpc_settings, q_margin=margin, time_budget=settings.time_budget))
+    return StateObserver(nmpc, robot, settings.gains)
+
+
+__all__ = ["RobustSettings", "robust_controller"]

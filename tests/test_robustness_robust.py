@@ -1,0 +1,51 @@
+"""The robust controller of a task (brachio.robustness.robust)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from brachio import ParamsError, Robot
+from brachio.controllers import NMPC, NMPCSettings
+from brachio.controllers.observer import ObserverGains, StateObserver
+from brachio.robustness import Delay, get_task
+from brachio.robustness.robust import RobustSettings, robust_controller
+
+ROBOT = Robot()
+
+
+def test_the_robust_controller_is_the_presets_nmpc_behind_the_observer():
+    """The NMPC of the preset, its angle margin the larger one and no time budget, behind a StateObserver."""
+    controller = robust_controller(ROBOT, "reach", RobustSettings(q_margin=0.004, gains=ObserverGains(speed=0.1)))
+    assert isinstance(controller, StateObserver) and isinstance(controller.inner, NMPC)
+    settings = controller.inner.settings
+    assert settings.q_margin == 0.004 and settings.time_budget == math.inf
+    assert settings.horizon == NMPCSettings.reach().horizon and controller.gains.speed == 0.1
+    assert robust_controller(ROBOT, "reach", RobustSettings(q_margin=0.0)).inner.settings.q_margin == NMPCSettings.reach().q_margin
+
+
+def test_the_presets_themselves_are_left_alone():
+    """Building robust controllers changes no preset (the paper's runs keep their numbers)."""
+    robust_controller(ROBOT, "paper")
+    assert NMPCSettings.reach().q_margin == 0.002 and NMPCSettings.reach().time_budget is None
+    assert NMPCSettings.paper().q_margin == 0.0 and NMPCSettings.paper().time_budget is None
+
+
+def test_reach_uses_the_robust_controller_and_reach_nmpc_the_bare_one():
+    """``reach`` scores the NMPC behind the observer; ``reach-nmpc`` the bare NMPC of the same preset."""
+    assert isinstance(get_task("reach").controller(ROBOT, "reach"), StateObserver)
+    assert isinstance(get_task("reach-nmpc").controller(ROBOT, "reach"), NMPC)
+
+
+def test_the_delay_departure_tells_the_observer():
+    """A delay departure tells a controller that can predict over it how late its measurements are."""
+    controller = robust_controller(ROBOT, "reach")
+    Delay(0.03).apply(ROBOT, controller, np.random.default_rng(0), 0.01)
+    assert controller.delay == 0.03
+
+
+@pytest.mark.parametrize("field, value", [("q_margin", -0.1), ("gains", 1.0), ("time_budget", 0.0)])
+def test_bad_settings_are_refused_by_name(field, value):
+    """A negative margin, gains that are not ObserverGains or a zero budget raise a ParamsError naming the field."""
+    with pytest.raises(ParamsError, match=field):
+        RobustSettings(**{field: value})
