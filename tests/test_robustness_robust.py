@@ -15,8 +15,9 @@ ROBOT = Robot()
 
 
 def test_the_robust_controller_is_the_presets_nmpc_behind_the_observer():
-    """The NMPC of the preset, its angle margin the larger one and no time budget, behind a StateObserver."""
-    controller = robust_controller(ROBOT, "reach", RobustSettings(q_margin=0.004, gains=ObserverGains(speed=0.1)))
+    """The NMPC of the preset, with the larger angle margin and the budget asked, behind a StateObserver."""
+    robust = RobustSettings(q_margin=0.004, gains=ObserverGains(speed=0.1), time_budget=math.inf)
+    controller = robust_controller(ROBOT, "reach", robust)
     assert isinstance(controller, StateObserver) and isinstance(controller.inner, NMPC)
     settings = controller.inner.settings
     assert settings.q_margin == 0.004 and settings.time_budget == math.inf

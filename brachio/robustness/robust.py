@@ -29,16 +29,17 @@ class RobustSettings:
             moved the hand's resting point off the grip without keeping the pushes off
             the limit, ``docs/robustness.md``).
         gains: The observer's gains (by default with the actuator estimate).
-        time_budget: The NMPC's time budget per call [s] (``NMPCSettings.time_budget``);
-            ``math.inf`` (the default here) lets every QP run, so that a run's outcome does
-            not depend on the other load of the machine (a QP first timed while the
-            process was descheduled had its size refused for the rest of the run,
-            ``docs/robustness.md``); the run's own wall-time budget still bounds it.
+        time_budget: The NMPC's time budget per call [s] (``NMPCSettings.time_budget``).
+            0.2 s here, ten control intervals: the NMPC times its QPs in wall time and
+            refuses a QP size whose fastest solve does not fit, so on this loaded machine
+            one solve of 20 ms (a descheduled process) refused that size for the rest of
+            the run, every later call falling back (``docs/robustness.md``); without a
+            budget, QPs that ProxSuite grinds to its iteration limit made runs of minutes.
     """
 
     q_margin: float = 0.0
     gains: ObserverGains = field(default_factory=lambda: ObserverGains(actuator=True))
-    time_budget: float = math.inf
+    time_budget: float = 0.2
 
     def __post_init__(self) -> None:
         if isinstance(self.q_margin, bool) or not isinstance(self.q_margin, (int, float)) or not (
