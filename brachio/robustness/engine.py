@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from os import PathLike
 from typing import Any, Callable, Sequence
 
+import numpy as np
 from distributed import WorkerPlugin
 
 from .cases import RUN_BUDGET, Case, run_case
@@ -39,7 +40,13 @@ class WarmKernels(WorkerPlugin):
 
 
 def warm_up(tasks: Sequence[Any] = ("reach",)) -> float:
-    """Run 0.1 s of each task's (names or tasks) first start, compiling or loading the kernels; the time [s]."""
+    """Run 0.1 s of each task's (names or tasks) first start, compiling or loading the kernels; the time [s].
+
+    Then one control call from a state that leaves the joint limits at once (angles at
+    their upper bounds, speeds of 5 rad/s outwards), whose QP is infeasible, so that the
+    NMPC's elastic (soft-limit) path is loaded too: its first solve took 0.9–2.5 s, in
+    every forked run that met one.
+    """
     from brachio.simulate import simulate
 
     from .cases import _nominal
@@ -52,6 +59,12 @@ def warm_up(tasks: Sequence[Any] = ("reach",)) -> float:
         x0 = next(iter(task.starts().values()))
         simulate(robot.copy(), x0, task.controller(robot, task.preset), 0.1, dt=task.dt,
                  control_interval=task.control_interval)  # fmt: skip
+        outside = np.concatenate([np.where(np.isfinite(robot.q_upper), robot.q_upper - 1e-3, 0.0), np.full(robot.nv, 5.0)])
+        controller = task.controller(robot, task.preset)
+        reset = getattr(controller, "reset", None)
+        if callable(reset):
+            reset(outside)
+        controller(0.0, outside)
     return time.perf_counter() - start
 
 

@@ -29,17 +29,18 @@ class RobustSettings:
             moved the hand's resting point off the grip without keeping the pushes off
             the limit, ``docs/robustness.md``).
         gains: The observer's gains (by default with the actuator estimate).
-        time_budget: The NMPC's time budget per call [s] (``NMPCSettings.time_budget``).
-            0.2 s here, ten control intervals: the NMPC times its QPs in wall time and
-            refuses a QP size whose fastest solve does not fit, so on this loaded machine
-            one solve of 20 ms (a descheduled process) refused that size for the rest of
-            the run, every later call falling back (``docs/robustness.md``); without a
-            budget, QPs that ProxSuite grinds to its iteration limit made runs of minutes.
+        time_budget: The NMPC's time budget per call [s] (``NMPCSettings.time_budget``);
+            none here (``math.inf``). The NMPC times its QPs in wall time and refuses a
+            QP size whose fastest solve does not fit, for the rest of the run: on this
+            loaded machine one hard QP of 20 ms (a descheduled process), or the reach
+            preset's elastic QP (240 variables, 0.35–0.9 s), refused its size and every
+            later call that needed it fell back (``docs/robustness.md``). The run's own
+            wall-time budget bounds a run instead.
     """
 
     q_margin: float = 0.0
     gains: ObserverGains = field(default_factory=lambda: ObserverGains(actuator=True))
-    time_budget: float = 0.2
+    time_budget: float = math.inf
 
     def __post_init__(self) -> None:
         if isinstance(self.q_margin, bool) or not isinstance(self.q_margin, (int, float)) or not (
