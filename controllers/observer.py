@@ -1,0 +1,211 @@
+r"""A state observer in front of a controller: speeds from the model, a torque offset, a known delay.
+
+Between two control calls the observer predicts the state with the nominal model (RK4
+steps of at most ``max_step`` under the torques it sent and its offset estimate
+:math:`\hat d`), then corrects the prediction with the measurement :math:`y = (\theta,
+\dot\theta)` taken at time :math:`s = t - \delta` (:math:`\delta` the sensor delay, known
+to the controller, :meth:`StateObserver.expect_delay`):
+
+.. math::
+
+    \hat\theta = \theta, \qquad
+    \hat{\dot\theta} = \dot\theta^{pred} + L_v(\dot\theta - \dot\theta^{pred})
+        + \frac{L_q}{h}(\theta - \theta^{pred}), \qquad
+    \hat d \leftarrow \hat d + L_d\, M(\hat\theta)\,\frac{\hat{\dot\theta} - \dot\theta^{pred}}{h}
+
+with :math:`h = s - s_{prev}` [s]. The angles are taken as measured (encoders), the speeds
+mostly from the angles through the model (:math:`L_v` small), and :math:`\hat d` [N·m]
+integrates the joint torque the model misses (friction, a slow actuator, a push).
+The estimate at :math:`s` is then carried over the delay to the present :math:`t` with
+the torques already sent, and the inner controller gets that. With ``cancel`` the
+actuated part of :math:`\hat d` is taken off the command, :math:`u = u_{inner} -
+B^T\hat d`, so that the plant meets :math:`u_{inner}` plus what the estimate misses.
+
+:math:`L_v = 1, L_q = L_d = 0, \delta = 0` passes the measurement through.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+from brachio.robot import Robot
+
+from .actuator_estimate import FirstOrderActuatorEstimate
+from .wrapper import ControllerWrapper
+
+
+@dataclass(frozen=True)
+class ObserverGains:
+    """Gains of :class:`StateObserver`.
+
+    Attributes:
+        speed: :math:`L_v` in [0, 1], weight of the measured speeds.
+        angle: :math:`L_q` ≥ 0, speed correction per rad of angle innovation, times h.
+        offset: :math:`L_d` in [0, 1], fraction of the acceleration defect taken into :math:`\\hat d`.
+        cancel: Take the actuated part of :math:`\\hat d` off the command.
+        actuator: Learn a first-order actuator and command through its inverse
+            (:class:`~brachio.controllers.actuator_estimate.FirstOrderActuatorEstimate`),
+            the applied torque read from the angle and speed innovations (with no sensor delay only).
+        actuator_gate: Largest residual [rad/s] of that reading, and of its running mean
+            (factor 0.8 per call), for it to be learnt from.
+        max_step: Longest RK4 step of the predictions [s].
+    """
+
+    speed: float = 0.05
+    angle: float = 1.0
+    offset: float = 0.0
+    cancel: bool = False
+    actuator: bool = False
+    actuator_gate: float = 0.01
+    max_step: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("speed", 0.0, 1.0), ("angle", 0.0, math.inf), ("offset", 0.0, 1.0), ("actuator_gate", 0.0, math.inf)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (low <= value <= high):
+                raise ParamsError(f"gains.{name}", value, f"must be a number in [{low}, {high}]")
+        if not (isinstance(self.max_step, (int, float)) and math.isfinite(self.max_step) and self.max_step > 0):
+            raise ParamsError("gains.max_step", self.max_step, "must be a positive number of seconds")
+        for name in ("cancel", "actuator"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParamsError(f"gains.{name}", getattr(self, name), "must be True or False")
+
+
+class StateObserver(ControllerWrapper):
+    """Estimates the present state (and a joint torque offset) before ``inner`` sees it.
+
+    Args:
+        inner: The controller.
+        robot: The nominal model (the controller's); the observer works on a copy.
+        gains: The observer's gains.
+        delay: :math:`\\delta`, how late the measurements are [s], ≥ 0.
+    """
+
+    def __init__(self, inner: Any, robot: Robot, gains: ObserverGains | None = None, delay: float = 0.0) -> None:
+        super().__init__(inner)
+        self.robot = robot.copy()  # its own Pinocchio data: the inner controller keeps state in the model's
+        self.gains = ObserverGains() if gains is None else gains
+        if not isinstance(self.gains, ObserverGains):
+            raise ParamsError("gains", gains, "must be an ObserverGains")
+        self.delay = 0.0
+        self.expect_delay(delay)
+        self._clear()
+
+    def _clear(self) -> None:
+        self._x: np.ndarray | None = None
+        self._s = 0.0
+        self._t0 = 0.0
+        self.offset = np.zeros(self.robot.nv)
+        self._times: list[float] = []
+        self._torques: list[np.ndarray] = []
+        self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
+        self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
+
+    def expect_delay(self, delay: float) -> None:
+        """Tell the observer that measurements arrive ``delay`` [s] late (≥ 0)."""
+        if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not (math.isfinite(delay) and delay >= 0):
+            raise ParamsError("delay", delay, "must be a finite number of seconds >= 0")
+        self.delay = float(delay)
+
+    def reset(self, x0: np.ndarray) -> None:
+        self._clear()
+        super().reset(x0)
+
+    def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
+        """The model's state at ``end`` [s] from ``x`` at ``start``, under the torques sent and :math:`\\hat d`.
+
+        The torque sent at call time :math:`t_i` is held until :math:`t_{i+1}`; before the
+        first call it is zero.
+        """
+        x = np.asarray(x, dtype=float)
+        times, torques = self._times, self._torques
+        cuts = sorted({start, end, *(t for t in times if start < t < end)})
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            held = [u for t, u in zip(times, torques) if t <= a + 1e-12]
+            u = held[-1] if held else np.zeros(self.robot.nu)
+            steps = max(1, math.ceil((b - a) / self.gains.max_step - 1e-9))
+            for _ in range(steps):
+                x = self.robot.rk4_step(x, u, (b - a) / steps, self.offset)
+        return x
+
+    def estimate(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Update the estimate with the measurement ``y`` seen at ``t`` (taken at ``t - delay``); the state at ``t``."""
+        y = np.asarray(y, dtype=float)
+        nq, gains = self.robot.nq, self.gains
+        if self._x is None:
+            self._t0 = t
+        s = max(t - self.delay, self._t0)  # before the first call the robot was held at rest
+        h = s - self._s
+        if self._x is None:
+            estimate = y.copy()
+        elif h <= 0.0:
+            estimate = self._x.copy()
+        else:
+            predicted = self.predict(self._x, self._s, s)
+            if self.actuator is not None and not self.delay:
+                applied, residual = self._applied_torque(predicted, y, h)
+                # only what the actuated torques explain, in a run whose readings keep explaining it
+                # (a noisy speed reading has by chance a small residual now and then)
+                self._residual = residual if self._residual is None else 0.8 * self._residual + 0.2 * residual
+                if max(residual, self._residual) <= gains.actuator_gate:
+                    self.actuator.observe(applied)
+                else:
+                    self.actuator.skip()
+            estimate = y.copy()
+            v_pred = predicted[nq:]
+            estimate[nq:] = v_pred + gains.speed * (y[nq:] - v_pred) + gains.angle / h * (y[:nq] - predicted[:nq])
+            if gains.offset:
+                inertia = self.robot.mass_matrix(estimate[:nq])
+                self.offset = self.offset + gains.offset * inertia @ (estimate[nq:] - v_pred) / h
+        if self._x is None or h > 0.0:
+            self._x, self._s = estimate, s
+        return self.predict(estimate, s, t) if t > s else estimate.copy()
+
+    def _applied_torque(self, predicted: np.ndarray, y: np.ndarray, h: float) -> tuple[np.ndarray, float]:
+        r"""The torque held over the last interval: the one expected plus :math:`\delta`.
+
+        A speed error :math:`e` of the last estimate moves the predicted angles by
+        :math:`he` and the speeds by :math:`e`; a torque error :math:`\delta` moves them
+        by :math:`S_\theta\delta` and :math:`S_{\dot\theta}\delta` (finite differences of
+        1 N·m). So :math:`(\dot\theta - \dot\theta^{pred}) - (\theta - \theta^{pred})/h
+        \approx (S_{\dot\theta} - S_\theta/h)\,\delta`, free of :math:`e`, is solved for
+        :math:`\delta` by least squares (nv equations, nu unknowns); also returned, the
+        largest residual [rad/s]: large when the speeds are noisy or something else than
+        the actuated torques departs.
+        """
+        nq, expected = self.robot.nq, self._torques[-1]
+        sensitivity = np.empty((nq, self.robot.nu))
+        for j in range(self.robot.nu):
+            nudged = expected.copy()
+            nudged[j] += 1.0
+            self._torques[-1] = nudged
+            moved = self.predict(self._x, self._s, self._s + h) - predicted
+            self._torques[-1] = expected
+            sensitivity[:, j] = moved[nq:] - moved[:nq] / h
+        innovation = (y[nq:] - predicted[nq:]) - (y[:nq] - predicted[:nq]) / h
+        delta = np.linalg.lstsq(sensitivity, innovation, rcond=None)[0]
+        return expected + delta, float(np.max(np.abs(sensitivity @ delta - innovation)))
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        state = self.estimate(t, x)
+        u = super().__call__(t, state)
+        if self.gains.cancel:
+            u = u - self.robot.B.T @ self.offset
+        u = np.clip(u, -self.robot.tau_max, self.robot.tau_max)
+        expected = u
+        if self.actuator is not None and not self.delay:
+            u, expected = self.actuator.command(u)
+        horizon = t - self.delay - 1e-9
+        while len(self._times) > 1 and self._times[1] <= horizon:  # keep what the next prediction needs
+            del self._times[0], self._torques[0]
+        self._times.append(float(t))
+        self._torques.append(expected.copy())
+        return u
+
+
+__all__ = ["ObserverGains", "StateObserver"]
