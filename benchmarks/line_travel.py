@@ -52,7 +52,7 @@ def measure(run: LineRun) -> dict:
     """One run's summary, with its control calls' wall and CPU times by phase.
 
     ``track`` is a call of the shrinking-horizon NMPC during a swing, ``plan`` the first
-    call of a swing, ``call`` every call that solves (plan, track and open-loop calls,
+    call of a swing, ``call`` every call that solves (plan, track, extension and open-loop calls,
     which refine the next swing's plan) but the run's first plan, made at rest before
     the robot moves (``first_plan_cpu_ms``). CPU time is the calling thread's
     (``step_info()["cpu_time"]``): on this shared machine other jobs stretch wall time.
@@ -62,7 +62,7 @@ def measure(run: LineRun) -> dict:
     stats = trajectory.stats
     phase, wall = stats.get("phase"), stats.get("solve_time")
     cpu = np.asarray(stats["cpu_time"], dtype=float) if "cpu_time" in stats else np.full(wall.shape, np.nan)
-    solving = np.isin(phase, ("plan", "track", "open_loop"))
+    solving = np.isin(phase, ("plan", "track", "extend", "open_loop"))
     first = int(np.argmax(solving))  # the run's first plan, made at rest before the robot moves
     summary["first_plan_cpu_ms"] = float(cpu[first] * 1e3)
     solving[first] = False

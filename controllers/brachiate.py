@@ -87,6 +87,12 @@ class BrachiateSettings:
         real_time: Hold every call after the run's first plan to the NMPC's time budget
             (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has.
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
+        extend_radius: A swing whose horizon runs out with the hand this close to its
+            grasp point [m] is extended by ``extend_time`` (a short horizon from the
+            state, at most ``max_extensions`` times in a row) rather than planned again
+            from scratch: the arrival missed the capture circle by a little.
+        extend_time: Duration [s] of an extension.
+        max_extensions: Extensions in a row before the swing is planned again.
         qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
         recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
     """
@@ -99,6 +105,9 @@ class BrachiateSettings:
     ahead_share: float = 0.5
     real_time: bool = True
     min_horizon: int = 3
+    extend_radius: float = 0.15
+    extend_time: float = 0.2
+    max_extensions: int = 3
     qp_max_iter: int = 300
     recover_gain: float = 2.0
 
@@ -115,6 +124,12 @@ class BrachiateSettings:
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
             raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
+        for name in ("extend_radius", "extend_time"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, "must be a finite number >= 0")
+        if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
+            raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
         for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
@@ -137,6 +152,7 @@ class Brachiate(Controller):
         nmpc: The swing NMPC, built at the first ``on_grip``.
         grip: The current :class:`brachio.travel.Grip`.
         retries: Swings planned again after a horizon ran out without a catch.
+        extensions: Swings extended (``extend_radius``) after a horizon ran out near the grasp.
     """
 
     def __init__(self, line: Line, settings: BrachiateSettings | None = None) -> None:
@@ -144,7 +160,8 @@ class Brachiate(Controller):
         self.settings = BrachiateSettings() if settings is None else settings
         self.nmpc: NMPC | None = None
         self.grip = None
-        self.retries = 0
+        self.retries = self.extensions = 0
+        self._extended = 0  # extensions in a row of the current swing
         self._us: np.ndarray | None = None  # the swing's remaining torques
         self._plan_now = True
         self._info: dict[str, Any] = {}
@@ -154,8 +171,8 @@ class Brachiate(Controller):
         self._timed = False
 
     def reset(self, x0: np.ndarray | None = None) -> None:
-        """Forget the swing and the retries."""
-        self.retries = 0
+        """Forget the swing, the retries and the extensions."""
+        self.retries = self.extensions = self._extended = 0
         self._us = None
         self._plan_now = True
         self._arrival, self._timed = None, False
@@ -176,6 +193,7 @@ class Brachiate(Controller):
             self.nmpc.robot = grip.robot
         self._us = self.ahead.take(grip.grasp + 1)
         self._arrival = None
+        self._extended = 0
         self._plan_now = True
 
     @property
@@ -207,8 +225,18 @@ class Brachiate(Controller):
         if nxt is None:
             self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
             return np.zeros(self.grip.robot.nu)
+        if self._us is not None and self._us.shape[0] < 1 and not self._plan_now and self._near(x, nxt):
+            # The horizon ran out a little short of the capture circle: a short extension.
+            self.extensions += 1
+            self._extended += 1
+            knots = max(int(round(self.settings.extend_time / self.settings.nmpc.dt)), self.settings.min_horizon)
+            self._us = None
+            u = self._solve(x, nxt, knots, self.settings.nmpc.max_iterations, "extend", deadline)
+            self._info["from_ahead"] = False
+            return u
         if self._us is None or self._us.shape[0] < 1 or self._plan_now:
             iterations = self.settings.plan_iterations
+            self._extended = 0
             if not self._plan_now:  # the horizon ran out without a catch: plan the way back cold
                 self.retries += 1
                 self._us = None
@@ -227,6 +255,13 @@ class Brachiate(Controller):
             self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
             return u
         return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track", deadline)
+
+    def _near(self, x: np.ndarray, grasp: int) -> bool:
+        """The hand within ``extend_radius`` of ``grasp``, and extensions left for this swing."""
+        if self._extended >= self.settings.max_extensions:
+            return False
+        hand = self.grip.robot.end_effector(x[: self.grip.robot.nq])
+        return bool(np.hypot(*(hand - self.grip.target(grasp))) <= self.settings.extend_radius)
 
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
         x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
@@ -277,7 +312,7 @@ class Brachiate(Controller):
         return np.clip(u, -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, open_loop, hold), status, cost, horizon, retries, CPU time [s]
+        """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s]
         and the SQP iterations spent so far on the next swing's plan."""
         return dict(self._info)
 
