@@ -108,7 +108,9 @@ def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
 
 
 @pytest.mark.parametrize(
-    "field, value", [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5)]
+    "field, value",
+    [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
+     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""
@@ -124,3 +126,26 @@ def test_without_planning_ahead_each_swing_is_planned_to_convergence_at_its_firs
     first = np.flatnonzero((stats["phase"] == "plan") & (stats["horizon"] == 50))
     assert not np.any(stats["from_ahead"][first])
     assert [e["grasp"] for e in trajectory.events if e["kind"] == "catch"] == [2, 3]
+
+
+def test_a_swing_that_runs_out_near_its_grasp_is_extended_then_planned_again():
+    """Within extend_radius the spent horizon gets extend_time more (max_extensions in a row), then a new plan."""
+    settings = replace(UNHURRIED, swing_time=0.1, min_horizon=2, extend_radius=5.0, extend_time=0.06, max_extensions=1)
+    gait, _ = _gait(settings)
+    x = start_state(PARAMS, LINE)
+    phases = []
+    for k in range(9):
+        gait(0.02 * k, x)
+        info = gait.step_info()
+        phases.append((info["phase"], info["horizon"]))
+    assert phases[5] == ("extend", 3) and gait.extensions == 1
+    assert phases[8] == ("plan", 5) and gait.retries == 1
+
+
+def test_far_from_its_grasp_a_spent_swing_is_not_extended():
+    """Outside extend_radius (the rear hand is 2 m from grasp 2) the swing is planned again at once."""
+    gait, _ = _gait(replace(UNHURRIED, swing_time=0.1, min_horizon=2))
+    x = start_state(PARAMS, LINE)
+    for k in range(6):
+        gait(0.02 * k, x)
+    assert gait.step_info()["phase"] == "plan" and gait.extensions == 0 and gait.retries == 1
