@@ -47,8 +47,7 @@ from brachio.reroot import wrap
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
-from .solvers import proxsuite_stage
-from .swing_ahead import SwingAhead, near_obstacles
+from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
 def _swing_settings() -> NMPCSettings:
@@ -183,12 +182,7 @@ class Brachiate(Controller):
         self.grip = grip
         if self.nmpc is None:
             self.nmpc = NMPC(grip.robot, self.settings.nmpc)
-            # A QP made ill-conditioned by the weights kept ProxSuite busy for minutes at
-            # its default limits (seen, docs/line.md): past this it is a failed call.
-            self.nmpc.solver.max_iter = self.settings.qp_max_iter
-            stage = proxsuite_stage(self.nmpc.solver)
-            if stage is not None:
-                stage.infeasibility_solving = False
+            limit_qps(self.nmpc, self.settings.qp_max_iter)
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
         self._us = self.ahead.take(grip.grasp + 1)
@@ -273,6 +267,7 @@ class Brachiate(Controller):
             obstacles=self.near_obstacles(),
         )
         self.nmpc.settings = settings
+        limit_qps(self.nmpc, self.settings.qp_max_iter)
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)

@@ -27,6 +27,21 @@ from brachio.robot import Robot
 
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .solvers import proxsuite_stage
+
+
+def limit_qps(nmpc: NMPC, qp_max_iter: int) -> None:
+    """Bound a swing NMPC's QPs: ProxSuite's iteration limit, and no closest-feasible search.
+
+    A QP made ill-conditioned by the swing's weights kept ProxSuite busy for minutes at
+    its default limits, and its closest-feasible search on an infeasible one ran past a
+    minute (seen, ``docs/line.md``): past these it is a failed call, met by the fallback.
+    Applied again after each change of settings, which may rebuild the solver.
+    """
+    nmpc.solver.max_iter = qp_max_iter
+    stage = proxsuite_stage(nmpc.solver)
+    if stage is not None:
+        stage.infeasibility_solving = False
 
 
 def near_obstacles(line: Line, grip: np.ndarray, robot: Robot) -> tuple[Sphere, ...]:
@@ -112,11 +127,11 @@ class SwingAhead:
         )
         if self.nmpc is None:
             self.nmpc = NMPC(other, settings)
-            self.nmpc.solver.max_iter = self.qp_max_iter
         else:
             if self.nmpc.robot is not other:
                 self.nmpc.robot = other
             self.nmpc.settings = settings
+        limit_qps(self.nmpc, self.qp_max_iter)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
         except (SolveFailed, ValueError, FloatingPointError):
@@ -132,4 +147,4 @@ class SwingAhead:
         return us
 
 
-__all__ = ["SwingAhead", "near_obstacles"]
+__all__ = ["SwingAhead", "limit_qps", "near_obstacles"]
