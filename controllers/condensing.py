@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import FREE_ROW, all_finite, jit, sensitivities, step_bounds, total_and_largest
+from .kernels import FREE_ROW, all_finite, jit, sensitivities, step_bounds, total_and_largest, transposed_product
 from .kkt import kkt_residuals
 
 
@@ -202,12 +202,7 @@ def condensed_objective(index, n_costs, L, Y, A, B, S, H, g):  # pragma: no cove
                 H[b * nu + k, c] += column[c]
         if b:
             # P_b = G_b + A_b^T P_{b+1} A_b, λ_b = h_b + A_b^T λ_{b+1} (knot b is row b − 1).
-            for i in range(nx):
-                for k in range(nx):
-                    w = 0.0
-                    for m in range(nx):
-                        w += A[b, m, i] * P[m, k]
-                    AP[i, k] = w
+            transposed_product(A[b], P, AP)
             for i in range(nx):
                 lam[i] = new_lam[i]
                 for k in range(nx):

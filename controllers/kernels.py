@@ -18,6 +18,18 @@ FREE_ROW = 1e-14
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")  # no zero-division checks: less code to compile (docs/first-run.md)
 
 
+
+@jit
+def transposed_product(A, P, out):  # pragma: no cover - compiled
+    r""":math:`A^TP` into ``out``, for square blocks (the step of a Riccati or condensing recursion)."""
+    n = A.shape[0]
+    for i in range(n):
+        for k in range(n):
+            w = 0.0
+            for m in range(n):
+                w += A[m, i] * P[m, k]
+            out[i, k] = w
+
 @jit
 def sensitivities(A, B, S):  # pragma: no cover - compiled
     r""":math:`S_1 = [B_0, 0..]`, :math:`S_{k+1} = A_kS_k + [0.., B_k, 0..]`, into S (N, nx, N·nu).

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .kernels import transposed_product
 from .solvers.active_set import backward, cholesky, forward
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -83,12 +84,7 @@ def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
             for c in range(nu):
                 K[j, c, b] = col[c]
         if j:
-            for a in range(nx):  # P = AᵀP̄A + HuxᵀK
-                for b in range(nx):
-                    s = 0.0
-                    for d in range(nx):
-                        s += A[j, d, a] * Pb[d, b]
-                    AP[a, b] = s
+            transposed_product(A[j], Pb, AP)  # P = AᵀP̄A + HuxᵀK
             for a in range(nx):
                 for b in range(a + 1):
                     s = 0.0
