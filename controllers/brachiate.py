@@ -22,8 +22,8 @@ That first call would be an SQP solved to convergence (some 10–30 QPs, several
 intervals): so it is made ahead. During each swing, what is left of each call's time
 budget refines the plan of the next swing from the catch the current plan predicts
 (:class:`~controllers.swing_ahead.SwingAhead`); the first call after the catch starts
-from it and corrects it in a few iterations. Every call after the run's first plan
-(made at rest, before the robot moves) is held to the NMPC's time budget.
+from it and corrects it in a few iterations. With ``real_time``, every call after the
+run's first plan (made at rest, before the robot moves) is held to the NMPC's time budget.
 
 When the horizon has run out without a catch the swing is planned again from where the
 robot is (it swings back and tries again), for ever, and the retries are counted. When
@@ -85,6 +85,8 @@ class BrachiateSettings:
             that calls stay well under the budget.
         real_time: Hold every call after the run's first plan to the NMPC's time budget
             (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has.
+            Off by default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell
+            short of 20 in a row with it, made 23 without; ``docs/line.md``).
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
         extend_radius: A swing whose horizon runs out with the hand this close to its
             grasp point [m] is extended by ``extend_time`` (a short horizon from the
@@ -102,7 +104,7 @@ class BrachiateSettings:
     plan_iterations: int = 3
     plan_ahead: bool = True
     ahead_share: float = 0.5
-    real_time: bool = True
+    real_time: bool = False
     min_horizon: int = 3
     extend_radius: float = 0.15
     extend_time: float = 0.2

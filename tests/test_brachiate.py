@@ -149,3 +149,14 @@ def test_far_from_its_grasp_a_spent_swing_is_not_extended():
     for k in range(6):
         gait(0.02 * k, x)
     assert gait.step_info()["phase"] == "plan" and gait.extensions == 0 and gait.retries == 1
+
+
+def test_with_real_time_every_call_after_the_first_plan_keeps_to_the_budget():
+    """real_time=True: the run's first plan is untimed; later calls stop at nmpc's budget (here 1 ns: at once)."""
+    gait, _ = _gait(replace(UNHURRIED, real_time=True))
+    x = start_state(PARAMS, LINE)
+    gait(0.0, x)
+    assert gait.step_info()["status"] == "converged"
+    gait.settings = replace(gait.settings, nmpc=replace(gait.settings.nmpc, time_budget=1e-9))
+    u = gait(0.02, x)
+    assert "time budget" in gait.step_info()["status"] and np.all(np.abs(u) <= 30.0)
