@@ -78,6 +78,12 @@ class Grip:
         return self.local(self.line.point(grasp))
 
 
+def other_root(robot: Robot) -> Robot:
+    """The robot rooted at ``robot``'s other hand: ``robot`` itself when the swap maps its parameters to themselves (Table 1)."""
+    swapped = swapped_params(robot.params)
+    return robot if swapped == robot.params else Robot(swapped)
+
+
 def start_state(params: RobotParams, line: Line, grasp: int = 1) -> np.ndarray:
     r"""Hanging from ``grasp`` by the support hand, the other hand on ``grasp − 1``, the body straight down, at rest.
 
@@ -129,8 +135,7 @@ class _Plant:
 
     def __init__(self, params: RobotParams, line: Line, gripper: Gripper, grasp: int) -> None:
         first = Robot(params)
-        swapped = swapped_params(params)
-        second = first if swapped == params else Robot(swapped)
+        second = other_root(first)
         self.robots = (first, second)
         self.floating = (FloatingRobot(first), FloatingRobot(second))
         self.line, self.gripper = line, gripper
@@ -368,4 +373,4 @@ def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     return q, root
 
 
-__all__ = ["EVENT_TOLERANCE", "Grip", "canonical_poses", "start_state", "travel"]
+__all__ = ["EVENT_TOLERANCE", "Grip", "canonical_poses", "other_root", "start_state", "travel"]

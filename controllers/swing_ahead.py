@@ -7,8 +7,8 @@ the current swing's plan ends at the next grasp point, and the catch that ends i
 impact map of that predicted arrival state (:meth:`brachio.impact.FloatingRobot.catch`),
 re-rooted at the new grip. :class:`SwingAhead` solves the next swing's horizon from that
 predicted state a little at a time: each control call of the current swing spends what
-is left of its time budget on SQP iterations of it (each iteration warm-started from the
-last, as the predicted state moves with the tracking). At the catch, the first call of
+is left of its share of the time budget on one SQP iteration of it (each warm-started
+from the last, as the predicted state moves with the tracking). At the catch, the first call of
 the new swing starts from this plan and only corrects it for the difference between the
 predicted and the measured state, in as few iterations as a tracking call.
 """
@@ -22,8 +22,9 @@ import numpy as np
 from brachio.exceptions import SolveFailed
 from brachio.impact import FloatingRobot
 from brachio.line import Line, Sphere
-from brachio.reroot import swapped_params, wrap
+from brachio.reroot import wrap
 from brachio.robot import Robot
+from brachio.travel import other_root
 
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
@@ -73,7 +74,6 @@ class SwingAhead:
         us: The plan's torques (knots, nu) [N·m], or None before its first iteration.
         x0: The predicted state after the catch, in the new root's coordinates.
         iterations: SQP iterations spent on this plan so far.
-        converged: The last iteration's status was ``"converged"``.
     """
 
     def __init__(self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int) -> None:
@@ -88,15 +88,12 @@ class SwingAhead:
         self.us: np.ndarray | None = None
         self.x0: np.ndarray | None = None
         self.iterations = 0
-        self.converged = False
 
     def _models(self, robot: Robot) -> tuple[FloatingRobot, Robot]:
         """The floating model of ``robot`` (for the impact) and the robot rooted at its other hand."""
         key = id(robot)
         if key not in self._robots:
-            swapped = swapped_params(robot.params)
-            other = robot if swapped == robot.params else Robot(swapped)
-            self._robots[key] = (FloatingRobot(robot), other)
+            self._robots[key] = (FloatingRobot(robot), other_root(robot))
         return self._robots[key]
 
     def refine(self, robot: Robot, arrival: np.ndarray, catch_grasp: int, deadline: Deadline) -> None:
@@ -138,7 +135,6 @@ class SwingAhead:
             return  # kept as it was: the next call tries again
         self.us = plan.us
         self.iterations += plan.iterations
-        self.converged = plan.status == "converged"
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""
