@@ -108,17 +108,18 @@ def _fields(N: int, nq: int, nu: int, F: int, single: bool) -> tuple[tuple, int]
     return tuple(zip(offsets[:-1], offsets[1:], shapes)), offsets[-1]
 
 
-def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool = False) -> tuple[np.ndarray, tuple]:
+def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool = False, fields: int = 11) -> tuple[np.ndarray, tuple]:
     """A work buffer for a rollout under ``us`` (N, nu) with F frames, started at ``x0``, and its views.
 
     :func:`brachio.kernels.euler_start` writes :math:`x_0`, the work state (θ, θ̇),
     :math:`Bu` and the first joint torque. The views are in the order of
-    :data:`brachio.kernels.FIELDS`; with ``single`` (F = 1) the frames' views have no frame axis.
+    :data:`brachio.kernels.FIELDS`, the first ``fields`` of them (a rollout without
+    derivatives needs 7); with ``single`` (F = 1) the frames' views have no frame axis.
     """
     us = np.asarray(us, dtype=float)
-    fields, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
+    layout, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
     work = np.empty(size)
-    views = tuple(work[a:b].reshape(shape) for a, b, shape in fields)
+    views = tuple(work[a:b].reshape(shape) for a, b, shape in layout[:fields])
     kernels.euler_start(np.asarray(x0, dtype=float).reshape(-1), us, robot.actuated, robot._knot_consts, work)
     return work, views
 
@@ -130,7 +131,7 @@ def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tup
     """
     model, data = robot.model, robot.data
     N, nu, F = us.shape[0], robot.nu, len(frames)
-    work, views = buffers(robot, x0, us, 0)
+    work, views = buffers(robot, x0, us, 0, fields=7)
     xs, q, v, tau = views[0], views[4], views[5], views[6]
     X, Xdot = np.empty((N * F, 2)), np.empty((N * F, 2))
     aba, advance, consts, plane = pin.aba, kernels.euler_advance, robot._knot_consts, robot.plane
@@ -148,7 +149,7 @@ def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tup
 def rk4(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
     """RK4 rollout and the frames' paths: ``(xs, X, Xdot)`` as :func:`euler` (rows knot-major)."""
     nq, N, F = robot.nq, us.shape[0], len(frames)
-    views = buffers(robot, x0, us, 0)[1]
+    views = buffers(robot, x0, us, 0, fields=4)[1]
     xs, tau_u = views[0], views[3]
     X, Xdot = np.empty((N * F, 2)), np.empty((N * F, 2))
     for k in range(N):

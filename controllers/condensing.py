@@ -217,7 +217,8 @@ def constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free):  # pragm
     r"""Rows :math:`J_xS_j\Delta + J_u\Delta_{j-1}` with bounds :math:`l - c_j`, :math:`u - c_j`, into C, l, u, ``free``.
 
     Only the first (j + 1)·nu columns of knot j's rows can be nonzero (S is block lower
-    triangular); a row of a single unit entry in :math:`J_x` is a copy of a row of S.
+    triangular, zero past them); a row of a single unit entry in :math:`J_x` (a state
+    limit) is a copy of a row of S.
     """
     N, nx, n = S.shape
     nu = n // N
@@ -229,25 +230,27 @@ def constraint_rows(index, n_costs, lower, upper, Y, S, C, l, u, free):  # pragm
             width = (j + 1) * nu
             for a in range(m):
                 q = row - offset
-                written = False
-                for c in range(nx):
-                    d = Y[row, 1 + c]
-                    if d == 0.0:
-                        continue
-                    if written:
-                        for z in range(width):
-                            C[q, z] += d * S[j, c, z]
-                    else:
-                        for z in range(width):
-                            C[q, z] = d * S[j, c, z]
-                        written = True
-                if not written:
+                unit = -1
+                entries = 0
+                for c in range(nx + nu):
+                    if Y[row, 1 + c] != 0.0:
+                        entries += 1
+                        unit = c
+                if entries == 1 and unit < nx and Y[row, 1 + unit] == 1.0:
+                    for z in range(n):
+                        C[q, z] = S[j, unit, z]
+                else:
                     for z in range(width):
                         C[q, z] = 0.0
-                for z in range(width, n):
-                    C[q, z] = 0.0
-                for c in range(nu):
-                    C[q, j * nu + c] += Y[row, 1 + nx + c]
+                    for c in range(nx):
+                        d = Y[row, 1 + c]
+                        if d != 0.0:
+                            for z in range(width):
+                                C[q, z] += d * S[j, c, z]
+                    for z in range(width, n):
+                        C[q, z] = 0.0
+                    for c in range(nu):
+                        C[q, j * nu + c] += Y[row, 1 + nx + c]
                 moves = False
                 for z in range(width):
                     if abs(C[q, z]) > FREE_ROW:

@@ -22,18 +22,16 @@ from __future__ import annotations
 import abc
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from brachio.exceptions import ParamsError
 
-from .costs import control_rows
-from .terms import Term
+from .rows import CONTROLS, NO_TARGET, STATES
+from .terms import CompiledTerm, Term
 
 if TYPE_CHECKING:  # pragma: no cover
     from .knots import HorizonData
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 def _bound(name: str, value, size: int) -> np.ndarray:
@@ -83,7 +81,7 @@ class Constraint(Term):
         return f"{type(self).__name__}(lower={self.lower.tolist()}, upper={self.upper.tolist()})"
 
 
-class TorqueLimit(Constraint):
+class TorqueLimit(Constraint, CompiledTerm):
     r"""Torque box :math:`|u_{j-1}| \le \tau_{max}` [N·m], eq. (9) with D = [I, −I]ᵀ.
 
     Args:
@@ -93,6 +91,7 @@ class TorqueLimit(Constraint):
 
     name = "torque"
     box = True
+    kind = CONTROLS
 
     def __init__(self, tau_max, nu: int = 2) -> None:
         self._tau_max = _bound("tau_max", tau_max, nu)
@@ -110,9 +109,6 @@ class TorqueLimit(Constraint):
     def upper(self) -> np.ndarray:
         return self.tau_max
 
-    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        control_rows(data.us, 0, start, jacobians, out)
-
 
 class FixedBounds(Constraint):
     """A constraint whose bounds are arrays fixed at construction, ``_lower`` and ``_upper``."""
@@ -129,22 +125,10 @@ class FixedBounds(Constraint):
         return self._upper
 
 
-@_jit
-def state_rows(xs, columns, first, start, jacobians, out):  # pragma: no cover - compiled
-    r"""Rows :math:`r_j = x_j[c]`, :math:`\partial r/\partial x_j = e_c^T` for the state columns c, knots ``first`` + 1..N."""
-    row = start
-    for j in range(first + 1, xs.shape[0]):
-        for i in range(columns.shape[0]):
-            out[row, 0] = xs[j, columns[i]]
-            if jacobians:
-                for c in range(1, out.shape[1]):
-                    out[row, c] = 0.0
-                out[row, 1 + columns[i]] = 1.0
-            row += 1
-
-
-class _StateBox(FixedBounds):
+class _StateBox(FixedBounds, CompiledTerm):
     """Bounds on some of the state's coordinates, at every knot."""
+
+    kind = STATES
 
     def __init__(self, lower, upper, offset: int, size: int) -> None:
         lower = np.broadcast_to(np.asarray(lower, dtype=float), (size,))
@@ -159,8 +143,8 @@ class _StateBox(FixedBounds):
         for array in (self._lower, self._upper, self._columns):
             array.setflags(write=False)
 
-    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        state_rows(data.xs, self._columns, data.us.shape[0] - 1 if self.terminal else 0, start, jacobians, out)
+    def parameters(self) -> tuple[np.ndarray, np.ndarray]:
+        return NO_TARGET, self._columns
 
 
 class JointPositionLimit(_StateBox):

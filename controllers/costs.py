@@ -9,8 +9,8 @@ Every term is a weighted sum of squared residuals over the knots it covers,
 where a *running* term covers the knots :math:`j = 1..N` (its residual may depend on
 :math:`x_j` and on :math:`u_{j-1}`, the pairing of eq. 20) and a *terminal* term only
 :math:`j = N`. A subclass states its residual and Jacobians per knot once, in
-:meth:`~controllers.terms.Term.fill` (the built-in terms by one compiled function
-each, below); the compiled condensing (:mod:`controllers.condensing`) turns the blocks
+:meth:`~controllers.terms.Term.fill` (the built-in terms are compiled kinds of
+:mod:`controllers.rows`); the compiled condensing (:mod:`controllers.condensing`) turns the blocks
 of every term into the Gauss–Newton pair :math:`(H, c)` of the condensed QP, as pink's
 ``Task`` does: with :math:`W = L^TL` and :math:`E = L\,\partial r/\partial z`,
 
@@ -30,21 +30,16 @@ from __future__ import annotations
 import copy
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from brachio.exceptions import ParamsError
 
-from .knots import HAND
-from .terms import Term
+from .rows import CONTROLS, FRAME_POSITION, FRAME_VELOCITY, NO_COLUMNS
+from .terms import CompiledTerm, Term
 
 if TYPE_CHECKING:  # pragma: no cover
     from .knots import HorizonData
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-_NO_JACOBIAN = np.zeros((0, 2, 0))
-_AT_REST = np.zeros(2)
-_AT_REST.setflags(write=False)  # as the targets: one signature of frame_rows (alternating two costs ~5 µs a call)
 
 
 def weight_matrix(name: str, value, size: int) -> np.ndarray:
@@ -137,45 +132,7 @@ class CostTerm(Term):
         return f"{type(self).__name__}({kind}, weight={self._weight.tolist()})"
 
 
-@_jit
-def frame_rows(V, target, J1, J2, first, start, jacobians, out):  # pragma: no cover - compiled
-    r"""Rows :math:`r_j = V_j - t`, :math:`\partial r/\partial x_j = [J_{1,j}, J_{2,j}, 0]` of the knots ``first``..N − 1 (rows of V).
-
-    A frame's position :math:`X - X_{ref}` (J1 = J, J2 of width 0) or velocity
-    :math:`\dot X` (t = 0, J1 = ∂Ẋ/∂θ, J2 = J): the Jacobians' columns are the state's first ones.
-    """
-    row = start
-    k1, k2 = J1.shape[2], J2.shape[2]
-    for j in range(first, V.shape[0]):
-        for a in range(2):
-            out[row, 0] = V[j, a] - target[a]
-            if jacobians:
-                for c in range(1, out.shape[1]):
-                    out[row, c] = 0.0
-                for c in range(k1):
-                    out[row, 1 + c] = J1[j, a, c]
-                for c in range(k2):
-                    out[row, 1 + k1 + c] = J2[j, a, c]
-            row += 1
-
-
-@_jit
-def control_rows(us, first, start, jacobians, out):  # pragma: no cover - compiled
-    r"""Rows :math:`r_j = u_{j-1}`, :math:`\partial r/\partial u_{j-1} = I` of the knots ``first``..N − 1 (rows of us)."""
-    nu = us.shape[1]
-    control = out.shape[1] - nu
-    row = start
-    for j in range(first, us.shape[0]):
-        for a in range(nu):
-            out[row, 0] = us[j, a]
-            if jacobians:
-                for c in range(1, out.shape[1]):
-                    out[row, c] = 0.0
-                out[row, control + a] = 1.0
-            row += 1
-
-
-class HandPositionCost(CostTerm):
+class HandPositionCost(CostTerm, CompiledTerm):
     r"""Hand position error :math:`X(\theta_j) - X_{ref}`, the Q term of eq. (20) [cost/m²].
 
     Args:
@@ -185,7 +142,7 @@ class HandPositionCost(CostTerm):
     """
 
     name = "Q"
-    frame = HAND
+    kind = FRAME_POSITION
 
     def __init__(self, weight, target=(0.0, 0.0), terminal: bool = False) -> None:
         super().__init__(weight, terminal)
@@ -203,28 +160,18 @@ class HandPositionCost(CostTerm):
         target.setflags(write=False)
         self._target = target
 
-    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        frame = data.frame(self.frame)
-        first = data.us.shape[0] - 1 if self._terminal else 0
-        frame_rows(frame.X, self._target, frame.J if jacobians else _NO_JACOBIAN, _NO_JACOBIAN, first, start, jacobians, out)
+    def parameters(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._target, NO_COLUMNS
 
 
-class HandVelocityCost(CostTerm):
+class HandVelocityCost(CostTerm, CompiledTerm):
     r"""Hand velocity :math:`\dot X(\theta_j, \dot\theta_j)`, the R term of eq. (20) [cost/(m/s)²]."""
 
     name = "R"
-    frame = HAND
-
-    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        frame = data.frame(self.frame)
-        first = data.us.shape[0] - 1 if self._terminal else 0
-        if jacobians:
-            frame_rows(frame.Xdot, _AT_REST, frame.dXdot_dq, frame.J, first, start, True, out)
-        else:
-            frame_rows(frame.Xdot, _AT_REST, _NO_JACOBIAN, _NO_JACOBIAN, first, start, False, out)
+    kind = FRAME_VELOCITY
 
 
-class TorqueCost(CostTerm):
+class TorqueCost(CostTerm, CompiledTerm):
     r"""Torque effort :math:`u_{j-1}`, the S term of eq. (20) [cost/(N·m)²].
 
     Args:
@@ -233,13 +180,11 @@ class TorqueCost(CostTerm):
     """
 
     name = "S"
+    kind = CONTROLS
 
     def __init__(self, weight, nu: int = 2) -> None:
         self.size = int(nu)
         super().__init__(weight, terminal=False)
-
-    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        control_rows(data.us, 0, start, jacobians, out)
 
 
 __all__ = ["CostTerm", "HandPositionCost", "HandVelocityCost", "TorqueCost", "weight_matrix"]

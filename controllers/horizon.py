@@ -191,7 +191,7 @@ class HorizonProblem:
         layout = self.layout()
         # A point with derivatives is about to be linearised: evaluate every term there, once.
         Y = evaluate(layout, data, costs_only=not data.derivatives)
-        return condensing.cost_and_violation(layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, _NO_ROWS, False)[0]
+        return condensing.cost_value(layout.index, layout.n_costs, layout.L, Y)
 
     def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
         """Violations of the non-box rows, in the QP's row order, shape (m,).

@@ -1,7 +1,6 @@
 r"""Compiled kernels (numba) of the horizon that are no term's: sensitivities, the embedding, the step's box, reductions.
 
-The terms' own compiled rows are in their modules (:mod:`controllers.costs`,
-:mod:`controllers.constraints`), the condensing of every term's blocks in
+The built-in terms' compiled rows are in :mod:`controllers.rows`, the condensing of every term's blocks in
 :mod:`controllers.condensing`, the KKT residuals in :mod:`controllers.kkt`. ``jit`` is
 the one decorator they all use: compiled once, cached on disk, no zero-division checks
 (less code to compile, ``docs/first-run.md``).
@@ -171,16 +170,29 @@ def total_and_largest(a):  # pragma: no cover - compiled
     return total, largest
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc"})
+def _zero_when_finite(a):  # pragma: no cover - compiled
+    r""":math:`\sum_i (a_i - a_i)`: exactly 0 when every entry is finite, NaN otherwise.
+
+    Each term is 0 or NaN, so the order of the sum does not matter: the only fast-math
+    flag is reassociation (NaN and inf keep their meaning), which lets the sum be
+    vectorised, about 4× faster than a test per entry (``docs/speed.md``).
+    """
+    s = 0.0
+    if a.flags.c_contiguous:
+        flat = a.reshape(-1)
+        for i in range(flat.size):
+            s += flat[i] - flat[i]
+    else:
+        for x in a.flat:
+            s += x - x
+    return s
+
+
 @jit
 def all_finite(a, b):  # pragma: no cover - compiled
     """True when every entry of a and b (arrays of any shape) is finite (no NaN, no ±inf)."""
-    for x in a.flat:
-        if not np.isfinite(x):
-            return False
-    for x in b.flat:
-        if not np.isfinite(x):
-            return False
-    return True
+    return _zero_when_finite(a) == 0.0 and _zero_when_finite(b) == 0.0
 
 
 __all__ = [

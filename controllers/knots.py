@@ -101,9 +101,18 @@ class HorizonData:
         Raises:
             ParamsError: The rollouts carry no frame of that name.
         """
-        if name != HAND:
-            raise ParamsError("frame", name, f"is not a frame of the rollouts (they carry {HAND!r})")
+        check_frame(name)
         return self  # the hand's arrays are the data's own (nothing made: terms ask at every point)
 
 
-__all__ = ["FrameData", "HAND", "HorizonData"]
+def check_frame(name: str) -> None:
+    """Nothing when the rollouts carry the frame ``name``.
+
+    Raises:
+        ParamsError: They do not.
+    """
+    if name != HAND:
+        raise ParamsError("frame", name, f"is not a frame of the rollouts (they carry {HAND!r})")
+
+
+__all__ = ["FrameData", "HAND", "HorizonData", "check_frame"]

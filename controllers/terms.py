@@ -33,6 +33,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import rows
+from .knots import HAND
+
 if TYPE_CHECKING:  # pragma: no cover
     from .knots import HorizonData
 
@@ -77,6 +80,26 @@ class Term(abc.ABC):
         return out[:, :, 0], out[:, :, 1 : 1 + nx], out[:, :, 1 + nx :]
 
 
+class CompiledTerm(Term):
+    """A term whose rows are one of the compiled kinds of :mod:`controllers.rows`, filled by :func:`~controllers.rows.fill_rows`.
+
+    Subclasses set ``kind`` (a kind of :mod:`controllers.rows`) and, where the kind has
+    them, override :meth:`parameters`. A :class:`Layout` fills every such term of a
+    horizon in one call.
+    """
+
+    kind: int = rows.CONTROLS
+    frame: str = HAND
+
+    def parameters(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(target, columns)``: the frame target (2,) [m] and the state columns (int, (m,)) of the rows."""
+        return rows.NO_TARGET, rows.NO_COLUMNS
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        first = data.us.shape[0] - 1 if self.terminal else 0
+        rows.Group.of([self], [start], [first]).fill(data, out, jacobians)
+
+
 @dataclass(frozen=True, eq=False)
 class Layout:
     r"""Where each term's rows lie in the block array of a horizon, costs first, then constraints.
@@ -91,7 +114,11 @@ class Layout:
         n_costs: T_c.
         n_rows: The QP's rows of C (the constraints' rows).
         width: 1 + nx + nu.
-        fills: ``(term.fill, first row)`` of every term, costs first.
+        compiled: The compiled terms (:class:`CompiledTerm`), costs first, as one
+            :class:`~controllers.rows.Group`: filled in one call.
+        compiled_costs: How many of them are costs.
+        fills: ``(term.fill, first row)`` of every other term, costs first.
+        other_costs: How many of those are costs.
         shape: The block array's shape (rows, width).
     """
 
@@ -104,7 +131,10 @@ class Layout:
     n_costs: int
     n_rows: int
     width: int
+    compiled: rows.Group
+    compiled_costs: int
     fills: tuple
+    other_costs: int
     shape: tuple
 
     @classmethod
@@ -126,6 +156,8 @@ class Layout:
         lower = np.concatenate([b[0] for b in bounds]) if bounds else np.zeros(0)
         upper = np.concatenate([b[1] for b in bounds]) if bounds else np.zeros(0)
         n_costs = len(costs)
+        compiled = [t for t, term in enumerate(terms) if isinstance(term, CompiledTerm)]
+        others = [t for t, term in enumerate(terms) if not isinstance(term, CompiledTerm)]
         return cls(
             costs=tuple(costs),
             constraints=tuple(constraints),
@@ -136,7 +168,10 @@ class Layout:
             n_costs=n_costs,
             n_rows=int(index[0, -1] - index[0, n_costs]),
             width=1 + nx + nu,
-            fills=tuple((term.fill, int(index[0, t])) for t, term in enumerate(terms)),
+            compiled=rows.Group.of([terms[t] for t in compiled], index[0, compiled], index[1, compiled]),
+            compiled_costs=sum(t < n_costs for t in compiled),
+            fills=tuple((terms[t].fill, int(index[0, t])) for t in others),
+            other_costs=sum(t < n_costs for t in others),
             shape=(int(index[0, -1]), 1 + nx + nu),
         )
 
@@ -153,7 +188,8 @@ def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> n
     if kept is not None and kept[0] is layout and (kept[1] or not jacobians) and (kept[2] or costs_only):
         return kept[3]
     out = np.empty(layout.shape)
-    fills = layout.fills[: layout.n_costs] if costs_only else layout.fills
+    layout.compiled.fill(data, out, jacobians, layout.compiled_costs if costs_only else None)
+    fills = layout.fills[: layout.other_costs] if costs_only else layout.fills
     for fill, start in fills:
         fill(data, out, start, jacobians)
     data.blocks = (layout, jacobians, not costs_only, out)
