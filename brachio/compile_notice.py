@@ -21,6 +21,8 @@ from typing import Iterator, TextIO
 
 from numba.core import event
 
+from . import compile_ahead
+
 _PACKAGE = "brachio."
 
 
@@ -73,8 +75,9 @@ def compile_notice(stream: TextIO | None = None) -> Iterator[CompileListener]:
             yield listener
     finally:
         if listener.count:
+            beside = f", and waited {compile_ahead.waited:.1f} s for the one compiled beside them" if compile_ahead.waited >= 0.05 else ""
             print(
-                f"brachio: compiled {listener.count} kernels in {listener.seconds:.1f} s (cached from now on)",
+                f"brachio: compiled {listener.count} kernels in {listener.seconds:.1f} s{beside} (cached from now on)",
                 file=listener.stream,
                 flush=True,
             )

@@ -46,6 +46,7 @@ import math
 import numba
 import numpy as np
 
+from brachio import compile_ahead
 from brachio.exceptions import ParamsError
 
 from ..kkt import kkt_residuals
@@ -280,14 +281,16 @@ def dual_active_set(H, g, C, l, u, lb, ub, max_active, max_steps, eps, L, z, w, 
             mu_p += step
             if full <= partial:  # p is satisfied: it joins the active set
                 index[k], sides[k], mu[k] = p, side, mu_p
-                Y[k] = yp
+                for i in range(n):  # rows copied entry by entry: an array assignment compiles numba's string code (its error message)
+                    Y[k, i] = yp[i]
                 active[p] = True
                 k += 1
                 break
             active[index[drop]] = False  # a multiplier reached zero: drop its constraint
             for a in range(drop, k - 1):
                 index[a], sides[a], mu[a] = index[a + 1], sides[a + 1], mu[a + 1]
-                Y[a] = Y[a + 1]
+                for i in range(n):
+                    Y[a, i] = Y[a + 1, i]
             k -= 1
     # The multipliers in ProxSuite's signs, then the check of the result.
     w[:] = 0.0
@@ -350,6 +353,8 @@ class ActiveSetSolver(QPSolver):
         ub = _EMPTY if not box else (np.full(n, np.inf) if qp.ub is None else qp.ub)
         z, w, w_box = np.empty(n), np.empty(m + p), np.empty(n if box else 0)
         max_active = n if self.max_active is None else self.max_active
+        if compile_ahead.running():  # a first run: the kernel is being compiled in a second process
+            compile_ahead.wait()
         status, steps, active = dual_active_set(
             qp.H, qp.g, C, l, u, lb, ub, max_active, self.max_iter, self.eps_abs, self._work, z, w, w_box
         )
