@@ -46,6 +46,24 @@ def euler_advance(k, N, nu, dt, ddq, consts, work):  # pragma: no cover - compil
 
 
 @_jit
+def euler_restart(k, N, nu, x, consts, work):  # pragma: no cover - compiled
+    r"""Restart the work state of a rollout at the node ``x`` before step k (multiple shooting).
+
+    On the work buffer of :func:`layout`: the work vectors ``q``, ``v`` become
+    :math:`x = (\theta, \dot\theta)` and, for k < N, the torque
+    :math:`\tau = Bu_k - D\dot\theta`; ``xs`` is left as the steps wrote it.
+    """
+    nq = x.shape[0] // 2
+    o = _offsets(N, nq, nu, 0)
+    for i in range(nq):
+        work[o[4] + i] = x[i]
+        work[o[5] + i] = x[nq + i]
+    if k < N:
+        for i in range(nq):
+            work[o[6] + i] = work[o[3] + k * nq + i] - consts[i] * x[nq + i]
+
+
+@_jit
 def _jacobians_into(scale, identity, ddq_dq, ddq_dv, minv, damping, actuated, F, f_at, G, g_at):  # pragma: no cover
     r"""``identity``·I + ``scale``·F and ``scale``·G of :func:`continuous_jacobians`, row-major
     into the flat arrays F from ``f_at`` and G from ``g_at``: F and G themselves with
@@ -327,6 +345,7 @@ __all__ = [
     "continuous_jacobians",
     "euler_advance",
     "euler_knot",
+    "euler_restart",
     "euler_start",
     "frame_knot",
     "frame_position_velocity",

@@ -259,7 +259,7 @@ class Robot(Dynamics):
         """RK4 rollout under ``us`` and the hand's path: ``(xs, X, Xdot)`` as :meth:`euler_rollout`."""
         return rollout.rk4(self, x0, us, dt, self._hand)
 
-    def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
+    def euler_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float, nodes: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         r"""Euler rollout of eq. (19) with every Jacobian the NMPC's QP needs (:func:`brachio.rollout.euler_derivatives`).
 
         Returns:
@@ -267,12 +267,14 @@ class Robot(Dynamics):
             :math:`A_k = I + T F_x`, :math:`B_k = T F_u` at knots 0..N−1, (N, 2nv, 2nv)
             and (N, 2nv, nu); and at knots 1..N the hand's position, velocity, Jacobian
             and :math:`\partial\dot X/\partial\theta`, (N, 2), (N, 2), (N, 2, nq), (N, 2, nq).
+            With ``nodes`` (N+1, 2nv), each step starts from its node (multiple
+            shooting): everything is at the nodes, and ``xs[k+1]`` is step k's end.
         """
-        return rollout.euler_derivatives(self, x0, us, dt, self._hand, True)
+        return rollout.euler_derivatives(self, x0, us, dt, self._hand, True, nodes)
 
-    def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
-        """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives`."""
-        return rollout.rk4_derivatives(self, x0, us, dt, self._hand, True)
+    def rk4_rollout_derivatives(self, x0: np.ndarray, us: np.ndarray, dt: float, nodes: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """RK4 rollout with its step and hand Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :meth:`euler_rollout_derivatives` (``nodes`` too)."""
+        return rollout.rk4_derivatives(self, x0, us, dt, self._hand, True, nodes)
 
     # Geometry (brachio.geometry) -----------------------------------------------------
 

@@ -170,7 +170,9 @@ def _frames_at(robot: "Robot", i: int, q: np.ndarray, v: np.ndarray, frames: tup
         kernels.frame_position_velocity(i * len(frames) + f, placement, velocity, robot.plane, X, Xdot)
 
 
-def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False):
+def euler_derivatives(
+    robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False, nodes: np.ndarray | None = None
+):
     r"""Euler rollout with every Jacobian: ``(xs, A, B, X, Xdot, J, dXdot_dq)``, one ABA-derivatives call a step.
 
     The kinematics at :math:`x_k` that ``computeABADerivatives`` leaves in the data
@@ -178,6 +180,11 @@ def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float,
     which only the last knot needs). The first frame is written by the knot's kernel
     (:func:`brachio.kernels.euler_knot`), any other by :func:`brachio.kernels.frame_knot`.
     With ``single`` (one frame) X, Xdot, J, dXdot_dq come without their frame axis.
+
+    With ``nodes`` (N+1, 2nv), multiple shooting: step k starts from ``nodes[k]``
+    (:func:`brachio.kernels.euler_restart`) instead of the state the last step reached,
+    the frames and Jacobians are those at the nodes, and ``xs[k+1]`` is the step's end
+    :math:`\phi(\bar x_k, u_k)` (``xs[0]`` is ``x0``, which should be ``nodes[0]``).
     """
     model, data = robot.model, robot.data
     N, F = us.shape[0], len(frames)
@@ -185,11 +192,14 @@ def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float,
     consts, actuated = robot._knot_consts, robot.actuated
     aba_derivatives = pin.computeABADerivatives
     velocity_derivatives, frame_placement = pin.getFrameVelocityDerivatives, pin.updateFramePlacement
-    knot, local = kernels.euler_knot, pin.LOCAL
+    knot, local, restart = kernels.euler_knot, pin.LOCAL, kernels.euler_restart
     ddq = data.ddq  # a view of Pinocchio's buffer, refreshed by every call
     placement, dvel_dq, dvel_dv = robot._no_frame  # at knot 0, and without frames: unused
     first = frames[0] if F else 0
+    nu = us.shape[1]
     for k in range(N):
+        if nodes is not None and k:
+            restart(k, N, nu, nodes[k], consts, work)
         ddq_dq, ddq_dv, minv = aba_derivatives(model, data, q, v, tau)
         if k and F:
             if F > 1:
@@ -198,6 +208,8 @@ def euler_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float,
             placement = frame_placement(model, data, first).homogeneous
         knot(k, N, F, dt, ddq_dq, ddq_dv, minv, ddq, placement, dvel_dq, dvel_dv, consts, actuated, work)
     if F:
+        if nodes is not None:
+            restart(N, N, nu, nodes[N], consts, work)
         pin.computeForwardKinematicsDerivatives(model, data, q, v, robot._zero_v)
         _frame_derivatives(robot, N - 1, N, frames, 1, v, work)
         dvel_dq, dvel_dv = velocity_derivatives(model, data, first, local)
@@ -215,16 +227,19 @@ def _frame_derivatives(robot: "Robot", i: int, N: int, frames: tuple[int, ...], 
         kernels.frame_knot(i, f, N, F, robot.nu, placement, dvel_dq, dvel_dv, v, robot._knot_consts, work)
 
 
-def rk4_derivatives(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False):
-    """RK4 rollout with its step and frame Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :func:`euler_derivatives`."""
+def rk4_derivatives(
+    robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...], single: bool = False, nodes: np.ndarray | None = None
+):
+    """RK4 rollout with its step and frame Jacobians: ``(xs, A, B, X, Xdot, J, dXdot_dq)`` as :func:`euler_derivatives`
+    (``nodes`` as there)."""
     model, data, nq = robot.model, robot.data, robot.nq
     N, F = us.shape[0], len(frames)
     work, (xs, A, B, tau_u, _, _, _, X, Xdot, J, D) = buffers(robot, x0, us, F, single)
     for k in range(N):
         x = xs[k + 1]
-        rk4_step_into(robot, xs[k], tau_u[k], dt, x, A[k], B[k])
+        rk4_step_into(robot, xs[k] if nodes is None else nodes[k], tau_u[k], dt, x, A[k], B[k])
         if F:
-            q, v = x[:nq], x[nq:]
+            q, v = (x[:nq], x[nq:]) if nodes is None else (nodes[k + 1, :nq], nodes[k + 1, nq:])
             pin.computeForwardKinematicsDerivatives(model, data, q, v, robot._zero_v)
             _frame_derivatives(robot, k, N, frames, 0, v, work)
     return xs, A, B, X, Xdot, J, D

@@ -1,4 +1,4 @@
-r"""The horizon problem's QP in multiple-shooting form (:class:`~controllers.stage_qp.StageQP`), from a rollout.
+r"""The horizon problem's QP in multiple-shooting form (:class:`~controllers.stage_qp.StageQP`), at a rollout or at free nodes.
 
 The same blocks as the condensed linearisation (:meth:`HorizonProblem.linearize`),
 before condensing: the step Jacobians :math:`A_j, B_j`, each cost term's Gauss–Newton
@@ -25,8 +25,9 @@ import numpy as np
 from brachio.exceptions import ParamsError
 
 from . import condensing, kernels, riccati_kernels
-from .terms import evaluate
+from .shooting import defects_of
 from .stage_qp import StageQP
+from .terms import evaluate
 
 if TYPE_CHECKING:  # pragma: no cover
     from .horizon import HorizonData, HorizonProblem
@@ -37,7 +38,8 @@ SPARSE_FROM_HORIZON = 40
 
 
 def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
-    """The multiple-shooting QP of ``problem`` at the rollout ``data`` (derivatives filled on the way).
+    """The multiple-shooting QP of ``problem`` at ``data`` (derivatives filled on the way): a rollout, or
+    free nodes (:class:`~controllers.shooting.ShootingData`), whose defects are the QP's ``d``.
 
     Also fills ``data.free_rows`` and ``data.violation`` (condensed row order), as
     :meth:`HorizonProblem.linearize` does; ``data.sensitivity`` stays unset.
@@ -65,7 +67,10 @@ def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:
     lo, hi = problem.control_bounds()
     lb, ub = np.empty(N * nu), np.empty(N * nu)
     kernels.step_bounds(lo, hi, data.us, lb, ub)
-    return StageQP(A=A, B=B, Q=Q, M=M, R=R, q=q, r=r, Cx=Cx, Cu=Cu, l=l, u=u, lb=lb.reshape(N, nu), ub=ub.reshape(N, nu), order=order)
+    return StageQP(
+        A=A, B=B, Q=Q, M=M, R=R, q=q, r=r, Cx=Cx, Cu=Cu, l=l, u=u, lb=lb.reshape(N, nu), ub=ub.reshape(N, nu), order=order,
+        d=defects_of(data),
+    )  # fmt: skip
 
 
 def _order(widths: tuple[int, ...], N: int) -> np.ndarray:

@@ -132,6 +132,7 @@ class RiccatiSolver:
             ``"proxsuite"`` etc., and ``extras["gave_up"]`` the reason). Never raises
             for a solver failure.
         """
+        qp = qp.folded()  # defects into the linear terms and bounds (StageQP's docstring)
         N, nx, nu = qp.B.shape
         m = qp.l.shape[1]
         K, Lu = np.empty((N, nu, nx)), np.empty((N, nu, nu))

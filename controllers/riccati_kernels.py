@@ -138,16 +138,18 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
                 for c in range(nu):
                     s += K[j, c, b] * hu[c]
                 p[b] = s
-    closed_loop(A, B, K, kff, True, X, U)
+    closed_loop(A, B, K, kff, True, np.zeros((0, 0)), X, U)
 
 
 @_jit
-def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
-    r"""From :math:`x_0 = 0`: :math:`u_j = k_j + K_jx_j` (without ``feedback``, :math:`u_j = k_j`), :math:`x_{j+1} = A_jx_j + B_ju_j`, into X, U.
+def closed_loop(A, B, K, kff, feedback, d, X, U):  # pragma: no cover - compiled
+    r"""From :math:`x_0 = 0`: :math:`u_j = k_j + K_jx_j` (without ``feedback``, :math:`u_j = k_j`), :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`, into X, U.
 
-    ``kff`` may be U itself.
+    ``kff`` may be U itself. ``d`` (N, nx) is the dynamics' affine term (the defects of
+    a multiple-shooting QP); with no rows it is zero.
     """
     N, nx, nu = B.shape
+    affine = d.shape[0] == N
     x = np.zeros(nx)
     for j in range(N):
         for c in range(nu):
@@ -162,6 +164,8 @@ def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
                 s += A[j, a, b] * x[b]
             for c in range(nu):
                 s += B[j, a, c] * U[j, c]
+            if affine:
+                s += d[j, a]
             X[j, a] = s
         for a in range(nx):
             x[a] = X[j, a]
@@ -170,7 +174,13 @@ def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
 @_jit
 def linear_rollout(A, B, U, X):  # pragma: no cover - compiled
     r"""The states of the controls U under :math:`x_0 = 0`, :math:`x_{j+1} = A_jx_j + B_ju_j`, into X: :math:`X = Sz`."""
-    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, X, U)
+    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, np.zeros((0, 0)), X, U)
+
+
+@_jit
+def affine_rollout(A, B, U, d, X):  # pragma: no cover - compiled
+    r"""The states of the controls U under :math:`x_0 = 0`, :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`, into X: :math:`X = Sz + s`."""
+    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, d, X, U)
 
 
 @_jit
@@ -292,4 +302,4 @@ def row_reach(A, B, Cx, Cu, out):  # pragma: no cover - compiled
             out[j, i] = s
 
 
-__all__ = ["closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]
+__all__ = ["affine_rollout", "closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]

@@ -16,7 +16,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
 
-from . import kernels
+from . import kernels, shooting
 from .budget import Deadline
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
@@ -81,7 +81,8 @@ class SQP:
         lo, hi = problem.control_bounds()
         rti = settings.mode == "rti"
         if rti and prepared is not None and prepared.us.shape == (N, nu) and prepared.A is not None:
-            data = problem.embed(prepared, x0)
+            # The sparse path's nodes are free: the first step restarts at x0, exactly.
+            data = shooting.restarted(problem, prepared, x0) if sparse else problem.embed(prepared, x0)
             us = data.us
         else:
             us = np.zeros((N, nu)) if us is None else np.minimum(np.maximum(np.asarray(us, dtype=float).reshape(N, nu), lo), hi)
@@ -160,26 +161,48 @@ class SQP:
                 status = "converged"
                 break
             delta = result.z
+            dX = qp.trajectory(delta)[0] if sparse else None  # the nodes' step (multiple shooting)
             if rti:
                 us = kernels.clipped_step(us, delta, 1.0, lo, hi)
-                data, next_point = self._plan_and_next_point(x0, us)
+                if sparse:  # the plan is the stepped nodes; the next point, those shifted
+                    data = shooting.stepped(problem, data, dX, 1.0, us)
+                    next_point = shooting.shifted(problem, data, settings.shift)
+                else:
+                    data, next_point = self._plan_and_next_point(x0, us)
                 cost = problem.cost(data)
                 status = "rti"
                 break
-            # Line search on the ℓ1 merit function. The full step, usually accepted,
-            # is integrated with its derivatives, ready for the next linearisation.
+            # Line search on the ℓ1 merit function (with the defects' ℓ1 norm on the sparse
+            # path, their multipliers in μ). The full step, usually accepted, is integrated
+            # with its derivatives, ready for the next linearisation.
             v1 = kernels.total_and_largest(violation)[0]
-            mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
+            largest = kernels.total_and_largest(w)[1] if w is not None else 0.0
+            if sparse:
+                v1 += float(np.sum(np.abs(qp.d))) if qp.d is not None else 0.0
+                largest = max(largest, qp.largest_costate(delta, w))
+            mu = max(mu, 1.1 * largest + 1e-6)
             merit = cost + mu * v1
-            slope = float(qp.g @ delta) - mu * v1
+            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * v1
             alpha = 1.0
             out_of_time = False
             while True:
                 trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
-                trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
-                trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
-                trial_merit = trial_cost + mu * trial_violation
-                if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
+                bar = merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit))
+                # The sparse path tries the nodes' step, then the same controls with the gaps
+                # closed (their rollout, no defects): far from a solution a long step leaves
+                # defects whose penalty rejects it (docs/sparse.md), near one it is taken.
+                for closed in (False, True) if sparse else (True,):
+                    if closed:
+                        trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0 or sparse)
+                    else:
+                        trial = shooting.stepped(problem, data, dX, alpha, trial_us)
+                    trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
+                    if not closed:
+                        trial_violation += float(np.sum(np.abs(trial.defects)))
+                    accepted = trial_cost + mu * trial_violation <= bar
+                    if accepted:
+                        break
+                if accepted:
                     break
                 alpha *= 0.5
                 if alpha < settings.min_step:

@@ -86,6 +86,7 @@ class StageIPMSolver:
             had no solution to that tolerance) and ``extras["slack"]`` the slacks in the
             condensed rows' order. Never raises for a solver failure.
         """
+        qp = qp.folded()  # defects into the linear terms and bounds (StageQP's docstring)
         N, nx, nu = qp.B.shape
         m = qp.l.shape[1]
         X, U = np.empty((N, nx)), np.empty((N, nu))

@@ -56,7 +56,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .riccati_kernels import closed_loop, factorize, lq_solve, reduced_gradient, row_values, stage_gradients
+from .riccati_kernels import factorize, linear_rollout, lq_solve, reduced_gradient, row_values, stage_gradients
 from .stage_ipm_steps import ACCEPTED, best_point, fold, keep_central, max_step
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -115,7 +115,7 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
     for j in range(N):
         for c in range(nu):
             U[j, c] = min(max(U[j, c], lb[j, c]), ub[j, c])
-    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, X, U)
+    linear_rollout(A, B, U, X)
     val = np.empty((N, p))  # the rows' and controls' values
     if m:
         row_values(Cx, Cu, X, U, val[:, :m])

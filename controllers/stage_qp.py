@@ -9,13 +9,27 @@ not a decision):
     \min \sum_{j=0}^{N-1} \tfrac12x_{j+1}^TQ_jx_{j+1} + u_j^TM_jx_{j+1}
         + \tfrac12u_j^TR_ju_j + q_j^Tx_{j+1} + r_j^Tu_j
 
-    \text{s.t.}\quad x_{j+1} = A_jx_j + B_ju_j, \quad
+    \text{s.t.}\quad x_{j+1} = A_jx_j + B_ju_j + d_j, \quad
     l_j \le C_{x,j}x_{j+1} + C_{u,j}u_j \le u_j, \quad l_{b,j} \le u_j \le u_{b,j} .
+
+The defects :math:`d_j = \phi(\bar x_j, \bar u_j) - \bar x_{j+1}` are those of a
+multiple-shooting linearisation point (:mod:`controllers.shooting`); a point that is a
+rollout has none (``d`` None), and the QP is then the single-shooting one.
+
+**Defects folded.** With the free response :math:`s_1 = d_0`,
+:math:`s_{j+1} = A_js_j + d_j` (the states of z = 0), the states are
+:math:`x_{j+1} = S_{j+1}z + s_{j+1}`, and the QP in z is the one without defects whose
+linear terms and bounds absorb s: :math:`\tilde q_j = q_j + Q_js_{j+1}`,
+:math:`\tilde r_j = r_j + M_js_{j+1}`, :math:`\tilde l_j = l_j - C_{x,j}s_{j+1}`,
+:math:`\tilde u_j = u_j - C_{x,j}s_{j+1}` (:meth:`StageQP.folded`, O(N), a constant of
+the objective dropped). The solvers solve that form, so the affine term enters every
+Riccati solve once, through the linear terms, and no recursion has a second version.
 
 Eliminating the states, :math:`x_{j+1} = S_{j+1}z` with :math:`z = (u_0..u_{N-1})`,
 gives exactly the condensed :class:`~controllers.qp.QP` of
 :meth:`HorizonProblem.linearize` (the same H, g, C, bounds), which
-:meth:`StageQP.to_condensed` builds for tests and fallbacks; the rows' order there
+:meth:`StageQP.to_condensed` builds for tests and fallbacks (of the folded form when
+there are defects); the rows' order there
 (constraint-major, then knot-major) is kept in ``order``, and every multiplier
 ``w`` a :class:`StageQP` takes or returns is in that condensed order, so that the
 two forms' results compare entry by entry. Its storage and every operation on it
@@ -48,6 +62,7 @@ class StageQP:
         l, u: Their bounds, (N, m); ±inf where absent.
         lb, ub: Bounds of the controls' steps, (N, nu).
         order: Index in the condensed QP's rows of stage row (j, i), at j·m + i, (N·m,).
+        d: The defects :math:`d_j` (N, nx), or None for none (a rollout's QP).
     """
 
     A: np.ndarray
@@ -64,6 +79,7 @@ class StageQP:
     lb: np.ndarray
     ub: np.ndarray
     order: np.ndarray
+    d: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         N, nx, nu = self.B.shape
@@ -73,10 +89,13 @@ class StageQP:
             "r": (N, nu), "Cx": (N, m, nx), "Cu": (N, m, nu), "l": (N, m), "u": (N, m),
             "lb": (N, nu), "ub": (N, nu), "order": (N * m,),
         }  # fmt: skip
+        if self.d is not None:
+            shapes["d"] = (N, nx)
         for name, shape in shapes.items():
             if getattr(self, name).shape != shape:
                 raise ParamsError(f"StageQP.{name}", getattr(self, name).shape, f"must be {shape} for B of shape {self.B.shape}")
         self._g: np.ndarray | None = None
+        self._folded: StageQP | None = None
 
     @property
     def horizon(self) -> int:
@@ -102,10 +121,41 @@ class StageQP:
 
     def finite(self) -> bool:
         """True when every block is finite (the bounds may be infinite)."""
-        return all(all_finite(a, b) for a, b in ((self.A, self.B), (self.Q, self.M), (self.R, self.q), (self.r, self.Cx), (self.Cu, self.Cu)))
+        d = self.Cu if self.d is None else self.d
+        return all(all_finite(a, b) for a, b in ((self.A, self.B), (self.Q, self.M), (self.R, self.q), (self.r, self.Cx), (self.Cu, d)))
+
+    @property
+    def defect(self) -> float:
+        r""":math:`\max_j\|d_j\|_\infty`, 0 without defects."""
+        return float(np.max(np.abs(self.d))) if self.d is not None and self.d.size else 0.0
+
+    def folded(self) -> "StageQP":
+        """The same QP in z without defects, their free response in its linear terms and bounds (module docstring); ``self`` without defects."""
+        if self.d is None:
+            return self
+        if self._folded is None:
+            s = np.empty(self.q.shape)
+            riccati_kernels.affine_rollout(self.A, self.B, np.zeros(self.r.shape), self.d, s)
+            cs = np.einsum("jia,ja->ji", self.Cx, s)
+            self._folded = StageQP(
+                A=self.A, B=self.B, Q=self.Q, M=self.M, R=self.R, q=self.q + np.einsum("jab,jb->ja", self.Q, s),
+                r=self.r + np.einsum("jca,ja->jc", self.M, s), Cx=self.Cx, Cu=self.Cu, l=self.l - cs, u=self.u - cs,
+                lb=self.lb, ub=self.ub, order=self.order,
+            )  # fmt: skip
+        return self._folded
 
     def trajectory(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(X, U)``: the states :math:`x_1..x_N` (N, nx) of the steps z (N·nu,), and z as (N, nu)."""
+        """``(X, U)``: the states' steps :math:`x_1..x_N` (N, nx) of the steps z (N·nu,), defects included, and z as (N, nu)."""
+        U = np.ascontiguousarray(z, dtype=float).reshape(self.B.shape[0], self.B.shape[2])
+        X = np.empty(self.q.shape)
+        if self.d is None:
+            riccati_kernels.linear_rollout(self.A, self.B, U, X)
+        else:
+            riccati_kernels.affine_rollout(self.A, self.B, U, self.d, X)
+        return X, U
+
+    def _linear_trajectory(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(Sz, U)``: :meth:`trajectory` without the defects' free response."""
         U = np.ascontiguousarray(z, dtype=float).reshape(self.B.shape[0], self.B.shape[2])
         X = np.empty(self.q.shape)
         riccati_kernels.linear_rollout(self.A, self.B, U, X)
@@ -118,8 +168,12 @@ class StageQP:
         return np.asarray(w, dtype=float)[self.order].reshape(self.l.shape)
 
     def stationarity_vector(self, z: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> np.ndarray:
-        r""":math:`Hz + g + C^Tw + w_b` (N·nu,), in O(N) (:func:`controllers.riccati_kernels.reduced_gradient`)."""
-        X, U = self.trajectory(z)
+        r""":math:`Hz + g + C^Tw + w_b` (N·nu,), in O(N) (:func:`controllers.riccati_kernels.reduced_gradient`); of the folded form with defects."""
+        return self.folded()._stationarity(z, w, w_box)
+
+    def _stationarity(self, z: np.ndarray, w: np.ndarray | None, w_box: np.ndarray | None) -> np.ndarray:
+        """:meth:`stationarity_vector` of these blocks, the defects not read."""
+        X, U = self._linear_trajectory(z)
         out = np.empty(U.shape)
         wb = np.zeros(U.shape) if w_box is None else np.asarray(w_box, dtype=float).reshape(U.shape)
         riccati_kernels.reduced_gradient(
@@ -127,9 +181,34 @@ class StageQP:
         )
         return out.reshape(-1)
 
-    def rows(self, z: np.ndarray) -> np.ndarray:
-        """The rows' values Cz at the steps z, in condensed order, (N·m,)."""
+    def gradient_dot(self, dX: np.ndarray, z: np.ndarray) -> float:
+        r""":math:`\sum_j q_j^T\Delta x_{j+1} + r_j^T\Delta u_j`: the objective's derivative at the point along the step (dX (N, nx), z (N·nu,))."""
+        return float(np.sum(self.q * dX) + np.sum(self.r.reshape(-1) * np.asarray(z).reshape(-1)))
+
+    def largest_costate(self, z: np.ndarray, w: np.ndarray | None) -> float:
+        r"""The largest multiplier :math:`\|\lambda_j\|_\infty` of the dynamics rows at the solution (z, w).
+
+        From stationarity in the states: :math:`\lambda_{N-1} = g_{x,N-1}`,
+        :math:`\lambda_j = g_{x,j} + A_{j+1}^T\lambda_{j+1}`, with the stage gradients
+        :math:`g_{x,j} = Q_jx_{j+1} + M_j^Tu_j + q_j + C_{x,j}^Tw_j` at its states
+        (:func:`controllers.riccati_kernels.stage_gradients`). O(N); for the ℓ1 merit's
+        penalty on the defects.
+        """
         X, U = self.trajectory(z)
+        gx, gu = np.empty(X.shape), np.empty(U.shape)
+        riccati_kernels.stage_gradients(
+            self.Q, self.M, self.R, self.q, self.r, self.Cx, self.Cu, X, U, self.stage_multipliers(w), np.zeros((0, 0)), gx, gu
+        )
+        lam = np.zeros(X.shape[1])
+        largest = 0.0
+        for j in range(X.shape[0] - 1, -1, -1):
+            lam = gx[j] + (self.A[j + 1].T @ lam if j + 1 < X.shape[0] else 0.0)
+            largest = max(largest, float(np.max(np.abs(lam))))
+        return largest
+
+    def rows(self, z: np.ndarray) -> np.ndarray:
+        """The rows' values Cz at the steps z, in condensed order, (N·m,) (without the defects' part, which the folded bounds hold)."""
+        X, U = self._linear_trajectory(z)
         values = np.empty(self.l.shape)
         riccati_kernels.row_values(self.Cx, self.Cu, X, U, values)
         out = np.empty(self.n_in)
@@ -137,7 +216,7 @@ class StageQP:
         return out
 
     def objective(self, z: np.ndarray) -> float:
-        r""":math:`\tfrac12z^THz + g^Tz`, as :meth:`controllers.qp.QP.objective` of the condensed form."""
+        r""":math:`\tfrac12z^THz + g^Tz`, as :meth:`controllers.qp.QP.objective` of the condensed (folded) form."""
         return float(0.5 * z @ (self.stationarity_vector(z, None, None) - self.g) + self.g @ z)
 
     def kkt_residuals(
@@ -149,8 +228,11 @@ class StageQP:
         residual and the complementarity by
         :func:`controllers.kkt.primal_and_complementarity` at Δ = 0, whose rows'
         residuals are their violations (``violation``, kept for the callers, is not read).
+        With defects, g is the NLP's reduced gradient (the adjoint of the stage
+        gradients q, r at the point, not the folded form's) and the primal residual
+        also counts the largest defect.
         """
-        stat = self.stationarity_vector(np.zeros(self.n), w, w_box)
+        stat = self._stationarity(np.zeros(self.n), w, w_box)
         stationarity = float(np.max(np.abs(stat))) if stat.size else 0.0
         w_rows = np.zeros(0) if w is None else self.stage_multipliers(w).reshape(-1)
         w_bounds = np.zeros(0) if w_box is None else np.asarray(w_box, dtype=float).reshape(-1)
@@ -158,14 +240,17 @@ class StageQP:
         primal, comp = primal_and_complementarity(
             none, self.l.reshape(-1), self.u.reshape(-1), self.lb.reshape(-1), self.ub.reshape(-1), none, w_rows, w_bounds
         )
-        return stationarity, primal, comp
+        return stationarity, max(primal, self.defect), comp
 
     def to_condensed(self) -> QP:
         """The same QP with the states eliminated: the condensed :class:`~controllers.qp.QP` (O(N²) memory, O(N³) work).
 
         Column k of H and of C is the stationarity vector and the rows at the unit step
         :math:`e_k` (less g): the blocks' own products, no second copy of their maths.
+        With defects, that of the folded form.
         """
+        if self.d is not None:
+            return self.folded().to_condensed()
         n = self.n
         g = self.g
         H = np.empty((n, n))
