@@ -40,11 +40,16 @@ from .stage_qp import StageQP
 
 @dataclass
 class StageQPResult(QPResult):
-    """A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order."""
+    """A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order,
+    ``states`` the states' steps :math:`\Delta x_1..\Delta x_N` (N, nx) as the solver's closed-loop passes gave them."""
+
+    states: np.ndarray | None = None
 
     @classmethod
-    def of_stages(cls, qp: StageQP, U: np.ndarray, w: np.ndarray, w_box: np.ndarray, iterations: int, status: str, extras: dict) -> "StageQPResult":
-        """A found result from stage arrays: controls U (N, nu), the rows' multipliers w (N, m, put in the condensed order), w_box (N, nu)."""
+    def of_stages(
+        cls, qp: StageQP, U: np.ndarray, w: np.ndarray, w_box: np.ndarray, iterations: int, status: str, extras: dict, X: np.ndarray | None = None
+    ) -> "StageQPResult":
+        """A found result from stage arrays: controls U (N, nu), the rows' multipliers w (N, m, put in the condensed order), w_box (N, nu), states X (N, nx)."""
         w_rows = np.empty(qp.n_in)
         w_rows[qp.order] = w.reshape(-1)
         return cls(
@@ -57,13 +62,14 @@ class StageQPResult(QPResult):
             iterations=iterations,
             status=status,
             extras=extras,
+            states=X,
         )
 
     def primal_residual(self) -> float:
         r"""Largest violation of the rows and bounds, :math:`\max([Cz - u]_+, [l - Cz]_+, ...)`; ``inf`` without a solution."""
         if not self.found or self.z is None or not np.all(np.isfinite(self.z)):
             return math.inf
-        qp: StageQP = self.qp  # type: ignore[assignment]
+        qp: StageQP = self.qp.folded()  # type: ignore[attr-defined]
         cz = qp.rows(self.z)
         l, u = np.empty(qp.n_in), np.empty(qp.n_in)
         l[qp.order], u[qp.order] = qp.l.reshape(-1), qp.u.reshape(-1)
@@ -132,14 +138,13 @@ class RiccatiSolver:
             ``"proxsuite"`` etc., and ``extras["gave_up"]`` the reason). Never raises
             for a solver failure.
         """
-        qp = qp.folded()  # defects into the linear terms and bounds (StageQP's docstring)
         N, nx, nu = qp.B.shape
         m = qp.l.shape[1]
         K, Lu = np.empty((N, nu, nx)), np.empty((N, nu, nu))
         X, U = np.empty((N, nx)), np.empty((N, nu))
         w, w_box = np.empty((N, m)), np.empty((N, nu))
         status, steps, active = stage_active_set(
-            qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub,
+            qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub, qp.defects_or_none(),
             self.max_active, self._eps_abs, K, Lu, X, U, w, w_box,
         )  # fmt: skip
         if status != SOLVED and qp.n > self.fallback_max_n:
@@ -148,7 +153,7 @@ class RiccatiSolver:
             result = self.fallback.solve(qp.to_condensed(), warm)
             result.extras["gave_up"] = STATUS[status]
             return result
-        return StageQPResult.of_stages(qp, U, w, w_box, steps, "solved", {"method": "riccati_active_set", "active": active})
+        return StageQPResult.of_stages(qp, U, w, w_box, steps, "solved", {"method": "riccati_active_set", "active": active}, X)
 
 
 __all__ = ["RiccatiSolver", "StageQPResult"]

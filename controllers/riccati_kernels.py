@@ -36,8 +36,11 @@ _jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
-def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
+def factorize(A, B, Q, M, R, K, Lu, Pbar):  # pragma: no cover - compiled
     r"""The Riccati recursion of the module docstring: feedbacks K (N, nu, nx), Cholesky factors of :math:`H_{uu}` in Lu (N, nu, nu).
+
+    With ``Pbar`` of N rows, :math:`\bar P_j` is kept there (N, nx, nx), for the
+    defects of :func:`lq_solve`; with none, not.
 
     Returns:
         True, or False when an :math:`H_{uu}` is not positive definite (or not finite).
@@ -50,10 +53,13 @@ def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
     Hux = np.empty((nu, nx))
     AP = np.empty((nx, nx))
     col = np.empty(nu)
+    keep = Pbar.shape[0] == N
     for j in range(N - 1, -1, -1):
         for a in range(nx):
             for b in range(nx):
                 Pb[a, b] = Q[j, a, b] + P[a, b]
+                if keep:
+                    Pbar[j, a, b] = Pb[a, b]
         for a in range(nx):  # F = P̄B + Mᵀ
             for c in range(nu):
                 s = M[j, c, a]
@@ -102,7 +108,7 @@ def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
 
 
 @_jit
-def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compiled
+def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U, M, Pbar, d):  # pragma: no cover - compiled
     r"""The LQ problem with the factored quadratic part and linear terms :math:`(\tilde q_j, \tilde r_j)`, into X, U.
 
     Backward, from :math:`p_{last+1} = 0` (the linear terms of the later stages must be
@@ -111,8 +117,16 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
     :math:`x_0 = 0`: :math:`u_j = K_jx_j + k_j`, :math:`x_{j+1} = A_jx_j + B_ju_j`. In
     the condensed variables this is :math:`z = -H^{-1}\tilde g` with
     :math:`\tilde g = \sum_j S_{j+1}^T\tilde q_j + \tilde r_j`. ``kff`` (N, nu) is work.
+
+    With defects ``d`` of N rows (``last`` = N − 1, ``Pbar`` from :func:`factorize`, M
+    the cross blocks), the dynamics are :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`: the
+    affine term enters once, :math:`\bar p \mathrel{+}= \bar P_jd_j`,
+    :math:`h_u \mathrel{+}= M_jd_j`, and the forward pass adds :math:`d_j`; the pass stays
+    closed-loop (:math:`u_j = K_jx_j + k_j`), so no open-loop response of the defects is
+    formed. With none (no rows), the arrays M, Pbar are not read.
     """
     N, nx, nu = B.shape
+    affine = d.shape[0] == N
     p = np.zeros(nx)
     pb = np.empty(nx)
     hu = np.empty(nu)
@@ -121,11 +135,18 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
             kff[j, c] = 0.0
     for j in range(last, -1, -1):
         for a in range(nx):
-            pb[a] = qt[j, a] + p[a]
+            s = qt[j, a] + p[a]
+            if affine:
+                for b in range(nx):
+                    s += Pbar[j, a, b] * d[j, b]
+            pb[a] = s
         for c in range(nu):
             s = rt[j, c]
             for a in range(nx):
                 s += B[j, a, c] * pb[a]
+            if affine:
+                for a in range(nx):
+                    s += M[j, c, a] * d[j, a]
             hu[c] = s
             kff[j, c] = -s
         forward(Lu[j], kff[j], kff[j])
@@ -138,7 +159,7 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
                 for c in range(nu):
                     s += K[j, c, b] * hu[c]
                 p[b] = s
-    closed_loop(A, B, K, kff, True, np.zeros((0, 0)), X, U)
+    closed_loop(A, B, K, kff, True, d, X, U)
 
 
 @_jit

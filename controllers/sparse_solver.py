@@ -28,7 +28,7 @@ from .solvers import WarmStart
 from .stage_ipm import StageIPMSolver
 from .stage_qp import StageQP
 
-ACTIVE_MAX = 10
+ACTIVE_MAX = 40
 """Active constraints the Riccati active set may take before the interior point takes over."""
 
 POLISH_MAX_N = 200

@@ -161,7 +161,9 @@ class SQP:
                 status = "converged"
                 break
             delta = result.z
-            dX = qp.trajectory(delta)[0] if sparse else None  # the nodes' step (multiple shooting)
+            dX = None
+            if sparse:  # the nodes' step: the solver's states, or the dynamics' rollout of z
+                dX = result.states if getattr(result, "states", None) is not None else qp.trajectory(delta)[0]
             if rti:
                 us = kernels.clipped_step(us, delta, 1.0, lo, hi)
                 if sparse:  # the plan is the stepped nodes; the next point, those shifted
@@ -179,7 +181,7 @@ class SQP:
             largest = kernels.total_and_largest(w)[1] if w is not None else 0.0
             if sparse:
                 v1 += float(np.sum(np.abs(qp.d))) if qp.d is not None else 0.0
-                largest = max(largest, qp.largest_costate(delta, w))
+                largest = max(largest, qp.largest_costate(dX, delta, w))
             mu = max(mu, 1.1 * largest + 1e-6)
             merit = cost + mu * v1
             slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * v1

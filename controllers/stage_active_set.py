@@ -78,7 +78,7 @@ def _most_violated(cz, l, u, U, lb, ub, active, tol):  # pragma: no cover - comp
 
 @_jit
 def stage_active_set(
-    A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, max_active, eps, K, Lu, X, U, w, w_box
+    A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, d, max_active, eps, K, Lu, X, U, w, w_box
 ):  # pragma: no cover - compiled
     r"""Solve the multiple-shooting QP by Goldfarb–Idnani steps on its Riccati factors, into X, U, w, w_box.
 
@@ -96,6 +96,9 @@ def stage_active_set(
 
     Args:
         A..ub: The StageQP's arrays (rows l ≤ C_x x + C_u u ≤ u of shape (N, m), bounds (N, nu)).
+        d: Its defects (N, nx), or no rows for none: they enter the unconstrained
+            minimiser's LQ solve only (every step after it solves the dynamics without them),
+            and X is the states' step with them.
         max_active: Give up with more active constraints than this, or after more than
             4·max_active + 8 steps.
         eps: Tolerance of the result, as :func:`controllers.active_set.dual_active_set`'s:
@@ -111,10 +114,11 @@ def stage_active_set(
     N, nx, nu = B.shape
     m = Cx.shape[1]
     n_rows = N * m
-    if not factorize(A, B, Q, M, R, K, Lu):
+    Pbar = np.empty((d.shape[0], nx, nx))
+    if not factorize(A, B, Q, M, R, K, Lu, Pbar):
         return NOT_POSITIVE_DEFINITE, 0, 0
     kff = np.empty((N, nu))
-    lq_solve(A, B, K, Lu, q, r, N - 1, kff, X, U)  # the unconstrained minimiser z = −H⁻¹g
+    lq_solve(A, B, K, Lu, q, r, N - 1, kff, X, U, M, Pbar, d)  # the unconstrained minimiser z = −H⁻¹g
     cz = np.empty((N, m))
     row_values(Cx, Cu, X, U, cz)
     Kmax = max_active
@@ -144,7 +148,7 @@ def stage_active_set(
         if k == Kmax:
             return TOO_MANY_ACTIVE, steps, k
         stage = _set_normal(p, -side, Cx, Cu, qt, rt)  # the LQ's z is −H⁻¹(linear term)
-        lq_solve(A, B, K, Lu, qt, rt, stage, kff, PX, PU)
+        lq_solve(A, B, K, Lu, qt, rt, stage, kff, PX, PU, M, Pbar, d[:0])
         _set_normal(p, 0.0, Cx, Cu, qt, rt)
         npv = _normal_dot(p, side, Cx, Cu, PX, PU)
         for a in range(k):

@@ -86,13 +86,12 @@ class StageIPMSolver:
             had no solution to that tolerance) and ``extras["slack"]`` the slacks in the
             condensed rows' order. Never raises for a solver failure.
         """
-        qp = qp.folded()  # defects into the linear terms and bounds (StageQP's docstring)
         N, nx, nu = qp.B.shape
         m = qp.l.shape[1]
         X, U = np.empty((N, nx)), np.empty((N, nu))
         S, w = np.empty((N, m)), np.empty((N, m + nu))
         status, iterations, residual = stage_ipm(
-            qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub,
+            qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub, qp.defects_or_none(),
             self.soft, self.penalty, self.mu0, TIGHTEN * self.eps_abs, self.accept, self.max_iter, X, U, S, w,
         )  # fmt: skip
         if status not in (SOLVED, ACCEPTED):
@@ -101,6 +100,6 @@ class StageIPMSolver:
         slack[qp.order] = S.reshape(-1)
         soft = bool(slack.size and np.max(slack) > self.eps_abs)
         extras = {"method": "interior_point", "soft": soft, "slack": slack, "residual": residual}
-        return StageQPResult.of_stages(qp, U, w[:, :m], w[:, m:], iterations, STATUS[status], extras)
+        return StageQPResult.of_stages(qp, U, w[:, :m], w[:, m:], iterations, STATUS[status], extras, X)
 
 __all__ = ["StageIPMSolver"]

@@ -56,7 +56,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .riccati_kernels import factorize, linear_rollout, lq_solve, reduced_gradient, row_values, stage_gradients
+from .riccati_kernels import affine_rollout, factorize, lq_solve, reduced_gradient, row_values, stage_gradients
 from .stage_ipm_steps import ACCEPTED, best_point, fold, keep_central, max_step
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -67,13 +67,15 @@ REGULARIZATION = 1e-9  # cap of λ/t in the Newton matrix: the Riccati recursion
 
 
 @_jit
-def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, accept, max_iter, X, U, S, w):  # pragma: no cover - compiled
+def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, defects, soft, rho, mu0, tol, accept, max_iter, X, U, S, w):  # pragma: no cover - compiled
     r"""Solve the QP of the module docstring by Mehrotra's predictor-corrector method.
 
     Rows and bounds are numbered k = (j, i) for i < m (the rows) and (j, m + c) for the
     box of :math:`u_j[c]`; side 0 is the lower, side 1 the upper.
 
     Args:
+        defects: The defects d (N, nx), or no rows for none: in the start's LQ solve and its states
+            only (each Newton step keeps the dynamics they satisfy).
         soft: Soften the rows (ρ = ``rho``); otherwise s ≡ 0.
         mu0: The start's :math:`\lambda t` of each inequality.
         tol, accept, max_iter: The stopping test of the module docstring.
@@ -109,13 +111,14 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
     kff = np.empty((N, nu))
     # The start: the unconstrained minimiser clipped to the box, t = max(g, 1), λ = mu0 / t;
     # a soft row's s its violation (plus mu0 / λ_S) and λ_S = ρ − λ_L − λ_U.
-    if not factorize(A, B, Q, M, R, K, Lu):
+    Pbar = np.empty((defects.shape[0], nx, nx))
+    if not factorize(A, B, Q, M, R, K, Lu, Pbar):
         return NOT_POSITIVE_DEFINITE, 0, np.inf
-    lq_solve(A, B, K, Lu, q, r, N - 1, kff, X, U)
+    lq_solve(A, B, K, Lu, q, r, N - 1, kff, X, U, M, Pbar, defects)
     for j in range(N):
         for c in range(nu):
             U[j, c] = min(max(U[j, c], lb[j, c]), ub[j, c])
-    linear_rollout(A, B, U, X)
+    affine_rollout(A, B, U, defects, X)  # the states of the clipped controls, defects included
     val = np.empty((N, p))  # the rows' and controls' values
     if m:
         row_values(Cx, Cu, X, U, val[:, :m])
@@ -224,7 +227,7 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                     omega[j, k] = D[j, k, 0] + D[j, k, 1]
         fold(Q, M, R, Cx, Cu, omega[:, :m], omega[:, m:], Qt, Mt, Rt)
         reg = 0.0
-        while not factorize(A, B, Qt, Mt, Rt, K, Lu):
+        while not factorize(A, B, Qt, Mt, Rt, K, Lu, Pbar[:0]):
             # Rounding in the recursion under large weights: regularise the controls' pivots.
             step = REGULARIZATION if reg == 0.0 else 99.0 * reg
             if reg > 1e-2:
@@ -270,7 +273,7 @@ def stage_ipm(A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, soft, rho, mu0, tol, ac
                 for k in range(p):
                     wg[j, k] = w[j, k] + gamma[j, k]
             stage_gradients(Q, M, R, q, r, Cx, Cu, X, U, wg[:, :m], wg[:, m:], gx, gu)
-            lq_solve(A, B, K, Lu, gx, gu, N - 1, kff, dX, dU)
+            lq_solve(A, B, K, Lu, gx, gu, N - 1, kff, dX, dU, Mt, Pbar, defects[:0])
             if m:
                 row_values(Cx, Cu, dX, dU, dval[:, :m])
             for j in range(N):

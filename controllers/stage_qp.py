@@ -16,14 +16,18 @@ The defects :math:`d_j = \phi(\bar x_j, \bar u_j) - \bar x_{j+1}` are those of a
 multiple-shooting linearisation point (:mod:`controllers.shooting`); a point that is a
 rollout has none (``d`` None), and the QP is then the single-shooting one.
 
-**Defects folded.** With the free response :math:`s_1 = d_0`,
-:math:`s_{j+1} = A_js_j + d_j` (the states of z = 0), the states are
-:math:`x_{j+1} = S_{j+1}z + s_{j+1}`, and the QP in z is the one without defects whose
-linear terms and bounds absorb s: :math:`\tilde q_j = q_j + Q_js_{j+1}`,
+**Defects.** The solvers take d into the Riccati recursion itself
+(:func:`controllers.riccati_kernels.lq_solve`: :math:`\bar p \mathrel{+}= \bar P_jd_j`,
+:math:`h_u \mathrel{+}= M_jd_j`, closed-loop forward pass), once. The same QP in z alone
+is the one without defects whose linear terms and bounds absorb the defects' free
+response :math:`s_1 = d_0`, :math:`s_{j+1} = A_js_j + d_j` (the states of z = 0, so
+:math:`x_{j+1} = S_{j+1}z + s_{j+1}`): :math:`\tilde q_j = q_j + Q_js_{j+1}`,
 :math:`\tilde r_j = r_j + M_js_{j+1}`, :math:`\tilde l_j = l_j - C_{x,j}s_{j+1}`,
-:math:`\tilde u_j = u_j - C_{x,j}s_{j+1}` (:meth:`StageQP.folded`, O(N), a constant of
-the objective dropped). The solvers solve that form, so the affine term enters every
-Riccati solve once, through the linear terms, and no recursion has a second version.
+:math:`\tilde u_j = u_j - C_{x,j}s_{j+1}` (:meth:`StageQP.folded`, a constant of the
+objective dropped): the condensed form's meaning of g, H, C and the residuals. The
+solvers do not solve that form: s is an open-loop response, which over a long horizon
+grows with the unstable modes of the linearised swing (:math:`|\tilde q|` of 2·10⁵ at
+N = 400, ``docs/sparse.md``), and the solution cancels it in rounding.
 
 Eliminating the states, :math:`x_{j+1} = S_{j+1}z` with :math:`z = (u_0..u_{N-1})`,
 gives exactly the condensed :class:`~controllers.qp.QP` of
@@ -129,6 +133,10 @@ class StageQP:
         r""":math:`\max_j\|d_j\|_\infty`, 0 without defects."""
         return float(np.max(np.abs(self.d))) if self.d is not None and self.d.size else 0.0
 
+    def defects_or_none(self) -> np.ndarray:
+        """``d``, or an array of no rows for none: the kernels' form (:func:`controllers.riccati_kernels.lq_solve`)."""
+        return np.zeros((0, self.B.shape[1])) if self.d is None else self.d
+
     def folded(self) -> "StageQP":
         """The same QP in z without defects, their free response in its linear terms and bounds (module docstring); ``self`` without defects."""
         if self.d is None:
@@ -185,8 +193,8 @@ class StageQP:
         r""":math:`\sum_j q_j^T\Delta x_{j+1} + r_j^T\Delta u_j`: the objective's derivative at the point along the step (dX (N, nx), z (N·nu,))."""
         return float(np.sum(self.q * dX) + np.sum(self.r.reshape(-1) * np.asarray(z).reshape(-1)))
 
-    def largest_costate(self, z: np.ndarray, w: np.ndarray | None) -> float:
-        r"""The largest multiplier :math:`\|\lambda_j\|_\infty` of the dynamics rows at the solution (z, w).
+    def largest_costate(self, X: np.ndarray, z: np.ndarray, w: np.ndarray | None) -> float:
+        r"""The largest multiplier :math:`\|\lambda_j\|_\infty` of the dynamics rows at the solution: states' steps X (N, nx), z, w.
 
         From stationarity in the states: :math:`\lambda_{N-1} = g_{x,N-1}`,
         :math:`\lambda_j = g_{x,j} + A_{j+1}^T\lambda_{j+1}`, with the stage gradients
@@ -194,7 +202,7 @@ class StageQP:
         (:func:`controllers.riccati_kernels.stage_gradients`). O(N); for the ℓ1 merit's
         penalty on the defects.
         """
-        X, U = self.trajectory(z)
+        U = np.asarray(z, dtype=float).reshape(self.r.shape)
         gx, gu = np.empty(X.shape), np.empty(U.shape)
         riccati_kernels.stage_gradients(
             self.Q, self.M, self.R, self.q, self.r, self.Cx, self.Cu, X, U, self.stage_multipliers(w), np.zeros((0, 0)), gx, gu

@@ -11,6 +11,7 @@ from scipy.optimize import minimize, nnls
 from brachio import ParamsError, Robot, SolveFailed, simulate
 from brachio.controllers import NMPC, JointVelocityLimit, NMPCSettings, Plan
 from brachio.controllers.qp import QPResult
+from brachio.controllers.shooting import ShootingData
 from brachio.scenarios import SCENARIOS
 
 ROBOT = Robot()
@@ -376,20 +377,36 @@ def test_set_target_keeps_the_other_terms_and_the_settings_in_step():
     assert [c.target.tolist() for c in nmpc.problem.costs if hasattr(c, "target")] == [[0.4, 0.0]]
 
 
-@pytest.mark.parametrize("mode", ["sqp", "rti"])
-def test_sparse_and_condensed_qps_give_the_same_plans_in_closed_loop(mode):
-    """qp_structure "sparse" and "condensed" give the same torques to 1e-8 over a closed loop at N = 20."""
-    settings = replace(NMPCSettings.paper(), horizon=20, mode=mode)
+@pytest.mark.parametrize("horizon, scenario", [(5, "paper-2"), (50, "paper-1")])
+def test_sparse_and_condensed_paths_give_the_same_converged_plans_in_closed_loop(horizon, scenario):
+    """SQP to a KKT tolerance of 1e-10: the multiple-shooting iterates reach the condensed path's plans to 1e-8."""
+    settings = replace(NMPCSettings.paper(), horizon=horizon, tolerance=1e-10)
     condensed = NMPC(ROBOT, replace(settings, qp_structure="condensed"))
     sparse = NMPC(ROBOT, replace(settings, qp_structure="sparse"))
-    methods = _spy(sparse.stage_solver, "solve", lambda args, kwargs, result: result.extras["method"])
-    x = SCENARIOS["paper-1"].initial_state
-    for k in range(8):
+    x = SCENARIOS[scenario].initial_state
+    for k in range(4):
         u = condensed(0.02 * k, x)
         np.testing.assert_allclose(sparse(0.02 * k, x), u, rtol=0, atol=1e-8)
-        assert sparse.step_info()["status"] == condensed.step_info()["status"]
+        np.testing.assert_allclose(sparse.plan.us, condensed.plan.us, rtol=0, atol=1e-8)
+        assert sparse.step_info()["status"] == condensed.step_info()["status"] == "converged"
         x = ROBOT.rk4_step(x, u, 0.02)
-    assert methods and set(methods) == {"riccati_active_set"}
+
+
+def test_the_sparse_rti_starts_as_the_condensed_one_then_carries_its_nodes():
+    """RTI at N = 20: the first call (a rollout, no defects) plans the condensed torques to 1e-8; later calls
+    linearise at the last plan's nodes shifted, whose QPs have defects, and plan every call."""
+    settings = replace(NMPCSettings.paper(), horizon=20, mode="rti")
+    condensed = NMPC(ROBOT, replace(settings, qp_structure="condensed"))
+    sparse = NMPC(ROBOT, replace(settings, qp_structure="sparse"))
+    defects = _spy(sparse.stage_solver, "solve", lambda args, kwargs, result: args[0].defect)
+    x = SCENARIOS["paper-1"].initial_state
+    np.testing.assert_allclose(sparse(0.0, x), condensed(0.0, x), rtol=0, atol=1e-8)
+    assert isinstance(sparse.plan.prepared, ShootingData)
+    for k in range(1, 8):
+        x = ROBOT.rk4_step(x, sparse.plan.us[0], 0.02)
+        sparse(0.02 * k, x)
+        assert sparse.step_info()["status"] == "rti"
+    assert defects[0] == 0.0 and min(defects[1:]) > 0.0
 
 
 def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_ones():

@@ -41,8 +41,8 @@ def test_clearance_rows_give_the_condensed_qps_exact_solution():
     settings = replace(NMPCSettings.reach(), obstacles=(Sphere(-0.7, 0.0, 0.25),))
     qp, stages = _stages(settings, SCENARIOS["paper-2"].initial_state, 4)
     exact = ChainSolver(active_set_max=400).solve(qp)
-    assert exact.extras["active"] > 10  # more than the active set is given: the interior point runs
-    result = SparseSolver(soft=True).solve(stages)
+    assert exact.extras["active"] > 10  # more than the active set is given room for: the interior point runs
+    result = SparseSolver(soft=True, active_max=10).solve(stages)
     assert result.extras["gave_up"].startswith("gave_up")
     np.testing.assert_allclose(result.z, exact.z, rtol=0, atol=1e-8)
     np.testing.assert_allclose(result.w, exact.w, rtol=0, atol=1e-8)
