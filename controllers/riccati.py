@@ -40,7 +40,7 @@ from .stage_qp import StageQP
 
 @dataclass
 class StageQPResult(QPResult):
-    """A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order,
+    r"""A :class:`QPResult` of a :class:`StageQP`: z the controls' steps (N·nu,), w in the condensed rows' order,
     ``states`` the states' steps :math:`\Delta x_1..\Delta x_N` (N, nx) as the solver's closed-loop passes gave them."""
 
     states: np.ndarray | None = None

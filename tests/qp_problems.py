@@ -41,3 +41,18 @@ def assert_kkt(result: QPResult, tol: float) -> None:
     assert result.primal_residual() <= tol, f"primal residual {result.primal_residual():.1e}"
     assert result.dual_residual() <= tol, f"dual residual {result.dual_residual():.1e}"
     assert result.complementarity() <= tol, f"complementarity {result.complementarity():.1e}"
+
+
+def lifted_stage_qp(horizon: int, seed: int, spread: float = 0.1):
+    """A multiple-shooting QP with defects: the paper's problem at the nodes of a random rollout moved by ``spread``."""
+    from brachio import Robot
+    from brachio.controllers import NMPCSettings, build_problem
+    from brachio.controllers.shooting import at_nodes
+
+    problem = build_problem(Robot(), NMPCSettings(horizon=horizon))
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([rng.uniform(-2.5, 2.5, 3), rng.normal(0.0, 4.0, 3)])
+    us = rng.uniform(-29.0, 29.0, (horizon, 2))
+    nodes = problem.rollout(x0, us).xs + rng.normal(0.0, spread, (horizon + 1, x0.size))
+    nodes[0] = x0
+    return problem.linearize_stages(at_nodes(problem, nodes, us))

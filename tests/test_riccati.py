@@ -62,3 +62,19 @@ def test_bad_settings_are_refused_by_name():
     """A negative max_active raises ParamsError naming it."""
     with pytest.raises(ParamsError, match="max_active"):
         RiccatiSolver(max_active=-1)
+
+
+@pytest.mark.parametrize("horizon, seed", [(25, 7), (50, 1)])
+def test_a_qp_with_defects_gets_the_exact_solution_of_its_condensed_form(horizon, seed):
+    """A multiple-shooting QP with defects and active rows: z, w, w_box those of the dense active set on its
+    (folded) condensed form to 1e-8, and the states those of the dynamics with the defects."""
+    from qp_problems import lifted_stage_qp
+
+    stages = lifted_stage_qp(horizon, seed)
+    exact = ChainSolver(active_set_max=200).solve(stages.to_condensed())
+    result = RiccatiSolver(max_active=200).solve(stages)
+    assert stages.defect > 1e-2 and result.extras["method"] == "riccati_active_set" and exact.extras["active"] >= 1
+    np.testing.assert_allclose(result.z, exact.z, rtol=0, atol=1e-8, err_msg="Wrong z.")
+    np.testing.assert_allclose(result.w, exact.w, rtol=0, atol=1e-8, err_msg="Wrong w.")
+    np.testing.assert_allclose(result.w_box, exact.w_box, rtol=0, atol=1e-8, err_msg="Wrong w_box.")
+    np.testing.assert_allclose(result.states, stages.trajectory(result.z)[0], rtol=0, atol=1e-8, err_msg="Wrong states.")

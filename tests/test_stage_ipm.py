@@ -126,3 +126,15 @@ def test_bad_settings_are_refused_by_name():
     for kwargs, name in (({"eps_abs": 0.0}, "eps_abs"), ({"penalty": -1.0}, "penalty"), ({"max_iter": 0}, "max_iter"), ({"soft": 1}, "soft")):
         with pytest.raises(ParamsError, match=name):
             StageIPMSolver(**kwargs)
+
+
+@pytest.mark.parametrize("soft", [False, True])
+def test_a_qp_with_defects_gets_the_exact_solution_of_its_condensed_form(soft):
+    """A multiple-shooting QP with defects: the interior point's z, w, w_box are the dense active set's on the
+    (folded) condensed form to 1e-8, hard or soft, and its states those of the dynamics with the defects."""
+    from qp_problems import lifted_stage_qp
+
+    stages = lifted_stage_qp(50, 1)
+    result = StageIPMSolver(soft=soft).solve(stages)
+    _assert_same(result, _exact(stages.to_condensed()))
+    np.testing.assert_allclose(result.states, stages.trajectory(result.z)[0], rtol=0, atol=1e-8, err_msg="Wrong states.")
