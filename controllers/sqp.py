@@ -17,7 +17,7 @@ import numpy as np
 from brachio.exceptions import ParamsError, SolveFailed
 
 from . import kernels, shooting
-from .budget import Deadline
+from .budget import CLOCKS, Deadline
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
 from .qp import QP, QPResult
@@ -139,13 +139,17 @@ class SQP:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
                 break
-            qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
+            # The condensed QPs are timed in wall time (never shorter than CPU time); the sparse
+            # ones on the budget's clock: at N >= 200 one solve stretched past the budget by
+            # the machine's load refused its size for the rest of a run (docs/sparse.md).
+            clock = CLOCKS[settings.budget_clock] if sparse else time.perf_counter
+            qp_start = clock()
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
             else:
                 result = solver.solve(qp)
             if deadline is not None and math.isfinite(deadline.budget):
-                qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
+                qp_times.record(qp.n, qp.n_in, clock() - qp_start)
             iterations += 1
             elastic = not result.found and settings.soft_limits and qp.n_in and not sparse
             if elastic:
