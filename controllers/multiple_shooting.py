@@ -32,9 +32,10 @@ from .terms import evaluate
 if TYPE_CHECKING:  # pragma: no cover
     from .horizon import HorizonData, HorizonProblem
 
-# ``NMPCSettings(qp_structure="auto")`` poses the QPs of horizons of at least this many
-# knots in this form: the crossover measured in docs/sparse.md.
-SPARSE_FROM_HORIZON = 40
+# ``NMPCSettings(qp_structure="auto")`` (the default) poses the QPs of horizons of at least
+# this many knots in this form: the crossover of the multiple-shooting RTI measured in
+# docs/sparse.md (sparse/condensed 1.03 at N = 50, 0.96 at 60, 0.67 at 100).
+SPARSE_FROM_HORIZON = 60
 
 
 def stage_qp(problem: "HorizonProblem", data: "HorizonData") -> StageQP:

@@ -75,15 +75,17 @@ class NMPCSettings:
             such a QP fails the call (its fallback).
         soft_penalty: ρ of the soft limits [cost per rad or rad/s of violation].
         qp_structure: How each QP is posed and solved: ``"condensed"`` (the states
-            eliminated, a dense QP, :meth:`HorizonProblem.linearize` and
-            ``qp_solver``), ``"sparse"`` (multiple shooting, the states kept,
-            :meth:`HorizonProblem.linearize_stages` and
+            eliminated, single shooting, a dense QP, :meth:`HorizonProblem.linearize` and
+            ``qp_solver``), ``"sparse"`` (multiple shooting: the states are free nodes
+            kept between calls, :mod:`~brachio.controllers.shooting`, the QP
+            :meth:`HorizonProblem.linearize_stages` with the defects in its dynamics, and
             :class:`~brachio.controllers.sparse_solver.SparseSolver`: the Riccati active
             set, then an O(N)-per-iteration interior point that solves the soft form
-            itself) or ``"auto"``: sparse from ``SPARSE_FROM_HORIZON`` knots on (the
-            crossover measured in ``docs/sparse.md``). Both give the same plans to 1e-8.
-            The default is ``"condensed"``: in closed loop at N ≥ 200 the sparse path's
-            QPs are solved but the calls miss the control interval (``docs/sparse.md``).
+            itself) or ``"auto"`` (the default): sparse from ``SPARSE_FROM_HORIZON`` = 60
+            knots on, the crossover measured in ``docs/sparse.md``, so the paper (N = 5),
+            ``reach`` (N = 30) and N = 50 stay condensed. Converged SQP gives the same plans
+            on both to the KKT tolerance; RTI plans differ after the first call (the sparse
+            one linearises at its last plan's nodes, the condensed one at a rollout).
     """
 
     horizon: int = 5
@@ -113,7 +115,7 @@ class NMPCSettings:
     budget_clock: str = "cpu"
     soft_limits: bool = True
     soft_penalty: float = DEFAULT_PENALTY
-    qp_structure: str = "condensed"
+    qp_structure: str = "auto"
 
     def __post_init__(self, qp_active_set_first: Any = None) -> None:
         if qp_active_set_first is not None:

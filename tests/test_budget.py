@@ -101,8 +101,8 @@ def test_the_first_call_without_warm_up_is_not_held_to_the_budget():
 
 
 def test_no_qp_starts_whose_size_could_never_fit_the_budget():
-    """N = 200 (a QP of 400 variables, 0.1 s an iteration) with a 20 ms budget falls back from the first call, at once."""
-    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), horizon=200))
+    """N = 200 condensed (a QP of 400 variables, 0.1 s an iteration) with a 20 ms budget falls back from the first call, at once."""
+    nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), horizon=200, qp_structure="condensed"))
     start = time.perf_counter()
     nmpc(0.0, X1)
     info = nmpc.step_info()

@@ -410,13 +410,14 @@ def test_the_sparse_rti_starts_as_the_condensed_one_then_carries_its_nodes():
 
 
 def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_ones():
-    """The default is condensed; auto resolves to condensed below SPARSE_FROM_HORIZON knots and to sparse from there on."""
+    """The default is auto: condensed below SPARSE_FROM_HORIZON knots (the paper, reach, N = 50) and sparse from there on."""
     from brachio.controllers.multiple_shooting import SPARSE_FROM_HORIZON
 
     auto = replace(NMPCSettings.paper(), qp_structure="auto")
-    assert NMPCSettings.paper().structure == "condensed"
-    assert replace(NMPCSettings.paper(), horizon=100).structure == "condensed"
-    assert replace(NMPCSettings.reach(), qp_structure="auto").structure == "condensed"
+    assert NMPCSettings.paper().qp_structure == "auto" and NMPCSettings.paper().structure == "condensed"
+    assert replace(NMPCSettings.paper(), horizon=50).structure == "condensed"
+    assert replace(NMPCSettings.paper(), horizon=100).structure == "sparse"
+    assert NMPCSettings.reach().structure == "condensed"
     assert replace(auto, horizon=SPARSE_FROM_HORIZON - 1).structure == "condensed"
     assert replace(auto, horizon=SPARSE_FROM_HORIZON).structure == "sparse"
     assert replace(NMPCSettings.paper(), horizon=5, qp_structure="sparse").structure == "sparse"
