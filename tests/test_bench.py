@@ -18,7 +18,7 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     calls = []
 
     def fake_run(scenario, settings, robot, progress=None):
-        calls.append((settings.horizon, settings.mode, settings.qp_solver, settings.qp_structure))
+        calls.append((settings.horizon, settings.mode, settings.qp_solver, settings.structure))
         return _FakeTrajectory([0.001, 0.002, 0.003])
 
     monkeypatch.setattr(bench_module, "run_scenario", fake_run)
@@ -28,11 +28,11 @@ def test_bench_json_has_the_issue_keys(tmp_path, monkeypatch):
     assert set(result["paper"]) == {"median_ms", "p99_ms"} and set(result["n50"]) == {"median_ms", "p99_ms"}
     assert result["paper"]["median_ms"] == 2.0
     assert result["paper_run_s"] >= 0.0
-    # paper (SQP), N = 50 (RTI), the longer RTI horizons, N = 50 condensed and sparse alternately,
-    # paper (RTI), then paper and N = 50 with every QP sent to ProxSuite
+    # paper (SQP), N = 50 (RTI), the longer RTI horizons (the QP structure as the default "auto" resolves it),
+    # N = 50 condensed and sparse alternately, paper (RTI), then paper and N = 50 with every QP sent to ProxSuite
     assert calls == [
         (5, "sqp", "chain", "condensed"), (50, "rti", "chain", "condensed"),
-        (25, "rti", "chain", "auto"), (100, "rti", "chain", "auto"), (200, "rti", "chain", "auto"), (400, "rti", "chain", "auto"),
+        (25, "rti", "chain", "condensed"), (100, "rti", "chain", "sparse"), (200, "rti", "chain", "sparse"), (400, "rti", "chain", "sparse"),
         (50, "rti", "chain", "condensed"), (50, "rti", "chain", "sparse"),
         (5, "rti", "chain", "condensed"), (5, "sqp", "proxsuite", "condensed"), (50, "rti", "proxsuite", "condensed"),
     ]  # fmt: skip
