@@ -67,7 +67,7 @@ from .costs import HandPositionCost, HandVelocityCost, TorqueCost
 from .horizon import HorizonProblem
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
-from .sparse_solver import SparseSolver, stage_prior
+from .sparse_solver import SparseSolver, StageQPTimes
 from .settings import MODES, PRESETS, QP_STRUCTURES, NMPCSettings
 from .soft import QP_ITERATION_LIMITS, ElasticSolver, check_start
 from .solvers import QPSolver, make_solver, proxsuite_stage
@@ -134,7 +134,7 @@ class NMPC(SQP, Controller):
         self.qp_times = QPTimes()
         self._timed = False  # the first call loads the compiled kernels: not held to the budget
         self.stage_solver = self._sparse_solver(self._settings)
-        self.stage_qp_times = QPTimes(prior=stage_prior)
+        self.stage_qp_times = StageQPTimes()
         self.plan: Plan | None = None
         self._info: dict[str, Any] = {}
         self._prepared_by: tuple = (None, None)  # the problem, robot, dt, integrator of plan.prepared
@@ -202,6 +202,9 @@ class NMPC(SQP, Controller):
         if self.plan is not None and self.plan.status != "fallback" and self._settings.structure == "condensed":
             self.problem.kkt_residuals(self.problem.rollout(x, self.plan.us, derivatives=True), None, None)
         self.reset()
+        # The multiple-shooting QPs of the neutral state (60 ms at N = 400) are no guide to a
+        # loop's: timed here, they refused that size for the whole run (docs/sparse.md).
+        self.stage_qp_times = StageQPTimes()
         return time.perf_counter() - start
 
     # Controller interface -----------------------------------------------------------

@@ -9,8 +9,10 @@ the ℓ1 exact-penalty form, so every QP gets a plan. An interior-point solve of
 (slack-free) QP that stalled short of its tolerance is redone by the active set when
 the QP is small (``POLISH_MAX_N``), so that the plans stay those of the condensed path
 to 1e-8. No QP goes to a dense solver.
-Measured in ``docs/sparse.md``: the active set is the faster on the few-active QPs of
-horizons up to about 50 knots, the interior point beyond.
+Measured in ``docs/sparse.md``: on the multiple-shooting QPs of the closed loop (N = 50
+to 400, some 10 to 60 active constraints) the active set with room for 100 takes 1–5 ms
+where the interior point takes 15–20 iterations of about 1 ms at N = 400; the interior
+point is for the infeasible or crowded QPs.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
+from .budget import QPTimes
 from .qp import QPResult
 from .riccati import RiccatiSolver
 from .soft import DEFAULT_PENALTY
@@ -28,8 +31,9 @@ from .solvers import WarmStart
 from .stage_ipm import StageIPMSolver
 from .stage_qp import StageQP
 
-ACTIVE_MAX = 40
-"""Active constraints the Riccati active set may take before the interior point takes over."""
+ACTIVE_MAX = 100
+"""Active constraints the Riccati active set may take before the interior point takes over
+(N = 400 RTI from paper-1: 30 ms CPU at the median with 40, 9–11 ms with 100, docs/sparse.md)."""
 
 POLISH_MAX_N = 200
 """Largest QP (N·nu decisions) whose interior-point solve, when it stalls short of its
@@ -46,6 +50,29 @@ def stage_prior(n: int, m: int) -> float:
     refuse the long horizons this solver is for.
     """
     return 2e-7 * (n + m)
+
+
+class StageQPTimes(QPTimes):
+    """:class:`~controllers.budget.QPTimes` of the multiple-shooting QPs: :func:`stage_prior` before the first solve,
+    and a size refused is tried again in time.
+
+    The cost of one of these QPs depends on the QP far more than on its size (at N = 400:
+    3 ms by the active set, 30 ms by the interior point from a hard start), so the first
+    solve timed is a poor bound, and the base class, which never times a size again once
+    it refuses it, then met every later call with the fallback (249 of 250 measured,
+    ``docs/sparse.md``). Here each refusal halves the time kept for that size: after a
+    slow solve, a few calls fall back, then one is tried, and its time is learnt.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(prior=stage_prior)
+
+    def fits(self, n: int, m: int, remaining: float, budget: float = math.inf) -> bool:
+        """As :meth:`QPTimes.fits`; when not, the size's kept time is halved."""
+        if super().fits(n, m, remaining, budget):
+            return True
+        self._fastest[(n, m)] = 0.5 * self.fastest(n, m)
+        return False
 
 
 class SparseSolver:
@@ -106,4 +133,4 @@ class SparseSolver:
         return result
 
 
-__all__ = ["ACTIVE_MAX", "POLISH_ACTIVE", "POLISH_MAX_N", "SparseSolver", "stage_prior"]
+__all__ = ["ACTIVE_MAX", "POLISH_ACTIVE", "POLISH_MAX_N", "SparseSolver", "StageQPTimes", "stage_prior"]

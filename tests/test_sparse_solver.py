@@ -8,7 +8,7 @@ import pytest
 from brachio import ParamsError, Robot
 from brachio.controllers import NMPC, NMPCSettings, build_problem
 from brachio.controllers.solvers import ChainSolver
-from brachio.controllers.sparse_solver import SparseSolver, stage_prior
+from brachio.controllers.sparse_solver import SparseSolver, StageQPTimes, stage_prior
 from brachio.line import Sphere
 from brachio.scenarios import SCENARIOS
 
@@ -51,6 +51,17 @@ def test_clearance_rows_give_the_condensed_qps_exact_solution():
 def test_the_prior_of_a_stage_qp_is_linear_in_its_size():
     assert stage_prior(800, 2400) == pytest.approx(2 * stage_prior(400, 1200))
     assert stage_prior(400, 1200) < 1e-3
+
+
+def test_a_size_refused_is_tried_again_after_its_kept_time_halves():
+    """One slow solve (30 ms) does not refuse its size for good: each refusal halves the kept time until it fits."""
+    times = StageQPTimes()
+    assert times.fastest(800, 2400) == stage_prior(800, 2400)
+    times.record(800, 2400, 0.030)
+    answers = [times.fits(800, 2400, 0.012, 0.020) for _ in range(3)]
+    assert answers == [False, False, True] and times.fastest(800, 2400) == pytest.approx(0.0075)
+    times.record(800, 2400, 0.003)
+    assert times.fits(800, 2400, 0.012, 0.020) and times.fastest(800, 2400) == 0.003
 
 
 def test_a_closed_loop_at_n200_plans_every_call_without_fallback():
