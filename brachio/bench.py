@@ -1,8 +1,8 @@
 """Speed of the NMPC: per-call step times in closed loop, and the wall time of a paper run.
 
 Measured, never asserted (tests do not time anything). ``brachio bench`` prints and
-optionally writes the JSON ``{"paper": {"median_ms", "p99_ms"}, "n50": {"median_ms",
-"p99_ms"}, "paper_run_s"}``, and the same RTI figures at the horizons of ``HORIZONS``
+optionally writes the JSON ``{"paper": {"median_ms", "p99_ms", "fallbacks"}, "n50": {...},
+"paper_run_s"}`` (``fallbacks``: the calls of the timed runs that fell back), and the same RTI figures at the horizons of ``HORIZONS``
 (``"n25"``, ``"n100"``, ``"n200"``, ``"n400"``, each QP posed as ``qp_structure="auto"``
 chooses), plus ``"n50_condensed"`` and ``"n50_sparse"``: N = 50 on each QP structure,
 their runs alternated so that they share the machine's load alike. Step times are the controller's own ``solve_time``: the
@@ -27,10 +27,12 @@ from .scenarios import SCENARIOS
 HORIZONS = (25, 100, 200, 400)  # RTI horizons timed beside N = 50 (the linear-cost check of docs/sparse.md)
 
 
-def _step_stats(solve_time: np.ndarray) -> dict:
-    """Median and 99th percentile [ms] of step times given in [s]."""
-    solve_time = np.asarray(solve_time, dtype=float) * 1e3
-    return {"median_ms": float(np.median(solve_time)), "p99_ms": float(np.percentile(solve_time, 99))}
+def _step_stats(trajectories: list) -> dict:
+    """Median and 99th percentile [ms] of the runs' pooled step times, and how many of those calls were fallbacks
+    (a median of fallback calls times no plan, ``docs/sparse.md``)."""
+    solve_time = np.concatenate([t.stats["solve_time"] for t in trajectories]) * 1e3
+    fallbacks = sum(int(np.sum(t.stats.get("fallback", np.zeros(0)))) for t in trajectories)
+    return {"median_ms": float(np.median(solve_time)), "p99_ms": float(np.percentile(solve_time, 99)), "fallbacks": fallbacks}
 
 
 def _time_case(case, settings, robot: Robot, repeats: int) -> tuple[dict, list[float], list]:
@@ -40,17 +42,16 @@ def _time_case(case, settings, robot: Robot, repeats: int) -> tuple[dict, list[f
         start = time.perf_counter()
         trajectories.append(run_scenario(case, settings, robot))
         walls.append(time.perf_counter() - start)
-    steps = np.concatenate([t.stats["solve_time"] for t in trajectories])
-    return _step_stats(steps), walls, trajectories
+    return _step_stats(trajectories), walls, trajectories
 
 
 def _time_alternately(case, settings: list, robot: Robot, repeats: int) -> list[dict]:
     """Run each of ``settings`` in turn, ``repeats`` rounds: each one's pooled step statistics."""
-    steps = [[] for _ in settings]
+    runs = [[] for _ in settings]
     for _ in range(repeats):
         for i, s in enumerate(settings):
-            steps[i].append(run_scenario(case, s, robot).stats["solve_time"])
-    return [_step_stats(np.concatenate(t)) for t in steps]
+            runs[i].append(run_scenario(case, s, robot))
+    return [_step_stats(t) for t in runs]
 
 
 def bench(scenario: str = "paper-1", repeats: int = 3, paper_rti: bool = False, proxsuite_only: bool = False) -> dict:

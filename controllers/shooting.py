@@ -14,8 +14,9 @@ without defects, whose QP is the single-shooting one.
 Why: over a long horizon (N ≥ 200, 2–4 s) the rollout of a plan from the measured state
 drifts far from the plan's own states (tens of radians on paper-1, ``docs/sparse.md``),
 so a QP linearised about it is infeasible and badly scaled; the nodes of the last plan,
-shifted by one control interval, stay where that plan put them. This is the lifting of
-acados' SQP-RTI with HPIPM (``docs/design.md``, the sparse path).
+shifted by one control interval, stay where that plan put them. This is the lifting that
+the real-time iteration of acados with HPIPM does (``docs/design.md``, the decisions on long
+horizons).
 
 Between real-time iterations the point is carried whole (:func:`shifted`): the nodes,
 controls and every derivative advanced by s knots, the last s knots integrated with
