@@ -58,7 +58,7 @@ import numpy as np
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.robot import Robot
 
-from . import kernels
+from . import kernels, shooting
 from .budget import Deadline, QPTimes
 from .clearance import ClearanceLimit
 from .constraints import JointPositionLimit, JointVelocityLimit, TorqueLimit
@@ -230,8 +230,9 @@ class NMPC(SQP, Controller):
         self._timed = True
         us, w, w_box = self._shifted_guess()
         lo, hi = self.problem.control_bounds()
+        prepared = self._prepared()
         try:
-            plan = self.solve(x, us, w, w_box, prepared=self._prepared(), deadline=deadline)
+            plan = self.solve(x, us, w, w_box, prepared=prepared, deadline=deadline)
             fallback = False
             error = ""
         except SolveFailed as failure:
@@ -246,6 +247,7 @@ class NMPC(SQP, Controller):
                 cost=math.nan,
                 status="fallback",
                 qp_status=getattr(failure.result, "status", "error"),
+                prepared=self._carried(prepared),
             )
         self.plan = plan
         self._prepared_by = (self.problem, self.problem.robot, self.problem.dt, self.problem.integrator)
@@ -282,6 +284,17 @@ class NMPC(SQP, Controller):
         if not (by[0] is problem and by[1] is problem.robot and by[2:] == (problem.dt, problem.integrator)):
             return None
         return plan.prepared
+
+    def _carried(self, prepared: HorizonData | None) -> HorizonData | None:
+        """The sparse path's nodes past a fallback: this call's point shifted once more (:func:`shooting.shifted`).
+
+        Without them the next call would linearise at a rollout again, which at N ≥ 200 is the
+        infeasible QP the nodes are there to avoid: one fallback led to every later call
+        falling back (179 of 200 at N = 400, ``docs/sparse.md``). The condensed path keeps none.
+        """
+        if self._settings.structure != "sparse" or prepared is None or not kernels.all_finite(prepared.xs, _EMPTY):
+            return None
+        return shooting.shifted(self.problem, prepared, self._settings.shift)
 
     def _shifted_guess(self):
         """The previous plan and multipliers shifted by one control interval."""

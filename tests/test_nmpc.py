@@ -379,8 +379,9 @@ def test_set_target_keeps_the_other_terms_and_the_settings_in_step():
 
 @pytest.mark.parametrize("horizon, scenario", [(5, "paper-2"), (50, "paper-1")])
 def test_sparse_and_condensed_paths_give_the_same_converged_plans_in_closed_loop(horizon, scenario):
-    """SQP to a KKT tolerance of 1e-10: the multiple-shooting iterates reach the condensed path's plans to 1e-8."""
-    settings = replace(NMPCSettings.paper(), horizon=horizon, tolerance=1e-10)
+    """SQP to a KKT tolerance of 1e-10 (no time budget, so that every call converges): the multiple-shooting iterates
+    reach the condensed path's plans to 1e-8."""
+    settings = replace(NMPCSettings.paper(), horizon=horizon, tolerance=1e-10, time_budget=float("inf"))
     condensed = NMPC(ROBOT, replace(settings, qp_structure="condensed"))
     sparse = NMPC(ROBOT, replace(settings, qp_structure="sparse"))
     x = SCENARIOS[scenario].initial_state
@@ -407,6 +408,25 @@ def test_the_sparse_rti_starts_as_the_condensed_one_then_carries_its_nodes():
         sparse(0.02 * k, x)
         assert sparse.step_info()["status"] == "rti"
     assert defects[0] == 0.0 and min(defects[1:]) > 0.0
+
+
+def test_a_fallback_of_the_sparse_rti_keeps_its_nodes_for_the_next_call():
+    """A QP not solved: the call falls back, and its plan carries the nodes shifted once more, at which the next call
+    linearises (a QP with defects), rather than at a rollout."""
+    settings = replace(NMPCSettings.paper(), horizon=20, mode="rti", qp_structure="sparse")
+    nmpc = NMPC(ROBOT, settings)
+    x = SCENARIOS["paper-1"].initial_state
+    nmpc(0.0, x)
+    before = nmpc.plan.prepared
+    solve = nmpc.stage_solver.solve
+    nmpc.stage_solver.solve = lambda qp, warm=None: QPResult(qp=qp, found=False, status="max_iter")
+    nmpc(0.02, x)
+    assert nmpc.step_info()["fallback"] and isinstance(nmpc.plan.prepared, ShootingData)
+    np.testing.assert_array_equal(nmpc.plan.prepared.xs[:-2], before.xs[2:])
+    nmpc.stage_solver.solve = solve
+    defects = _spy(nmpc.stage_solver, "solve", lambda args, kwargs, result: args[0].defect)
+    nmpc(0.04, x)
+    assert nmpc.step_info()["status"] == "rti" and defects[0] > 0.0
 
 
 def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_ones():
