@@ -6,7 +6,8 @@ the run ends (the hand's final and least distance to the target, the largest exc
 horizon in turn, each on its own plant), timed in the thread's CPU time and in wall time, with the ratios of the CPU
 medians (N = 200 against N = 50, N = 400 against N = 200).
 
-    python benchmarks/long_horizon_loop.py [--horizons 50 200 400] [--samples 200] [--structure sparse] [--no-budget] [--interleave]
+    python benchmarks/long_horizon_loop.py [--horizons 50 200 400] [--samples 200] [--structure sparse] [--no-budget]
+        [--interleave [--active-max K]]
 """
 
 import argparse
@@ -39,11 +40,14 @@ def one_after_the_other(case, settings: list, robot: Robot) -> None:
         )
 
 
-def interleaved(case, settings: list, robot: Robot) -> None:
-    """One call of each horizon in turn, each loop on its own plant (RK4 in the scenario's substeps, zero-order hold)."""
+def interleaved(case, settings: list, robot: Robot, active_max: int | None = None) -> None:
+    """One call of each horizon in turn, each loop on its own plant (RK4 in the scenario's substeps, zero-order hold);
+    ``active_max`` replaces the sparse active set's room (``SparseSolver(active_max=...)``)."""
     loops = []
     for s in settings:
         controller = NMPC(robot, s)
+        if active_max is not None:
+            controller.stage_solver.active_set.max_active = active_max
         controller.warm_up()
         loops.append({"nmpc": controller, "x": case.initial_state.copy(), "cpu": [], "wall": [], "fallbacks": 0, "qp": collections.Counter()})
     interval = settings[0].control_interval
@@ -80,6 +84,7 @@ def main() -> None:
     parser.add_argument("--structure", default="sparse", choices=["condensed", "sparse", "auto"])
     parser.add_argument("--no-budget", action="store_true", help="time_budget = inf: every QP is started")
     parser.add_argument("--interleave", action="store_true", help="the loops' calls in turn, CPU and wall times")
+    parser.add_argument("--active-max", type=int, default=None, help="with --interleave: the sparse active set's room")
     args = parser.parse_args()
     robot = Robot()
     case = replace(SCENARIOS["paper-1"], iterations=args.samples)
@@ -87,7 +92,10 @@ def main() -> None:
     for N in args.horizons:
         s = replace(NMPCSettings.paper(), horizon=N, mode="rti", qp_structure=args.structure)
         settings.append(replace(s, time_budget=float("inf")) if args.no_budget else s)
-    (interleaved if args.interleave else one_after_the_other)(case, settings, robot)
+    if args.interleave:
+        interleaved(case, settings, robot, args.active_max)
+    else:
+        one_after_the_other(case, settings, robot)
 
 
 if __name__ == "__main__":
