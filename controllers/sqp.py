@@ -50,6 +50,13 @@ class SQP:
         integrates N + s knots, as many as without the preparation (N with derivatives,
         then N for the plan's cost), less N − s.
 
+        On the sparse path (``settings.structure == "sparse"``) the linearisation point is
+        multiple-shooting nodes (:mod:`controllers.shooting`): in RTI, ``prepared`` is the
+        last plan's nodes shifted, restarted at ``x0`` exactly; the QP's step moves the
+        nodes and the controls, and the next point is the new nodes shifted. SQP starts at
+        the rollout of ``us`` and line-searches the nodes' step, then the same controls'
+        rollout, on the ℓ1 merit with the defects.
+
         Args:
             x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
             us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
