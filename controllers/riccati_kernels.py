@@ -36,8 +36,11 @@ _jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
-def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
+def factorize(A, B, Q, M, R, K, Lu, Pbar):  # pragma: no cover - compiled
     r"""The Riccati recursion of the module docstring: feedbacks K (N, nu, nx), Cholesky factors of :math:`H_{uu}` in Lu (N, nu, nu).
+
+    With ``Pbar`` of N rows, :math:`\bar P_j` is kept there (N, nx, nx), for the
+    defects of :func:`lq_solve`; with none, not.
 
     Returns:
         True, or False when an :math:`H_{uu}` is not positive definite (or not finite).
@@ -50,10 +53,13 @@ def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
     Hux = np.empty((nu, nx))
     AP = np.empty((nx, nx))
     col = np.empty(nu)
+    keep = Pbar.shape[0] == N
     for j in range(N - 1, -1, -1):
         for a in range(nx):
             for b in range(nx):
                 Pb[a, b] = Q[j, a, b] + P[a, b]
+                if keep:
+                    Pbar[j, a, b] = Pb[a, b]
         for a in range(nx):  # F = P̄B + Mᵀ
             for c in range(nu):
                 s = M[j, c, a]
@@ -102,7 +108,7 @@ def factorize(A, B, Q, M, R, K, Lu):  # pragma: no cover - compiled
 
 
 @_jit
-def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compiled
+def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U, M, Pbar, d):  # pragma: no cover - compiled
     r"""The LQ problem with the factored quadratic part and linear terms :math:`(\tilde q_j, \tilde r_j)`, into X, U.
 
     Backward, from :math:`p_{last+1} = 0` (the linear terms of the later stages must be
@@ -111,8 +117,16 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
     :math:`x_0 = 0`: :math:`u_j = K_jx_j + k_j`, :math:`x_{j+1} = A_jx_j + B_ju_j`. In
     the condensed variables this is :math:`z = -H^{-1}\tilde g` with
     :math:`\tilde g = \sum_j S_{j+1}^T\tilde q_j + \tilde r_j`. ``kff`` (N, nu) is work.
+
+    With defects ``d`` of N rows (``last`` = N − 1, ``Pbar`` from :func:`factorize`, M
+    the cross blocks), the dynamics are :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`: the
+    affine term enters once, :math:`\bar p \mathrel{+}= \bar P_jd_j`,
+    :math:`h_u \mathrel{+}= M_jd_j`, and the forward pass adds :math:`d_j`; the pass stays
+    closed-loop (:math:`u_j = K_jx_j + k_j`), so no open-loop response of the defects is
+    formed. With none (no rows), the arrays M, Pbar are not read.
     """
     N, nx, nu = B.shape
+    affine = d.shape[0] == N
     p = np.zeros(nx)
     pb = np.empty(nx)
     hu = np.empty(nu)
@@ -121,11 +135,18 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
             kff[j, c] = 0.0
     for j in range(last, -1, -1):
         for a in range(nx):
-            pb[a] = qt[j, a] + p[a]
+            s = qt[j, a] + p[a]
+            if affine:
+                for b in range(nx):
+                    s += Pbar[j, a, b] * d[j, b]
+            pb[a] = s
         for c in range(nu):
             s = rt[j, c]
             for a in range(nx):
                 s += B[j, a, c] * pb[a]
+            if affine:
+                for a in range(nx):
+                    s += M[j, c, a] * d[j, a]
             hu[c] = s
             kff[j, c] = -s
         forward(Lu[j], kff[j], kff[j])
@@ -138,16 +159,18 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U):  # pragma: no cover - compil
                 for c in range(nu):
                     s += K[j, c, b] * hu[c]
                 p[b] = s
-    closed_loop(A, B, K, kff, True, X, U)
+    closed_loop(A, B, K, kff, True, d, X, U)
 
 
 @_jit
-def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
-    r"""From :math:`x_0 = 0`: :math:`u_j = k_j + K_jx_j` (without ``feedback``, :math:`u_j = k_j`), :math:`x_{j+1} = A_jx_j + B_ju_j`, into X, U.
+def closed_loop(A, B, K, kff, feedback, d, X, U):  # pragma: no cover - compiled
+    r"""From :math:`x_0 = 0`: :math:`u_j = k_j + K_jx_j` (without ``feedback``, :math:`u_j = k_j`), :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`, into X, U.
 
-    ``kff`` may be U itself.
+    ``kff`` may be U itself. ``d`` (N, nx) is the dynamics' affine term (the defects of
+    a multiple-shooting QP); with no rows it is zero.
     """
     N, nx, nu = B.shape
+    affine = d.shape[0] == N
     x = np.zeros(nx)
     for j in range(N):
         for c in range(nu):
@@ -162,6 +185,8 @@ def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
                 s += A[j, a, b] * x[b]
             for c in range(nu):
                 s += B[j, a, c] * U[j, c]
+            if affine:
+                s += d[j, a]
             X[j, a] = s
         for a in range(nx):
             x[a] = X[j, a]
@@ -170,7 +195,13 @@ def closed_loop(A, B, K, kff, feedback, X, U):  # pragma: no cover - compiled
 @_jit
 def linear_rollout(A, B, U, X):  # pragma: no cover - compiled
     r"""The states of the controls U under :math:`x_0 = 0`, :math:`x_{j+1} = A_jx_j + B_ju_j`, into X: :math:`X = Sz`."""
-    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, X, U)
+    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, np.zeros((0, 0)), X, U)
+
+
+@_jit
+def affine_rollout(A, B, U, d, X):  # pragma: no cover - compiled
+    r"""The states of the controls U under :math:`x_0 = 0`, :math:`x_{j+1} = A_jx_j + B_ju_j + d_j`, into X: :math:`X = Sz + s`."""
+    closed_loop(A, B, np.zeros((0, 0, 0)), U, False, d, X, U)
 
 
 @_jit
@@ -292,4 +323,4 @@ def row_reach(A, B, Cx, Cu, out):  # pragma: no cover - compiled
             out[j, i] = s
 
 
-__all__ = ["closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]
+__all__ = ["affine_rollout", "closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]

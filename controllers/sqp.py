@@ -16,8 +16,8 @@ import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
 
-from . import kernels
-from .budget import Deadline
+from . import kernels, shooting
+from .budget import CLOCKS, Deadline
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
 from .qp import QP, QPResult
@@ -50,6 +50,13 @@ class SQP:
         integrates N + s knots, as many as without the preparation (N with derivatives,
         then N for the plan's cost), less N − s.
 
+        On the sparse path (``settings.structure == "sparse"``) the linearisation point is
+        multiple-shooting nodes (:mod:`controllers.shooting`): in RTI, ``prepared`` is the
+        last plan's nodes shifted, restarted at ``x0`` exactly; the QP's step moves the
+        nodes and the controls, and the next point is the new nodes shifted. SQP starts at
+        the rollout of ``us`` and line-searches the nodes' step, then the same controls'
+        rollout, on the ℓ1 merit with the defects.
+
         Args:
             x0: Measured state (θ, θ̇) [rad, rad/s], shape (nx,).
             us: Initial guess of the torques (N, nu) [N·m]; zeros when None.
@@ -81,7 +88,8 @@ class SQP:
         lo, hi = problem.control_bounds()
         rti = settings.mode == "rti"
         if rti and prepared is not None and prepared.us.shape == (N, nu) and prepared.A is not None:
-            data = problem.embed(prepared, x0)
+            # The sparse path's nodes are free: the first step restarts at x0, exactly.
+            data = shooting.restarted(problem, prepared, x0) if sparse else problem.embed(prepared, x0)
             us = data.us
         else:
             us = np.zeros((N, nu)) if us is None else np.minimum(np.maximum(np.asarray(us, dtype=float).reshape(N, nu), lo), hi)
@@ -138,13 +146,17 @@ class SQP:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
                 break
-            qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
+            # The condensed QPs are timed in wall time (never shorter than CPU time); the sparse
+            # ones on the budget's clock: at N >= 200 one solve stretched past the budget by
+            # the machine's load refused its size for the rest of a run (docs/sparse.md).
+            clock = CLOCKS[settings.budget_clock] if sparse else time.perf_counter
+            qp_start = clock()
             if iterations == 0 and (w is not None or w_box is not None):
                 result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
             else:
                 result = solver.solve(qp)
             if deadline is not None and math.isfinite(deadline.budget):
-                qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
+                qp_times.record(qp.n, qp.n_in, clock() - qp_start)
             iterations += 1
             elastic = not result.found and settings.soft_limits and qp.n_in and not sparse
             if elastic:
@@ -160,26 +172,50 @@ class SQP:
                 status = "converged"
                 break
             delta = result.z
+            dX = None
+            if sparse:  # the nodes' step: the solver's states, or the dynamics' rollout of z
+                dX = result.states if getattr(result, "states", None) is not None else qp.trajectory(delta)[0]
             if rti:
                 us = kernels.clipped_step(us, delta, 1.0, lo, hi)
-                data, next_point = self._plan_and_next_point(x0, us)
+                if sparse:  # the plan is the stepped nodes; the next point, those shifted
+                    data = shooting.stepped(problem, data, dX, 1.0, us)
+                    next_point = shooting.shifted(problem, data, settings.shift)
+                else:
+                    data, next_point = self._plan_and_next_point(x0, us)
                 cost = problem.cost(data)
                 status = "rti"
                 break
-            # Line search on the ℓ1 merit function. The full step, usually accepted,
-            # is integrated with its derivatives, ready for the next linearisation.
+            # Line search on the ℓ1 merit function (with the defects' ℓ1 norm on the sparse
+            # path, their multipliers in μ). The full step, usually accepted, is integrated
+            # with its derivatives, ready for the next linearisation.
             v1 = kernels.total_and_largest(violation)[0]
-            mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
+            largest = kernels.total_and_largest(w)[1] if w is not None else 0.0
+            if sparse:
+                v1 += float(np.sum(np.abs(qp.d))) if qp.d is not None else 0.0
+                largest = max(largest, qp.largest_costate(dX, delta, w))
+            mu = max(mu, 1.1 * largest + 1e-6)
             merit = cost + mu * v1
-            slope = float(qp.g @ delta) - mu * v1
+            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * v1
             alpha = 1.0
             out_of_time = False
             while True:
                 trial_us = kernels.clipped_step(us, delta, alpha, lo, hi)
-                trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0)
-                trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
-                trial_merit = trial_cost + mu * trial_violation
-                if trial_merit <= merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit)):
+                bar = merit + settings.armijo * alpha * slope + 1e-12 * max(1.0, abs(merit))
+                # The sparse path tries the nodes' step, then the same controls with the gaps
+                # closed (their rollout, no defects): far from a solution a long step leaves
+                # defects whose penalty rejects it (docs/sparse.md), near one it is taken.
+                for closed in (False, True) if sparse else (True,):
+                    if closed:
+                        trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0 or sparse)
+                    else:
+                        trial = shooting.stepped(problem, data, dX, alpha, trial_us)
+                    trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
+                    if not closed:
+                        trial_violation += float(np.sum(np.abs(trial.defects)))
+                    accepted = trial_cost + mu * trial_violation <= bar
+                    if accepted:
+                        break
+                if accepted:
                     break
                 alpha *= 0.5
                 if alpha < settings.min_step:
