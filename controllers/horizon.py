@@ -52,7 +52,7 @@ from .constraints import Constraint
 from .costs import CostTerm
 from .knots import HorizonData
 from .qp import QP
-from .terms import Layout, evaluate, evaluate_cost
+from .terms import Layout, evaluate
 
 if TYPE_CHECKING:  # pragma: no cover
     from .stage_qp import StageQP
@@ -190,7 +190,8 @@ class HorizonProblem:
         r""":math:`\Phi` of eq. (20) (plus terminal terms) [cost]."""
         layout = self.layout()
         # A point with derivatives is about to be linearised: evaluate every term there, once.
-        return evaluate_cost(layout, data, costs_only=not data.derivatives)
+        Y = evaluate(layout, data, costs_only=not data.derivatives)
+        return condensing.cost_value(layout.index, layout.n_costs, layout.L, Y)
 
     def violation(self, data: HorizonData, free_rows: np.ndarray | None = None) -> np.ndarray:
         """Violations of the non-box rows, in the QP's row order, shape (m,).

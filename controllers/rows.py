@@ -22,7 +22,6 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .condensing import cost_value
 from .kernels import jit
 from .knots import check_frame
 
@@ -117,13 +116,6 @@ def fill_rows(count, spec, targets, xs, us, X, Xdot, J, dXdot_dq, jacobians, out
             state_rows(xs, spec[g, 4 : 4 + spec[g, 3]], first, start, jacobians, out)
 
 
-@jit
-def fill_rows_and_cost(count, spec, targets, xs, us, X, Xdot, J, dXdot_dq, jacobians, out, index, n_costs, L):  # pragma: no cover
-    r""":func:`fill_rows`, then the cost :math:`\Phi` of the rows (:func:`controllers.condensing.cost_value`): one dispatch for a point's cost."""
-    fill_rows(count, spec, targets, xs, us, X, Xdot, J, dXdot_dq, jacobians, out)
-    return cost_value(index, n_costs, L, out)
-
-
 @dataclass(frozen=True, eq=False)
 class Group:
     """The arguments of :func:`fill_rows` for a list of compiled terms (see there).
@@ -154,11 +146,6 @@ class Group:
         targets = np.array([target for target, _ in parameters], dtype=float).reshape(len(terms), 2)
         return cls(spec=spec, targets=targets)
 
-    def fill_and_cost(self, data: "HorizonData", out: np.ndarray, jacobians: bool, count: int, index, n_costs: int, L) -> float:
-        """:meth:`fill` of the first ``count`` terms and the cost of the layout ``(index, n_costs, L)`` at once (:func:`fill_rows_and_cost`)."""
-        J, D = (data.J, data.dXdot_dq) if jacobians else (_NO_JACOBIAN, _NO_JACOBIAN)
-        return fill_rows_and_cost(count, self.spec, self.targets, data.xs, data.us, data.X, data.Xdot, J, D, jacobians, out, index, n_costs, L)
-
     def fill(self, data: "HorizonData", out: np.ndarray, jacobians: bool, count: int | None = None) -> None:
         """The rows of the group's first ``count`` terms (all when None) at ``data`` into ``out``."""
         n = self.spec.shape[0] if count is None else count
@@ -167,4 +154,4 @@ class Group:
             fill_rows(n, self.spec, self.targets, data.xs, data.us, data.X, data.Xdot, J, D, jacobians, out)
 
 
-__all__ = ["CONTROLS", "FRAME_POSITION", "FRAME_VELOCITY", "Group", "STATES", "fill_rows", "fill_rows_and_cost"]
+__all__ = ["CONTROLS", "FRAME_POSITION", "FRAME_VELOCITY", "Group", "STATES", "fill_rows"]

@@ -34,7 +34,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import rows
-from .condensing import cost_value
 from .knots import HAND
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -177,14 +176,6 @@ class Layout:
         )
 
 
-def _kept(layout: Layout, data: "HorizonData", costs_only: bool) -> np.ndarray | None:
-    """The block array kept on ``data`` if it is this layout's and holds what is asked (Jacobians when ``data`` has them)."""
-    kept = data.blocks
-    if kept is not None and kept[0] is layout and (kept[1] or not data.derivatives) and (kept[2] or costs_only):
-        return kept[3]
-    return None
-
-
 def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> np.ndarray:
     """The block array of every term at ``data`` (with Jacobians when ``data`` has derivatives), kept on ``data``.
 
@@ -192,10 +183,10 @@ def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> n
     rollout share it. With ``costs_only``, the constraints' rows may be left unwritten
     (for :func:`controllers.condensing.cost_value` alone).
     """
-    out = _kept(layout, data, costs_only)
-    if out is not None:
-        return out
     jacobians = data.derivatives
+    kept = data.blocks
+    if kept is not None and kept[0] is layout and (kept[1] or not jacobians) and (kept[2] or costs_only):
+        return kept[3]
     out = np.empty(layout.shape)
     layout.compiled.fill(data, out, jacobians, layout.compiled_costs if costs_only else None)
     fills = layout.fills[: layout.other_costs] if costs_only else layout.fills
@@ -205,23 +196,4 @@ def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> n
     return out
 
 
-def evaluate_cost(layout: Layout, data: "HorizonData", costs_only: bool = False) -> float:
-    r""":math:`\Phi` of the cost terms at ``data``, the rows evaluated and kept as :func:`evaluate` does.
-
-    When every term is compiled, the rows and the cost are one compiled call
-    (:func:`controllers.rows.fill_rows_and_cost`).
-    """
-    out = _kept(layout, data, costs_only)
-    if out is None and not layout.fills:
-        jacobians = data.derivatives
-        out = np.empty(layout.shape)
-        count = layout.compiled_costs if costs_only else layout.compiled.spec.shape[0]
-        value = layout.compiled.fill_and_cost(data, out, jacobians, count, layout.index, layout.n_costs, layout.L)
-        data.blocks = (layout, jacobians, not costs_only, out)
-        return value
-    if out is None:
-        out = evaluate(layout, data, costs_only)
-    return cost_value(layout.index, layout.n_costs, layout.L, out)
-
-
-__all__ = ["CompiledTerm", "Layout", "Term", "evaluate", "evaluate_cost"]
+__all__ = ["Layout", "Term", "evaluate"]

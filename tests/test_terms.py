@@ -6,7 +6,8 @@ from horizon_reference import HandPlusTorque
 
 from brachio import Robot
 from brachio.controllers import HandPositionCost, JointVelocityLimit, NMPCSettings, TorqueCost, build_problem
-from brachio.controllers.terms import Layout, evaluate, evaluate_cost
+from brachio.controllers.condensing import cost_value
+from brachio.controllers.terms import Layout, evaluate
 
 ROBOT = Robot()
 N = 4
@@ -26,30 +27,29 @@ def _expected_cost(costs, data) -> float:
 @pytest.mark.parametrize("derivatives", [True, False])
 @pytest.mark.parametrize("with_new_term", [False, True])
 def test_the_cost_is_the_sum_of_the_terms_values(derivatives, with_new_term):
-    """One compiled call when every term is compiled, the terms' own fills otherwise: the same Φ."""
+    """One compiled call for the compiled terms, the other terms' own fills: Φ of the rows is the sum of the values."""
     data = _data(derivatives)
     costs = [HandPositionCost(np.diag([5.0, 15.0]), (0.2, -0.1)), TorqueCost(0.01)]
     if with_new_term:
         costs.append(HandPlusTorque(0.3))
     layout = Layout.of(costs, [JointVelocityLimit([5.0] * 3)], N, 6, 2)
     assert bool(layout.fills) == with_new_term
-    value = evaluate_cost(layout, data, costs_only=not derivatives)
+    value = cost_value(layout.index, layout.n_costs, layout.L, evaluate(layout, data, costs_only=not derivatives))
     assert value == pytest.approx(_expected_cost(costs, data), rel=1e-13)
 
 
 def test_a_point_is_evaluated_once_and_the_rows_kept():
     data = _data(True)
     layout = Layout.of([TorqueCost(1.0)], [JointVelocityLimit([5.0] * 3)], N, 6, 2)
-    value = evaluate_cost(layout, data)
     Y = evaluate(layout, data)
-    assert data.blocks[3] is Y  # the cost's rows, Jacobians and constraints included, serve the QP
-    assert evaluate_cost(layout, data) == value
+    assert data.blocks[3] is Y and evaluate(layout, data) is Y  # the rows, Jacobians and constraints included, serve the cost and the QP
     assert np.all(Y[2 * N :, 0] == data.xs[1:, 3:].reshape(-1))
 
 
 def test_rows_of_costs_only_are_completed_when_the_constraints_are_asked_for():
     data = _data(False)
     layout = Layout.of([TorqueCost(1.0)], [JointVelocityLimit([5.0] * 3)], N, 6, 2)
-    evaluate_cost(layout, data, costs_only=True)
+    first = evaluate(layout, data, costs_only=True)
     Y = evaluate(layout, data)
+    assert Y is not first
     np.testing.assert_array_equal(Y[2 * N :, 0], data.xs[1:, 3:].reshape(-1))
