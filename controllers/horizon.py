@@ -295,11 +295,11 @@ class HorizonProblem:
         Kept while the list of constraints holds (their bounds are read-only), as it is
         asked for at every linearisation.
         """
-        cached = self.__dict__.get("_control_bounds")
+        cached = self.__dict__.get("_control_bounds_cache")
         if cached is not None and cached[0] == self.nu and cached[1] == self.constraints:
             return cached[2]
         bounds = self._control_bounds()
-        self.__dict__["_control_bounds"] = (self.nu, list(self.constraints), bounds)
+        self.__dict__["_control_bounds_cache"] = (self.nu, list(self.constraints), bounds)
         return bounds
 
     def _control_bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -245,3 +245,18 @@ def test_terms_are_immutable_and_the_problem_owns_changes():
         term.replaced(speed=1.0)
     with pytest.raises(ParamsError, match="term"):
         problem.replace_term(moved, term)
+
+
+def test_control_bounds_follow_a_replaced_constraint_after_the_first_call():
+    """The control bounds are kept while the constraints hold and read again when one is replaced
+    (the cache once shadowed the method that computes them, so the second reading raised)."""
+    from brachio.controllers.constraints import TorqueLimit
+
+    problem = _problem()
+    lo, hi = problem.control_bounds()
+    np.testing.assert_array_equal(hi, ROBOT.tau_max)
+    old = next(term for term in problem.constraints if isinstance(term, TorqueLimit))
+    problem.replace_term(old, TorqueLimit(0.5 * ROBOT.tau_max, ROBOT.nu))
+    lo, hi = problem.control_bounds()
+    np.testing.assert_array_equal(hi, 0.5 * ROBOT.tau_max)
+    np.testing.assert_array_equal(lo, -0.5 * ROBOT.tau_max)
