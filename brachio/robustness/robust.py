@@ -2,9 +2,11 @@
 
 A robustness campaign scores the controller a robot would be fielded with, not the
 bare NMPC: :func:`robust_controller` puts the preset's NMPC (its joint angle bounds
-tightened to ``q_margin``) behind a :class:`~brachio.controllers.observer.StateObserver`
-(speeds through the model, an optional torque offset, prediction over a known delay).
-The presets themselves, and so the paper's runs, are left as they are.
+tightened to ``q_margin``, or by a margin that changes with time,
+:mod:`brachio.robustness.margin_schedule`) behind a
+:class:`~brachio.controllers.observer.StateObserver` (speeds through the model, an
+optional torque offset, prediction over a known delay). The presets themselves, and so
+the paper's runs, are left as they are.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from typing import Any
 from brachio.controllers.observer import ObserverGains, StateObserver
 from brachio.exceptions import ParamsError
 from brachio.robot import Robot
+
+from .margin_schedule import MarginSchedule, ScheduledMargin
 
 
 @dataclass(frozen=True)
@@ -36,11 +40,15 @@ class RobustSettings:
             preset's elastic QP (240 variables, 0.35–0.9 s), refused its size and every
             later call that needed it fell back (``docs/robustness.md``). The run's own
             wall-time budget bounds a run instead.
+        schedule: A joint angle margin that changes with the call's time
+            (:class:`~brachio.robustness.margin_schedule.MarginSchedule`), never below
+            the one above; None keeps the constant one.
     """
 
     q_margin: float = 0.0
     gains: ObserverGains = field(default_factory=lambda: ObserverGains(actuator=True))
     time_budget: float = math.inf
+    schedule: MarginSchedule | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.q_margin, bool) or not isinstance(self.q_margin, (int, float)) or not (
@@ -51,17 +59,20 @@ class RobustSettings:
             raise ParamsError("time_budget", self.time_budget, "must be a positive number of seconds or math.inf")
         if not isinstance(self.gains, ObserverGains):
             raise ParamsError("gains", self.gains, "must be an ObserverGains")
+        if self.schedule is not None and not isinstance(self.schedule, MarginSchedule):
+            raise ParamsError("schedule", self.schedule, "must be a MarginSchedule or None")
 
 
 def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None = None) -> Any:
-    """The NMPC of ``preset`` on the nominal ``robot``, with the margin and the observer of ``settings``."""
+    """The NMPC of ``preset`` on the nominal ``robot``, with the margin (or its schedule) and the observer of ``settings``."""
     from brachio.controllers import NMPC, NMPCSettings
 
     settings = RobustSettings() if settings is None else settings
     nmpc_settings = NMPCSettings.preset(preset)
     margin = max(nmpc_settings.q_margin, settings.q_margin)
     nmpc = NMPC(robot, dataclasses.replace(nmpc_settings, q_margin=margin, time_budget=settings.time_budget))
-    return StateObserver(nmpc, robot, settings.gains)
+    inner = nmpc if settings.schedule is None else ScheduledMargin(nmpc, settings.schedule, floor=margin)
+    return StateObserver(inner, robot, settings.gains)
 
 
 __all__ = ["RobustSettings", "robust_controller"]
