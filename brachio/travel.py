@@ -27,6 +27,11 @@ generalised force, clipped to the limits.
 
 A failed controller call is the previous torque held and recorded, as in
 :func:`brachio.simulate`; only a non-finite state ends the run early.
+
+An optional ``disturbance(t, x) -> τ_ext`` adds external joint torques [N·m] in the
+current root's coordinates, held over each sample as in :func:`brachio.simulate`
+(pushes, friction the model lacks: :mod:`brachio.robustness`); over the rest of the
+substep of a catch it is mapped to the new root as the torque is, :math:`P^T\tau_{ext}`.
 """
 
 from __future__ import annotations
@@ -227,6 +232,7 @@ def travel(
     control_interval: float = 0.02,
     substeps: int = 4,
     progress: Callable[[int, int], None] | None = None,
+    disturbance: Callable[[float, np.ndarray], np.ndarray] | None = None,
 ) -> Trajectory:
     r"""Simulate ``controller`` travelling along ``line`` for ``duration`` seconds.
 
@@ -242,6 +248,9 @@ def travel(
         x0: Initial local state; :func:`start_state` when omitted.
         dt, control_interval, substeps: As in :func:`brachio.simulate`.
         progress: Optional ``progress(done, total)``, once per sample.
+        disturbance: Optional ``disturbance(t, x) -> τ_ext``, joint torques [N·m] of
+            shape (3,) in the current root's coordinates, added to the plant and held
+            over each sample (module docstring).
 
     Returns:
         The :class:`Trajectory`: ``q``, ``v`` in the current root's coordinates, ``ee`` and
@@ -297,8 +306,9 @@ def travel(
             since_call = 0
         us[k] = u
         caught = False
+        tau_ext = None if disturbance is None else np.asarray(disturbance(t[k], x), dtype=float)
         for j in range(substeps):
-            x, u, event = _substep(plant, x, u, h, t[k] + j * h)
+            x, u, event, tau_ext = _substep(plant, x, u, h, t[k] + j * h, tau_ext)
             if event is not None:
                 events.append(event)
                 if event["kind"] == "catch":
@@ -331,29 +341,30 @@ def travel(
     )  # fmt: skip
 
 
-def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float):
-    """One RK4 substep with event location; returns (x, u, event or None)."""
+def _substep(plant: _Plant, x: np.ndarray, u: np.ndarray, h: float, t0: float, tau_ext: np.ndarray | None = None):
+    """One RK4 substep with event location; returns (x, u, event or None, τ_ext in the root after it)."""
     robot = plant.robot
     grasp, before = plant.capture_gap(x)
-    x_new = robot.rk4_step(x, u, h)
+    x_new = robot.rk4_step(x, u, h, tau_ext)
     if not np.all(np.isfinite(x_new)):
-        return x_new, u, None
+        return x_new, u, None, tau_ext
     grasp_new, after = plant.capture_gap(x_new)
     if not after <= 0.0 < before:
-        return x_new, u, plant.left_circle(x_new, t0 + h)
+        return x_new, u, plant.left_circle(x_new, t0 + h), tau_ext
 
     def gap(s: float) -> float:
-        return plant.capture_gap(robot.rk4_step(x, u, s), grasp_new)[1]
+        return plant.capture_gap(robot.rk4_step(x, u, s, tau_ext), grasp_new)[1]
 
     s = _locate(gap, before, after, h)
-    x_event = robot.rk4_step(x, u, s)
+    x_event = robot.rk4_step(x, u, s, tau_ext)
     x_after, event = plant.catch(x_event, grasp_new)
     event["time"] = t0 + s
     robot = plant.robot
     u_after = np.clip((P.T @ np.concatenate([[0.0], u]))[1:], -robot.tau_max, robot.tau_max)
+    tau_after = None if tau_ext is None else P.T @ tau_ext
     if h - s > 0:
-        x_after = robot.rk4_step(x_after, u_after, h - s)
-    return x_after, u_after, event
+        x_after = robot.rk4_step(x_after, u_after, h - s, tau_after)
+    return x_after, u_after, event, tau_after
 
 
 def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:

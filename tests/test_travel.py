@@ -120,3 +120,30 @@ def test_canonical_poses_put_every_body_where_the_run_had_it(params):
         hands_a = [root[k], root[k] + a.end_effector(q[k])]
         np.testing.assert_allclose(sorted(map(tuple, hands_a)), sorted(map(tuple, hands_run)), atol=1e-9)
         np.testing.assert_allclose(root[k] + a.center_of_mass(q[k]), trajectory.grip[k] + held.center_of_mass(trajectory.q[k]), atol=1e-9)
+
+
+class _Constant:
+    """A controller commanding the same torques at every call."""
+
+    def __init__(self, u):
+        self.u = np.asarray(u, dtype=float)
+
+    def __call__(self, t, x):
+        return self.u
+
+
+def test_a_disturbance_adds_its_joint_torques_to_the_plant():
+    """An external torque on the actuated joints moves the plant as the same commanded torque does, and
+    a zero one changes nothing; after the catch it still acts (mapped to the new root)."""
+    params, tau = RobotParams.paper(), np.array([0.0, 1.5, -2.0])
+    plain = travel(params, LINE, ZeroTorque(), 1.5, gripper=WIDE)
+    zero = travel(params, LINE, ZeroTorque(), 1.5, gripper=WIDE, disturbance=lambda t, x: np.zeros(3))
+    np.testing.assert_array_equal(zero.q, plain.q)
+    pushed = travel(params, LINE, ZeroTorque(), 0.3, gripper=WIDE, disturbance=lambda t, x: tau)
+    commanded = travel(params, LINE, _Constant(tau[1:]), 0.3, gripper=WIDE)
+    assert not pushed.events  # before any catch
+    np.testing.assert_allclose(pushed.q, commanded.q, atol=1e-12)
+    assert np.max(np.abs(pushed.q - plain.q[: len(pushed.q)])) > 1e-3
+    after = travel(params, LINE, ZeroTorque(), 1.5, gripper=WIDE, disturbance=lambda t, x: tau)
+    k = int(np.searchsorted(after.t, after.events[0]["time"])) + 5
+    assert after.hand[k] == 1 and np.max(np.abs(after.q[k:] - plain.q[k:])) > 1e-3
