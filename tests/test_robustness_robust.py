@@ -50,3 +50,25 @@ def test_bad_settings_are_refused_by_name(field, value):
     """A negative margin, gains that are not ObserverGains or a zero budget raise a ParamsError naming the field."""
     with pytest.raises(ParamsError, match=field):
         RobustSettings(**{field: value})
+
+
+def test_reach_holds_the_arm_off_its_limits_until_the_pushes_are_over():
+    """``reach``'s NMPC keeps its angles 0.2 rad inside the limits until 1.4 s before the end, and the
+    preset's 2 mrad from 0.2 s later; ``reach-constant`` keeps the preset's margin throughout."""
+    from brachio.robustness.margin_schedule import ScheduledMargin
+    from brachio.robustness.robust import PUSHES_END, reach_robust
+
+    scheduled = get_task("reach").controller(ROBOT, "reach").inner
+    assert isinstance(scheduled, ScheduledMargin)
+    assert scheduled.margin_at(0.0) == scheduled.margin_at(3.6) == 0.2
+    assert scheduled.margin_at(3.8) == scheduled.margin_at(5.0) == NMPCSettings.reach().q_margin
+    assert reach_robust(8.0).schedule.release == pytest.approx(8.0 - PUSHES_END + 0.1)
+    assert isinstance(get_task("reach-constant").controller(ROBOT, "reach").inner, NMPC)
+
+
+def test_a_reach_task_refuses_robust_settings_of_another_kind():
+    """``robust`` is a RobustSettings, None (the bare NMPC) or "scheduled" (the default)."""
+    from brachio.robustness import ReachTask
+
+    with pytest.raises(ParamsError, match="robust"):
+        ReachTask(robust="constant")

@@ -63,6 +63,22 @@ class RobustSettings:
             raise ParamsError("schedule", self.schedule, "must be a MarginSchedule or None")
 
 
+PUSHES_END = 1.5
+"""How long before the end of a task the pushes' window closes [s] (:func:`brachio.robustness.robustness_axes`)."""
+
+
+def reach_robust(duration: float) -> RobustSettings:
+    """The ``reach`` task's settings for a task of ``duration`` [s]: the observer, and θ held off the limits.
+
+    The joint angle bounds are tightened by 0.2 rad until 1.4 s before the end, then by
+    a margin narrowing to the preset's (2 mrad) over 0.2 s: the pushes come until 1.5 s
+    before the end (their widths σ ≤ 0.1 s), and a push of up to 6 N·m·s on the folded
+    arm moved θ2 by up to 0.22 rad (``docs/robustness.md``, the margins measured).
+    """
+    release = max(0.0, float(duration) - (PUSHES_END - 0.1))
+    return RobustSettings(schedule=MarginSchedule(hold=0.2, end=0.0, release=release, fold=round(release + 0.2, 9)))
+
+
 def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None = None) -> Any:
     """The NMPC of ``preset`` on the nominal ``robot``, with the margin (or its schedule) and the observer of ``settings``."""
     from brachio.controllers import NMPC, NMPCSettings
@@ -75,4 +91,4 @@ def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None
     return StateObserver(inner, robot, settings.gains)
 
 
-__all__ = ["RobustSettings", "robust_controller"]
+__all__ = ["PUSHES_END", "RobustSettings", "reach_robust", "robust_controller"]

@@ -23,7 +23,7 @@ from brachio.simulate import simulate
 from brachio.trajectory import Trajectory
 
 from .departures import Disturbance
-from .robust import RobustSettings, robust_controller
+from .robust import RobustSettings, reach_robust, robust_controller
 
 
 @dataclass(frozen=True)
@@ -106,9 +106,11 @@ def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str,
 class ReachTask(Task):
     """``reach``: from the paper's two states, the hand at the grip at the end, limits kept.
 
-    Its controller is the preset's NMPC behind ``robust`` (by default the state
-    observer with the actuator estimate, :class:`~brachio.robustness.robust.RobustSettings`);
-    ``reach-nmpc`` is the same task with the bare NMPC.
+    Its controller is the preset's NMPC behind ``robust``: by default the state
+    observer with the actuator estimate and the joint angle bounds held 0.2 rad off
+    their limits until the pushes are over (:func:`~brachio.robustness.robust.reach_robust`
+    of the duration); ``reach-nmpc`` is the same task with the bare NMPC,
+    ``reach-constant`` with the observer and the preset's constant margin.
 
     Success: after ``duration`` seconds the swing hand is within ``distance`` [m] of the
     target (the grip, (0, 0)) and slower than ``speed`` [m/s], and no joint angle, joint
@@ -120,11 +122,13 @@ class ReachTask(Task):
     def __init__(
         self, duration: float = 5.0, distance: float = REACH_DISTANCE, speed: float = REACH_SPEED,
         target: tuple[float, float] = (0.0, 0.0), name: str = "reach",
-        robust: RobustSettings | None = RobustSettings(),
+        robust: RobustSettings | None | str = "scheduled",
     ) -> None:  # fmt: skip
         self.name = name
+        if isinstance(robust, str) and robust == "scheduled":
+            robust = reach_robust(duration) if isinstance(duration, (int, float)) else RobustSettings()
         if robust is not None and not isinstance(robust, RobustSettings):
-            raise ParamsError("robust", robust, "must be a RobustSettings or None")
+            raise ParamsError("robust", robust, "must be a RobustSettings, None or \"scheduled\"")
         self.robust = robust
         for label, value in (("duration", duration), ("distance", distance), ("speed", speed)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
@@ -184,5 +188,6 @@ def get_task(name: "str | Task") -> Task:
 
 register_task(ReachTask())
 register_task(ReachTask(name="reach-nmpc", robust=None))  # the bare NMPC, to measure what the observer and margin add
+register_task(ReachTask(name="reach-constant", robust=RobustSettings()))  # the observer, the preset's constant margin
 
 __all__ = ["Outcome", "ReachTask", "TASKS", "Task", "get_task", "limits_outcome", "register_task"]
