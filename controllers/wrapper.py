@@ -2,7 +2,9 @@
 
 A wrapper changes what the inner controller sees (the measured state) or what comes
 out of it (the torque that reaches the plant), and forwards ``reset`` and
-``step_info`` so that :func:`brachio.simulate` records the inner controller's stats.
+``step_info`` so that :func:`brachio.simulate` records the inner controller's stats,
+and ``on_grip`` so that :func:`brachio.travel.travel` tells the inner controller of
+each catch.
 """
 
 from __future__ import annotations
@@ -32,6 +34,12 @@ class ControllerWrapper(Controller):
         reset = getattr(self.inner, "reset", None)
         if callable(reset):
             reset(x0)
+
+    def on_grip(self, grip: Any) -> None:
+        """Tell the inner controller of a new grip (when it has an ``on_grip``)."""
+        on_grip = getattr(self.inner, "on_grip", None)
+        if callable(on_grip):
+            on_grip(grip)
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         return np.asarray(self.inner(t, x), dtype=float)

@@ -100,3 +100,54 @@ def test_bad_sizes_are_refused_by_name(make):
     """A negative noise, a non-finite delay or a null gain raise a ParamsError naming the field."""
     with pytest.raises(ParamsError, match="sigma|delay|gain"):
         make()
+
+
+class Gripping(Echo):
+    """An Echo that also records the grips it is told of."""
+
+    def __init__(self):
+        super().__init__()
+        self.grips = []
+
+    def on_grip(self, grip):
+        self.grips.append(grip)
+
+
+def test_wrappers_forward_each_grip():
+    """On a line a wrapper tells its inner controller of each catch (``on_grip``), through any depth."""
+    inner = Gripping()
+    wrapped = NoisyTorque(NoisyVelocity(inner, 0.1, 3, np.random.default_rng(0)), 0.1, np.random.default_rng(1))
+    wrapped.on_grip("grip 2")
+    assert inner.grips == ["grip 2"]
+    NoisyVelocity(Echo(), 0.1, 3, np.random.default_rng(0)).on_grip("grip 2")  # an inner without on_grip is fine
+
+
+def test_after_a_catch_the_delay_sees_the_old_states_in_the_new_root():
+    """The recorded states are re-rooted at a catch, their angles continuous up to the new root's wrapped one."""
+    from brachio.reroot import reroot_state, wrap
+
+    inner = Gripping()
+    delayed = DelayedState(inner, 0.02, 3)
+    states = [np.array([0.3 + 0.4 * k, 2.9 + 0.05 * k, -0.2, 1.0, 0.5, -2.0]) for k in range(4)]
+    for k, x in enumerate(states):
+        delayed.record(0.01 * k, x)
+    delayed.on_grip("grip")
+    for k, x in enumerate(states):
+        seen = delayed.state_at(0.01 * k)
+        np.testing.assert_allclose(wrap(seen[:3]), reroot_state(x)[:3], atol=1e-12)
+        np.testing.assert_allclose(seen[3:], reroot_state(x)[3:], atol=1e-12)
+    angles = np.array([delayed.state_at(0.01 * k)[:3] for k in range(4)])
+    assert np.max(np.abs(np.diff(angles, axis=0))) < 0.5  # no 2π jump to interpolate across
+    np.testing.assert_allclose(angles[-1], reroot_state(states[-1])[:3], atol=1e-12)
+    assert inner.grips == ["grip"]
+
+
+def test_after_a_catch_the_actuator_holds_the_same_generalised_force():
+    """The actuator's held torque is mapped to the new root as the plant maps the torque, P^T τ."""
+    from brachio.reroot import P
+
+    actuator = FirstOrderActuator(Gripping(), 0.5, np.array([30.0, 30.0]))
+    actuator.tau = np.array([4.0, -3.0])
+    actuator.on_grip("grip")
+    np.testing.assert_allclose(actuator.tau, (P.T @ np.array([0.0, 4.0, -3.0]))[1:])
+    assert actuator.inner.grips == ["grip"]

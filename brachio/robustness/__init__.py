@@ -27,6 +27,7 @@ from .pushes import Pulse, PulseTrain, Pushes
 from .scores import axis_scores, scores_table
 from .store import ResultStore
 from .tasks import TASKS, Outcome, ReachTask, Task, get_task, register_task
+from .line_task import LineTask  # registers the line task
 
 __all__ = [
     "AXIS_NAMES",
@@ -36,6 +37,7 @@ __all__ = [
     "DampingShift",
     "Delay",
     "Departure",
+    "LineTask",
     "LinkScale",
     "Nominal",
     "Outcome",

@@ -40,31 +40,14 @@ class WarmKernels(WorkerPlugin):
 
 
 def warm_up(tasks: Sequence[Any] = ("reach",)) -> float:
-    """Run 0.1 s of each task's (names or tasks) first start, compiling or loading the kernels; the time [s].
-
-    Then one control call from a state that leaves the joint limits at once (angles at
-    their upper bounds, speeds of 5 rad/s outwards), whose QP is infeasible, so that the
-    NMPC's elastic (soft-limit) path is loaded too: its first solve took 0.9–2.5 s, in
-    every forked run that met one.
-    """
-    from brachio.simulate import simulate
-
+    """Warm each task (names or tasks) up on the nominal robot (:meth:`Task.warm_up`); the time [s]."""
     from .cases import _nominal
     from .tasks import get_task
 
     start = time.perf_counter()
     robot = _nominal(None)
     for name in tasks:
-        task = get_task(name)
-        x0 = next(iter(task.starts().values()))
-        simulate(robot.copy(), x0, task.controller(robot, task.preset), 0.1, dt=task.dt,
-                 control_interval=task.control_interval)  # fmt: skip
-        outside = np.concatenate([np.where(np.isfinite(robot.q_upper), robot.q_upper - 1e-3, 0.0), np.full(robot.nv, 5.0)])
-        controller = task.controller(robot, task.preset)
-        reset = getattr(controller, "reset", None)
-        if callable(reset):
-            reset(outside)
-        controller(0.0, outside)
+        get_task(name).warm_up(robot)
     return time.perf_counter() - start
 
 

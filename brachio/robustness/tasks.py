@@ -82,6 +82,23 @@ class Task(abc.ABC):
     def evaluate(self, trajectory: Trajectory, robot: Robot) -> Outcome:
         """The success test of one run, against the nominal ``robot``'s limits."""
 
+    def warm_up(self, robot: Robot) -> None:
+        """Compile or load the kernels a run needs: 0.1 s of the first start, then one call from outside the limits.
+
+        That call's state (angles at their upper bounds, speeds of 5 rad/s outwards)
+        gives an infeasible QP, so that the NMPC's elastic (soft-limit) path is loaded
+        too: its first solve took 0.9–2.5 s, in every forked run that met one.
+        """
+        x0 = next(iter(self.starts().values()))
+        simulate(robot.copy(), x0, self.controller(robot, self.preset), 0.1, dt=self.dt,
+                 control_interval=self.control_interval)  # fmt: skip
+        outside = np.concatenate([np.where(np.isfinite(robot.q_upper), robot.q_upper - 1e-3, 0.0), np.full(robot.nv, 5.0)])
+        controller = self.controller(robot, self.preset)
+        reset = getattr(controller, "reset", None)
+        if callable(reset):
+            reset(outside)
+        controller(0.0, outside)
+
 
 def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str, float]]:
     """Whether the run kept the joint, speed and torque limits: (reason or "", figures)."""

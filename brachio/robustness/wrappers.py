@@ -11,6 +11,10 @@ hardware:
   control call and held with the torque (zero-order hold);
 - :class:`FirstOrderActuator`: the torque follows the command to first order,
   :math:`\tau \leftarrow \tau + k(\tau_{cmd} - \tau)` per control call.
+
+On a line (:func:`brachio.travel.travel`) the state's coordinates change at each catch
+(the plant is re-rooted at the new grip, :mod:`brachio.reroot`): the wrappers that keep
+a state carry it over in ``on_grip``, as the plant's do.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 
 from brachio.controllers.wrapper import ControllerWrapper
 from brachio.exceptions import ParamsError
+from brachio.reroot import P, reroot_state
 
 
 def _check_nonnegative(name: str, value: float) -> float:
@@ -100,6 +105,11 @@ class FirstOrderActuator(ControllerWrapper):
         self.tau = np.zeros_like(self.tau_max)
         super().reset(x0)
 
+    def on_grip(self, grip: Any) -> None:
+        """After a catch the held torque is the same generalised force in the new root, :math:`P^T\tau`."""
+        self.tau = np.clip((P.T @ np.concatenate([[0.0], self.tau]))[1:], -self.tau_max, self.tau_max)
+        super().on_grip(grip)
+
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         command = super().__call__(t, x)
         self.tau = np.clip(self.tau + self.gain * (command - self.tau), -self.tau_max, self.tau_max)
@@ -132,6 +142,16 @@ class DelayedState(ControllerWrapper):
     def reset(self, x0: np.ndarray) -> None:
         self._t, self._x = [], []
         super().reset(x0)
+
+    def on_grip(self, grip: Any) -> None:
+        """After a catch the recorded states are those of the new root (:func:`brachio.reroot.reroot_state`),
+        the angles unwrapped over the record so that they join the new root's present one."""
+        if self._x and self.nq == 3:
+            mapped = np.array([reroot_state(x) for x in self._x])
+            unwrapped = np.unwrap(mapped[:, :3], axis=0)
+            mapped[:, :3] = unwrapped - (unwrapped[-1] - mapped[-1, :3])
+            self._x = list(mapped)
+        super().on_grip(grip)
 
     def record(self, t: float, x: np.ndarray) -> None:
         """Keep the plant's state ``x`` at time ``t`` [s] (times must not decrease)."""
