@@ -64,3 +64,11 @@ def test_tasks_register_and_unknown_names_are_refused():
         TASKS.pop("reach-short-test")
     with pytest.raises(ParamsError, match="reach"):
         get_task("line-nonexistent")
+
+
+def test_every_registered_task_warms_itself_up():
+    """A worker's warm-up runs each task's own short loop: the reach NMPC's and the line's gait layer's
+    (which needs a grip, so it travels), and reports the time it took."""
+    from brachio.robustness.engine import warm_up
+
+    assert warm_up(["reach", "line"]) > 0.0
