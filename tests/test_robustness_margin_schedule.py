@@ -69,3 +69,15 @@ def test_a_controller_without_angle_bounds_or_a_bad_schedule_is_refused():
     nmpc.problem.constraints = [term for term in nmpc.problem.constraints if not isinstance(term, JointPositionLimit)]
     with pytest.raises(ParamsError, match="inner"):
         ScheduledMargin(nmpc, SCHEDULE)
+
+
+def test_a_schedule_may_hold_some_joints_only():
+    """With ``joints`` only those joints' bounds follow m(t); the others keep the floor."""
+    nmpc = NMPC(ROBOT, NMPCSettings.reach())
+    controller = ScheduledMargin(nmpc, MarginSchedule(0.2, 0.0, 1.0, 1.2, joints=(1,)), floor=0.002)
+    controller(0.0, ROBOT.neutral_state())
+    np.testing.assert_allclose(_bound(controller).lower, ROBOT.q_lower + np.array([0.002, 0.2, 0.002]))
+    with pytest.raises(ParamsError, match="joints"):
+        MarginSchedule(0.2, 0.0, 1.0, 1.2, joints=(1.5,))
+    with pytest.raises(ParamsError, match="joints"):
+        ScheduledMargin(nmpc, MarginSchedule(0.2, 0.0, 1.0, 1.2, joints=(3,)))

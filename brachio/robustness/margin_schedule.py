@@ -51,18 +51,26 @@ class MarginSchedule:
         end: :math:`m_{end}` [rad], the margin from ``fold`` on.
         release: :math:`t_r` [s], when the margin starts to narrow.
         fold: :math:`t_f` [s] ≥ ``release``, when it reaches ``end``.
+        joints: Indices of the joints whose bounds follow :math:`m(t)`; the others keep
+            the floor (:class:`ScheduledMargin`). None: every joint.
     """
 
     hold: float
     end: float
     release: float
     fold: float
+    joints: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         for name in ("hold", "end", "release", "fold"):
             _nonnegative(name, getattr(self, name))
         if self.fold < self.release:
             raise ParamsError("fold", self.fold, f"must be >= release = {self.release} [s]")
+        if self.joints is not None and not (
+            isinstance(self.joints, tuple) and self.joints
+            and all(isinstance(j, int) and not isinstance(j, bool) and j >= 0 for j in self.joints)
+        ):  # fmt: skip
+            raise ParamsError("joints", self.joints, "must be None or a non-empty tuple of joint indices >= 0")
 
     def margin(self, t: float) -> float:
         """:math:`m(t)` [rad] at time ``t`` [s]."""
@@ -92,6 +100,9 @@ class ScheduledMargin(ControllerWrapper):
         self.floor = _nonnegative("floor", floor)
         if not any(isinstance(term, JointPositionLimit) for term in inner.problem.constraints):
             raise ParamsError("inner", type(inner).__name__, "has no joint angle bounds to tighten")
+        nq = inner.robot.nq
+        if schedule.joints is not None and max(schedule.joints) >= nq:
+            raise ParamsError("joints", schedule.joints, f"must be indices of the robot's {nq} joints")
         self.margin = math.nan  # the margin of the bound now in the problem [rad]
 
     def margin_at(self, t: float) -> float:
@@ -102,8 +113,12 @@ class ScheduledMargin(ControllerWrapper):
         margin = self.margin_at(t)
         if margin != self.margin:
             problem, robot = self.inner.problem, self.inner.robot
+            margins = np.full(robot.nq, margin)
+            if self.schedule.joints is not None:
+                margins[:] = self.floor
+                margins[list(self.schedule.joints)] = margin
             old = next(term for term in problem.constraints if isinstance(term, JointPositionLimit))
-            problem.replace_term(old, JointPositionLimit(robot.q_lower + margin, robot.q_upper - margin))
+            problem.replace_term(old, JointPositionLimit(robot.q_lower + margins, robot.q_upper - margins))
             self.margin = margin
         return super().__call__(t, x)
 
