@@ -23,7 +23,7 @@ from brachio.simulate import simulate
 from brachio.trajectory import Trajectory
 
 from .departures import Disturbance
-from .robust import RobustSettings, robust_controller
+from .robust import RobustSettings, reach_robust, robust_controller
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,23 @@ class Task(abc.ABC):
     def evaluate(self, trajectory: Trajectory, robot: Robot) -> Outcome:
         """The success test of one run, against the nominal ``robot``'s limits."""
 
+    def warm_up(self, robot: Robot) -> None:
+        """Compile or load the kernels a run needs: 0.1 s of the first start, then one call from outside the limits.
+
+        That call's state (angles at their upper bounds, speeds of 5 rad/s outwards)
+        gives an infeasible QP, so that the NMPC's elastic (soft-limit) path is loaded
+        too: its first solve took 0.9–2.5 s, in every forked run that met one.
+        """
+        x0 = next(iter(self.starts().values()))
+        simulate(robot.copy(), x0, self.controller(robot, self.preset), 0.1, dt=self.dt,
+                 control_interval=self.control_interval)  # fmt: skip
+        outside = np.concatenate([np.where(np.isfinite(robot.q_upper), robot.q_upper - 1e-3, 0.0), np.full(robot.nv, 5.0)])
+        controller = self.controller(robot, self.preset)
+        reset = getattr(controller, "reset", None)
+        if callable(reset):
+            reset(outside)
+        controller(0.0, outside)
+
 
 def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str, float]]:
     """Whether the run kept the joint, speed and torque limits: (reason or "", figures)."""
@@ -106,9 +123,11 @@ def limits_outcome(trajectory: Trajectory, robot: Robot) -> tuple[str, dict[str,
 class ReachTask(Task):
     """``reach``: from the paper's two states, the hand at the grip at the end, limits kept.
 
-    Its controller is the preset's NMPC behind ``robust`` (by default the state
-    observer with the actuator estimate, :class:`~brachio.robustness.robust.RobustSettings`);
-    ``reach-nmpc`` is the same task with the bare NMPC.
+    Its controller is the preset's NMPC behind ``robust``: by default the state
+    observer with the actuator estimate and the joint angle bounds held 0.2 rad off
+    their limits until the pushes are over (:func:`~brachio.robustness.robust.reach_robust`
+    of the duration); ``reach-nmpc`` is the same task with the bare NMPC,
+    ``reach-constant`` with the observer and the preset's constant margin.
 
     Success: after ``duration`` seconds the swing hand is within ``distance`` [m] of the
     target (the grip, (0, 0)) and slower than ``speed`` [m/s], and no joint angle, joint
@@ -120,11 +139,13 @@ class ReachTask(Task):
     def __init__(
         self, duration: float = 5.0, distance: float = REACH_DISTANCE, speed: float = REACH_SPEED,
         target: tuple[float, float] = (0.0, 0.0), name: str = "reach",
-        robust: RobustSettings | None = RobustSettings(),
+        robust: RobustSettings | None | str = "scheduled",
     ) -> None:  # fmt: skip
         self.name = name
+        if isinstance(robust, str) and robust == "scheduled":
+            robust = reach_robust(duration) if isinstance(duration, (int, float)) else RobustSettings()
         if robust is not None and not isinstance(robust, RobustSettings):
-            raise ParamsError("robust", robust, "must be a RobustSettings or None")
+            raise ParamsError("robust", robust, "must be a RobustSettings, None or \"scheduled\"")
         self.robust = robust
         for label, value in (("duration", duration), ("distance", distance), ("speed", speed)):
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
@@ -184,5 +205,6 @@ def get_task(name: "str | Task") -> Task:
 
 register_task(ReachTask())
 register_task(ReachTask(name="reach-nmpc", robust=None))  # the bare NMPC, to measure what the observer and margin add
+register_task(ReachTask(name="reach-constant", robust=RobustSettings()))  # the observer, the preset's constant margin
 
 __all__ = ["Outcome", "ReachTask", "TASKS", "Task", "get_task", "limits_outcome", "register_task"]
