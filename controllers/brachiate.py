@@ -19,11 +19,13 @@ support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arriva
 whole swing.
 
 That first call would be an SQP solved to convergence (some 10–30 QPs, several control
-intervals): so it is made ahead. During each swing, what is left of each call's time
-budget refines the plan of the next swing from the catch the current plan predicts
+intervals): so it is made ahead. During each swing, each call adds one SQP iteration to
+the plan of the next swing from the catch the current plan predicts
 (:class:`~controllers.swing_ahead.SwingAhead`); the first call after the catch starts
 from it and corrects it in a few iterations. With ``real_time``, every call after the
-run's first plan (made at rest, before the robot moves) is held to the NMPC's time budget.
+run's first plan (made at rest, before the robot moves) is held to the NMPC's time
+budget, and the next swing's iteration to what is left of its share; without, no
+decision reads a clock and a run is reproducible.
 
 When the horizon has run out without a catch the swing is planned again from where the
 robot is (it swings back and tries again), for ever, and the retries are counted. When
@@ -80,13 +82,16 @@ class BrachiateSettings:
             plan made ahead (:mod:`controllers.swing_ahead`).
         plan_ahead: Plan the next swing during the current one; False plans each swing
             to convergence at its first call, which is not a real-time call.
-        ahead_share: The part of a call's time budget, tracking included, that it
-            may fill with refining the next swing's plan; the rest is left free, so
-            that calls stay well under the budget.
+        ahead_share: With ``real_time``, the part of a call's time budget, tracking
+            included, that it may fill with refining the next swing's plan; the rest is
+            left free, so that calls stay well under the budget.
         real_time: Hold every call after the run's first plan to the NMPC's time budget
-            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has.
-            Off by default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell
-            short of 20 in a row with it, made 23 without; ``docs/line.md``).
+            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
+            and the next swing's plan gets what is left of ``ahead_share``. Off by
+            default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell short
+            of 20 in a row with it, made 23 without; ``docs/line.md``). Off, no decision
+            reads a clock (each call refines the next swing's plan by one SQP
+            iteration), so a run is reproducible.
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
         extend_radius: A swing whose horizon runs out with the hand this close to its
             grasp point [m] is extended by ``extend_time`` (a short horizon from the
@@ -94,7 +99,11 @@ class BrachiateSettings:
             from scratch: the arrival missed the capture circle by a little.
         extend_time: Duration [s] of an extension.
         max_extensions: Extensions in a row before the swing is planned again.
-        qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
+        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs, and the
+            active-set method's step limit.
+        active_set_max: Most active constraints of a swing QP that the dual active-set
+            method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
+            the chain's default is 10).
         recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
     """
 
@@ -109,7 +118,8 @@ class BrachiateSettings:
     extend_radius: float = 0.15
     extend_time: float = 0.2
     max_extensions: int = 3
-    qp_max_iter: int = 300
+    qp_max_iter: int = 100
+    active_set_max: int = 100
     recover_gain: float = 2.0
 
     def __post_init__(self) -> None:
@@ -131,7 +141,7 @@ class BrachiateSettings:
                 raise ParamsError(name, value, "must be a finite number >= 0")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
-        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter"):
+        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")
@@ -167,7 +177,7 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter)
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max)
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
 
@@ -184,7 +194,7 @@ class Brachiate(Controller):
         self.grip = grip
         if self.nmpc is None:
             self.nmpc = NMPC(grip.robot, self.settings.nmpc)
-            limit_qps(self.nmpc, self.settings.qp_max_iter)
+            limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
         self._us = self.ahead.take(grip.grasp + 1)
@@ -209,8 +219,10 @@ class Brachiate(Controller):
         u = self._control(x, deadline)
         nxt = self.target_grasp
         if self.settings.plan_ahead and nxt is not None and self._arrival is not None:
-            spent = time.thread_time() - start
-            ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
+            ahead = None  # one SQP iteration, whatever it takes: the run does not depend on the clock
+            if self.settings.real_time:
+                spent = time.thread_time() - start
+                ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
             self.ahead.refine(self.grip.robot, self._arrival, nxt, ahead)
             self._info["ahead_iterations"] = self.ahead.iterations
         self._info["cpu_time"] = time.thread_time() - start
@@ -269,7 +281,7 @@ class Brachiate(Controller):
             obstacles=self.near_obstacles(),
         )
         self.nmpc.settings = settings
-        limit_qps(self.nmpc, self.settings.qp_max_iter)
+        limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)

@@ -6,9 +6,9 @@ But the state it starts from is known, up to the tracking error, long before the
 the current swing's plan ends at the next grasp point, and the catch that ends it is an
 impact map of that predicted arrival state (:meth:`brachio.impact.FloatingRobot.catch`),
 re-rooted at the new grip. :class:`SwingAhead` solves the next swing's horizon from that
-predicted state a little at a time: each control call of the current swing spends what
-is left of its share of the time budget on one SQP iteration of it (each warm-started
-from the last, as the predicted state moves with the tracking). At the catch, the first call of
+predicted state a little at a time: each control call of the current swing adds one SQP
+iteration of it (each warm-started from the last, as the predicted state moves with the
+tracking), or, under a deadline, as much as is left of its share of the time budget. At the catch, the first call of
 the new swing starts from this plan and only corrects it for the difference between the
 predicted and the measured state, in as few iterations as a tracking call.
 """
@@ -28,21 +28,36 @@ from brachio.travel import other_root
 
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
 
-def limit_qps(nmpc: NMPC, qp_max_iter: int) -> None:
-    """Bound a swing NMPC's QPs: ProxSuite's iteration limit, and no closest-feasible search.
+def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -> None:
+    """Bound a swing NMPC's QPs: ProxSuite's iteration limit, no closest-feasible search, and
+    the dual active-set method's share of them.
 
     A QP made ill-conditioned by the swing's weights kept ProxSuite busy for minutes at
     its default limits, and its closest-feasible search on an infeasible one ran past a
     minute (seen, ``docs/line.md``): past these it is a failed call, met by the fallback.
-    Applied again after each change of settings, which may rebuild the solver.
+    A swing's QPs often have more than the chain's default ten active constraints (the
+    torques saturated over a stretch of knots, the hand's terminal rows), and ProxSuite
+    solved those in some 40 ms each on this machine, where the dual active-set method
+    (``active_set_max`` of them, up to every variable) takes a few ms
+    (``docs/line.md``, 2026-12-16 third session). Applied again after each change of
+    settings, which may rebuild the solver.
     """
     nmpc.solver.max_iter = qp_max_iter
+    active_set = getattr(nmpc.solver, "active_set", None)
+    if active_set is not None and active_set_max is not None:
+        active_set.max_active = active_set_max
     stage = proxsuite_stage(nmpc.solver)
     if stage is not None:
         stage.infeasibility_solving = False
+        # What reaches ProxSuite here is what the active-set method gave up on, mostly an
+        # infeasible QP: no cold retry with 1500 inner iterations an outer one (a QP of the
+        # next swing ran for 128 s CPU that way, seed 1, this session), the soft limits' bounds.
+        stage.max_iter_in = QP_ITERATION_LIMITS[1]
+        stage.retry_cold = False
 
 
 def near_obstacles(line: Line, grip: np.ndarray, robot: Robot) -> tuple[Sphere, ...]:
@@ -68,6 +83,7 @@ class SwingAhead:
         settings: The swing NMPC's settings (horizon, target and obstacles are set here).
         knots: N of a whole swing.
         qp_max_iter: ProxSuite's iteration limit on its QPs.
+        active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -76,8 +92,9 @@ class SwingAhead:
         iterations: SQP iterations spent on this plan so far.
     """
 
-    def __init__(self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int) -> None:
-        self.line, self.settings, self.knots, self.qp_max_iter = line, settings, knots, qp_max_iter
+    def __init__(self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None) -> None:
+        self.line, self.settings, self.knots = line, settings, knots
+        self.qp_max_iter, self.active_set_max = qp_max_iter, active_set_max
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
         self.forget()
@@ -96,7 +113,7 @@ class SwingAhead:
             self._robots[key] = (FloatingRobot(robot), other_root(robot))
         return self._robots[key]
 
-    def refine(self, robot: Robot, arrival: np.ndarray, catch_grasp: int, deadline: Deadline) -> None:
+    def refine(self, robot: Robot, arrival: np.ndarray, catch_grasp: int, deadline: Deadline | None = None) -> None:
         """Spend ``deadline``'s time on the plan of the swing from ``catch_grasp`` to the grasp after it.
 
         Args:
@@ -104,9 +121,10 @@ class SwingAhead:
             arrival: The current plan's predicted state at its arrival (its last knot).
             catch_grasp: The grasp point the current swing goes to.
             deadline: The control call's deadline; nothing is done once it has passed.
+                None: one SQP iteration, untimed.
         """
         target_grasp = catch_grasp + 1
-        if target_grasp >= self.line.count or deadline.expired():
+        if target_grasp >= self.line.count or (deadline is not None and deadline.expired()):
             return
         if self.grasp != target_grasp:
             self.forget()
@@ -128,7 +146,7 @@ class SwingAhead:
             if self.nmpc.robot is not other:
                 self.nmpc.robot = other
             self.nmpc.settings = settings
-        limit_qps(self.nmpc, self.qp_max_iter)
+        limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
         except (SolveFailed, ValueError, FloatingPointError):
