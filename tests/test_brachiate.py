@@ -160,3 +160,11 @@ def test_with_real_time_every_call_after_the_first_plan_keeps_to_the_budget():
     gait.settings = replace(gait.settings, nmpc=replace(gait.settings.nmpc, time_budget=1e-9))
     u = gait(0.02, x)
     assert "time budget" in gait.step_info()["status"] and np.all(np.abs(u) <= 30.0)
+
+
+def test_without_real_time_a_run_is_reproducible():
+    """real_time=False reads no clock for any decision: the same run twice gives the same torques, bit for bit."""
+    runs = [travel(PARAMS, LINE, Brachiate(LINE), 1.2) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].u, runs[1].u)
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert runs[0].events == runs[1].events
