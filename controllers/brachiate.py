@@ -44,11 +44,11 @@ import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
-from brachio.reroot import wrap
 
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
+from .recovery import brake_and_return, plannable
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
@@ -63,7 +63,11 @@ def _swing_settings() -> NMPCSettings:
         R_terminal=(30.0, 30.0),
         mode="sqp",
         max_iterations=30,
-        # A failed plan is met by damping and a new plan (below), not by the elastic QP:
+        # Keep the plan 0.05 rad inside the angle limits: the 2.5 ms plant departs from the
+        # 20 ms prediction, and a plan on the bound (the reach preset's 2 mrad) let the
+        # body pass it at the arrival (seed 1, docs/line.md third session).
+        q_margin=0.05,
+        # A failed plan is met by the recovery and a new plan (below), not by the elastic QP:
         # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
         # row on the irregular lines.
         soft_limits=False,
@@ -104,7 +108,11 @@ class BrachiateSettings:
         active_set_max: Most active constraints of a swing QP that the dual active-set
             method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
             the chain's default is 10).
-        recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
+        recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
+            planned (:func:`~controllers.recovery.brake_and_return`).
+        recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
+        recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
+            whether a plan is worth trying (:func:`~controllers.recovery.plannable`).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -120,7 +128,9 @@ class BrachiateSettings:
     max_extensions: int = 3
     qp_max_iter: int = 100
     active_set_max: int = 100
-    recover_gain: float = 2.0
+    recover_gain: float = 10.0
+    recover_stiffness: float = 20.0
+    recover_deceleration: float = 20.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -129,8 +139,13 @@ class BrachiateSettings:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
-        if not (isinstance(self.recover_gain, (int, float)) and self.recover_gain >= 0):
-            raise ParamsError("recover_gain", self.recover_gain, "must be >= 0 [N·m·s/rad]")
+        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, f"must be a finite number >= 0 [{unit}]")
+        if not (isinstance(self.recover_deceleration, (int, float)) and math.isfinite(self.recover_deceleration)
+                and self.recover_deceleration > 0):  # fmt: skip
+            raise ParamsError("recover_deceleration", self.recover_deceleration, "must be > 0 [rad/s²]")
         if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
@@ -251,6 +266,8 @@ class Brachiate(Controller):
                 self.ahead.forget()
             warm = self._us is not None  # from the plan made ahead
             if not warm:
+                if not self._plannable(x):  # a cold plan would be infeasible: not tried
+                    return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
             self._plan_now = False
             u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline)
@@ -272,7 +289,7 @@ class Brachiate(Controller):
         return bool(np.hypot(*(hand - self.grip.target(grasp))) <= self.settings.extend_radius)
 
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
-        x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
+        # Not wrapped: a joint one turn round is out of its limits (controllers/recovery.py).
         settings = replace(
             self.settings.nmpc,
             horizon=horizon,
@@ -288,13 +305,13 @@ class Brachiate(Controller):
             us, status, cost = plan.us, plan.status, plan.cost
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
-            # A failed plan: no torque (the robot swings on under gravity and friction)
-            # and a new plan at the next call; a failed re-solve: the plan so far.
-            if guess is None:
-                self._plan_now = True
-                self._info = {"phase": "recover", "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
-                              "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
-                return self._recover(x)
+            # A failed plan, or a failed re-solve from a state no plan can keep within the
+            # limits: the recovery, and a new plan once one is worth trying; a failed
+            # re-solve otherwise: the plan so far.
+            if guess is None or not self._plannable(x):
+                u = self._recover(x, f"fallback: {str(failure)[:80]}")
+                self._info["horizon"] = horizon
+                return u
             us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
@@ -310,15 +327,20 @@ class Brachiate(Controller):
         """The line's spheres within the robot's reach of the grip, in the robot's local frame [m]."""
         return near_obstacles(self.line, self.grip.position, self.grip.robot)
 
-    def _recover(self, x: np.ndarray) -> np.ndarray:
-        r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
+    def _plannable(self, x: np.ndarray) -> bool:
+        """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`)."""
+        s = self.settings
+        return plannable(self.grip.robot, x, s.nmpc.q_margin, s.nmpc.v_margin, s.recover_deceleration)
 
-        A plan fails when the measured state is outside the prediction's bounds (a speed
-        over the margin, say): the robot is slowed down until one is found again.
-        """
-        robot = self.grip.robot
-        u = -self.settings.recover_gain * x[robot.nq :][robot.actuated]
-        return np.clip(u, -robot.tau_max, robot.tau_max)
+    def _recover(self, x: np.ndarray, status: str) -> np.ndarray:
+        """Brake and push back within the limits (:func:`~controllers.recovery.brake_and_return`) while no
+        plan can be found; the swing's plan and the next one's are dropped, a new one is planned after."""
+        s = self.settings
+        self._plan_now, self._us, self._arrival = True, None, None
+        self.ahead.forget()
+        self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
+                      "fallback": True}  # fmt: skip
+        return brake_and_return(self.grip.robot, x, s.nmpc.q_margin, s.recover_stiffness, s.recover_gain)
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s]

@@ -1,0 +1,79 @@
+r"""Recovery of a swing that has left its limits: when a plan can be tried, and what to do until then.
+
+A swing NMPC keeps the joint angles within :math:`|\theta_i| \le \theta_{max} - m` at its
+knots, but the plant can still leave them: between knots, after a near miss (the plan
+ends at the arrival, and a body still turning at 9 rad/s turns on past it), or after a
+catch that left the body spinning. Its hard-bound QP is then infeasible from the
+measured state, call after call, and each failed attempt costs a full QP
+(``docs/line.md``, third session). So the gait layer tries a plan only from a state
+that one can keep within the limits, :func:`plannable`: every angle within its bound
+less a margin, every speed within its bound, and every actuated joint able to stop
+before its bound at a deceleration :math:`a` [rad/s²]:
+
+.. math::
+
+    \theta_{min} + m \le \theta_i + \frac{\dot\theta_i|\dot\theta_i|}{2a} \le \theta_{max} - m .
+
+Until then :func:`brake_and_return` brakes the actuated joints and pushes back any that
+is past its bound, a PD law clipped to the torque limits:
+
+.. math::
+
+    \tau = -k_p\,(\theta_a - \operatorname{clip}(\theta_a, \theta_{min} + m, \theta_{max} - m)) - k_d\,\dot\theta_a .
+
+The passive joint (the grip) has no torque: it is left to gravity and its friction.
+The angles are those of the plant, not wrapped: a body one turn round is out of its
+limits, not back inside them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brachio.robot import Robot
+
+
+def stopping_angles(robot: Robot, x: np.ndarray, deceleration: float) -> np.ndarray:
+    r"""Where each actuated joint would stop at ``deceleration`` [rad/s²]: :math:`\theta + \dot\theta|\dot\theta|/(2a)` [rad]."""
+    q, v = x[: robot.nq], x[robot.nq :]
+    a = robot.actuated
+    return q[a] + v[a] * np.abs(v[a]) / (2.0 * deceleration)
+
+
+def plannable(robot: Robot, x: np.ndarray, q_margin: float, v_margin: float, deceleration: float) -> bool:
+    """True when a hard-bound plan can be tried from ``x`` (module docstring).
+
+    Args:
+        robot: The prediction model (its limits).
+        x: The measured state (θ [rad], θ̇ [rad/s]), not wrapped.
+        q_margin: m [rad], within the angle bounds.
+        v_margin: Within the speed bounds [rad/s].
+        deceleration: a [rad/s²] of an actuated joint braking.
+    """
+    q, v = x[: robot.nq], x[robot.nq :]
+    lower, upper = robot.q_lower + q_margin, robot.q_upper - q_margin
+    if np.any(q < lower) or np.any(q > upper) or np.any(np.abs(v) > robot.v_max - v_margin):
+        return False
+    a = robot.actuated
+    stop = stopping_angles(robot, x, deceleration)
+    return bool(np.all(stop >= lower[a]) and np.all(stop <= upper[a]))
+
+
+def brake_and_return(robot: Robot, x: np.ndarray, q_margin: float, stiffness: float, gain: float) -> np.ndarray:
+    """Torques [N·m] of the PD law of the module docstring, clipped to the torque limits.
+
+    Args:
+        robot: The plant's model (its limits and actuated joints).
+        x: The measured state, not wrapped.
+        q_margin: m [rad]: an angle is pushed back to its bound less m.
+        stiffness: k_p [N·m/rad].
+        gain: k_d [N·m·s/rad].
+    """
+    q, v = x[: robot.nq], x[robot.nq :]
+    a = robot.actuated
+    inside = np.clip(q[a], robot.q_lower[a] + q_margin, robot.q_upper[a] - q_margin)
+    u = -stiffness * (q[a] - inside) - gain * v[a]
+    return np.clip(u, -robot.tau_max, robot.tau_max)
+
+
+__all__ = ["brake_and_return", "plannable", "stopping_angles"]
