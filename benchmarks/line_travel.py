@@ -66,17 +66,26 @@ def measure(run: LineRun) -> dict:
     first = int(np.argmax(solving))  # the run's first plan, made at rest before the robot moves
     summary["first_plan_cpu_ms"] = float(cpu[first] * 1e3)
     solving[first] = False
-    masks = {"track": phase == "track", "plan": (phase == "plan") & solving, "call": solving}
+    masks = {"track": phase == "track", "plan": (phase == "plan") & solving, "extend": phase == "extend",
+             "open_loop": phase == "open_loop", "recover": phase == "recover", "call": solving | (phase == "recover")}  # fmt: skip
     summary.pop("swings")
     summary.update(name=run.name, wall_s=time.perf_counter() - start)
     for name, mask in masks.items():
         for clock, times in (("", wall), ("cpu_", cpu)):
             median, p99, largest = _percentiles(times[mask])
             summary.update({f"{name}_{clock}median_ms": median, f"{name}_{clock}p99_ms": p99, f"{name}_{clock}max_ms": largest})
+    ahead = np.asarray(stats["ahead_cpu_time"], dtype=float) if "ahead_cpu_time" in stats else np.full(wall.shape, np.nan)
+    ahead_median, ahead_p99, ahead_max = _percentiles(ahead[masks["call"] & np.isfinite(ahead)])
+    summary.update(ahead_cpu_median_ms=ahead_median, ahead_cpu_p99_ms=ahead_p99, ahead_cpu_max_ms=ahead_max)
+    summary["calls"] = {name: int(mask.sum()) for name, mask in masks.items()}
     summary.update(
         max_torque=float(np.abs(trajectory.u).max()),
         max_speed=float(np.abs(trajectory.v).max()),
         max_angle=float(np.abs(trajectory.q).max()),
+    )
+    limits = run.params.limits
+    summary["limits_kept"] = bool(
+        summary["max_torque"] <= limits.tau_max + 1e-9 and summary["max_speed"] <= limits.v_max and summary["max_angle"] <= limits.q_max
     )
     return summary
 
@@ -98,14 +107,15 @@ def main() -> None:
         runs += [line_run("line-sphere")]
         runs += [replace(line_run("line-spheres", seed=s), name=f"line-spheres-{s}") for s in range(args.spheres)]
     rows = []
-    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks  call CPU med/p99/max [ms]  wall med/p99 [ms]  clearance [m]")
+    print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks  call CPU med/p99/max [ms]  wall med/p99 [ms]  max|θ| limits  clearance [m]")
     for run in runs:
         r = measure(run)
         rows.append(r)
         print(
             f"{r['name']:24s} {r['catches']:7d} {r['misses']:6d} {r['consecutive_catches']:6d} {r['distance']:8.2f} "
             f"{r['cot']:5.3f} {r['fallbacks']:9d} {r['call_cpu_median_ms'] or 0:9.1f}/{r['call_cpu_p99_ms'] or 0:5.1f}/{r['call_cpu_max_ms'] or 0:6.0f} "
-            f"{r['call_median_ms'] or 0:9.1f}/{r['call_p99_ms'] or 0:6.1f}  {r.get('min_clearance', float('inf')):.4f}",
+            f"{r['call_median_ms'] or 0:9.1f}/{r['call_p99_ms'] or 0:6.1f}  {r['max_angle']:6.2f} {str(r['limits_kept']):6s} "
+            f"{r.get('min_clearance', float('inf')):.4f}",
             flush=True,
         )
     meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform(),

@@ -45,6 +45,7 @@ import numpy as np
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 
+from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
@@ -108,6 +109,9 @@ class BrachiateSettings:
         active_set_max: Most active constraints of a swing QP that the dual active-set
             method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
             the chain's default is 10).
+        arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
+            w of straight down, so that the next root starts inside its angle bounds
+            (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
         recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
             planned (:func:`~controllers.recovery.brake_and_return`).
         recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
@@ -128,8 +132,9 @@ class BrachiateSettings:
     max_extensions: int = 3
     qp_max_iter: int = 100
     active_set_max: int = 100
+    arrival_width: float | None = 1.3
     recover_gain: float = 10.0
-    recover_stiffness: float = 20.0
+    recover_stiffness: float = 60.0
     recover_deceleration: float = 20.0
 
     def __post_init__(self) -> None:
@@ -154,6 +159,8 @@ class BrachiateSettings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be a finite number >= 0")
+        if self.arrival_width is not None:
+            ArrivalPosture(self.arrival_width)  # validates it
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
         for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max"):
@@ -192,7 +199,7 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max)
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, s.arrival_width)
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
 
@@ -238,8 +245,10 @@ class Brachiate(Controller):
             if self.settings.real_time:
                 spent = time.thread_time() - start
                 ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
+            before = time.thread_time()
             self.ahead.refine(self.grip.robot, self._arrival, nxt, ahead)
             self._info["ahead_iterations"] = self.ahead.iterations
+            self._info["ahead_cpu_time"] = time.thread_time() - before
         self._info["cpu_time"] = time.thread_time() - start
         return u
 
@@ -299,6 +308,7 @@ class Brachiate(Controller):
         )
         self.nmpc.settings = settings
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
+        add_arrival(self.nmpc.problem, self.settings.arrival_width)
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)
@@ -343,8 +353,8 @@ class Brachiate(Controller):
         return brake_and_return(self.grip.robot, x, s.nmpc.q_margin, s.recover_stiffness, s.recover_gain)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s]
-        and the SQP iterations spent so far on the next swing's plan."""
+        """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,
+        CPU time [s], the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
         return dict(self._info)
 
 

@@ -26,6 +26,7 @@ from brachio.reroot import wrap
 from brachio.robot import Robot
 from brachio.travel import other_root
 
+from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
 from .soft import QP_ITERATION_LIMITS
@@ -84,6 +85,7 @@ class SwingAhead:
         knots: N of a whole swing.
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
+        arrival_width: The body's band at the arrival [rad] (:mod:`controllers.arrival`), or None.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -92,9 +94,12 @@ class SwingAhead:
         iterations: SQP iterations spent on this plan so far.
     """
 
-    def __init__(self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None) -> None:
+    def __init__(
+        self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
+        arrival_width: float | None = None,
+    ) -> None:  # fmt: skip
         self.line, self.settings, self.knots = line, settings, knots
-        self.qp_max_iter, self.active_set_max = qp_max_iter, active_set_max
+        self.qp_max_iter, self.active_set_max, self.arrival_width = qp_max_iter, active_set_max, arrival_width
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
         self.forget()
@@ -142,11 +147,14 @@ class SwingAhead:
         )
         if self.nmpc is None:
             self.nmpc = NMPC(other, settings)
-        else:
+            limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
+            add_arrival(self.nmpc.problem, self.arrival_width)
+        elif self.nmpc.robot is not other or self.nmpc.settings != settings:  # each rebuilds the problem
             if self.nmpc.robot is not other:
                 self.nmpc.robot = other
             self.nmpc.settings = settings
-        limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
+            limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
+            add_arrival(self.nmpc.problem, self.arrival_width)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
         except (SolveFailed, ValueError, FloatingPointError):
