@@ -49,7 +49,7 @@ from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
-from .recovery import brake_and_return, plannable
+from .recovery import brake_and_return, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
@@ -104,8 +104,7 @@ class BrachiateSettings:
             from scratch: the arrival missed the capture circle by a little.
         extend_time: Duration [s] of an extension.
         max_extensions: Extensions in a row before the swing is planned again.
-        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs, and the
-            active-set method's step limit.
+        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs.
         active_set_max: Most active constraints of a swing QP that the dual active-set
             method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
             the chain's default is 10).
@@ -115,6 +114,9 @@ class BrachiateSettings:
         recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
             planned (:func:`~controllers.recovery.brake_and_return`).
         recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
+        recover_inset: How far inside its bound [rad] the recovery pushes such a joint back:
+            more than the plan's ``q_margin``, so that it does not settle on the edge of
+            what :func:`~controllers.recovery.plannable` accepts.
         recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
             whether a plan is worth trying (:func:`~controllers.recovery.plannable`).
     """
@@ -135,6 +137,7 @@ class BrachiateSettings:
     arrival_width: float | None = 1.3
     recover_gain: float = 10.0
     recover_stiffness: float = 60.0
+    recover_inset: float = 0.2
     recover_deceleration: float = 20.0
 
     def __post_init__(self) -> None:
@@ -144,7 +147,7 @@ class BrachiateSettings:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
-        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad")):
+        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, f"must be a finite number >= 0 [{unit}]")
@@ -238,7 +241,7 @@ class Brachiate(Controller):
         nmpc = self.settings.nmpc
         deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
-        u = self._control(x, deadline)
+        u = self._control(wrap_passive(self.grip.robot, x), deadline)
         nxt = self.target_grasp
         if self.settings.plan_ahead and nxt is not None and self._arrival is not None:
             ahead = None  # one SQP iteration, whatever it takes: the run does not depend on the clock
@@ -298,7 +301,7 @@ class Brachiate(Controller):
         return bool(np.hypot(*(hand - self.grip.target(grasp))) <= self.settings.extend_radius)
 
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
-        # Not wrapped: a joint one turn round is out of its limits (controllers/recovery.py).
+        # The actuated angles are not wrapped: one turn round is out of the limits (controllers/recovery.py).
         settings = replace(
             self.settings.nmpc,
             horizon=horizon,
@@ -350,7 +353,7 @@ class Brachiate(Controller):
         self.ahead.forget()
         self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
                       "fallback": True}  # fmt: skip
-        return brake_and_return(self.grip.robot, x, s.nmpc.q_margin, s.recover_stiffness, s.recover_gain)
+        return brake_and_return(self.grip.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,

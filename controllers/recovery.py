@@ -22,15 +22,27 @@ is past its bound, a PD law clipped to the torque limits:
     \tau = -k_p\,(\theta_a - \operatorname{clip}(\theta_a, \theta_{min} + m, \theta_{max} - m)) - k_d\,\dot\theta_a .
 
 The passive joint (the grip) has no torque: it is left to gravity and its friction.
-The angles are those of the plant, not wrapped: a body one turn round is out of its
-limits, not back inside them.
+The actuated joints' angles are those of the plant, not wrapped: a body one turn round
+is out of its limits, not back inside them. The grip's angle is wrapped
+(:func:`wrap_passive`): no torque can turn it back, and a support arm that went over the
+line is in the same pose as one turn less; chasing its bound would hold the gait in
+recovery for ever (robot-0 sat there for 12 s, third session).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from brachio.reroot import wrap
 from brachio.robot import Robot
+
+
+def wrap_passive(robot: Robot, x: np.ndarray) -> np.ndarray:
+    """``x`` with the passive joints' angles wrapped to (−π, π] [rad]; the rest as it is."""
+    x = np.array(x, dtype=float)
+    passive = np.setdiff1d(np.arange(robot.nq), robot.actuated)
+    x[passive] = wrap(x[passive])
+    return x
 
 
 def stopping_angles(robot: Robot, x: np.ndarray, deceleration: float) -> np.ndarray:
@@ -76,4 +88,4 @@ def brake_and_return(robot: Robot, x: np.ndarray, q_margin: float, stiffness: fl
     return np.clip(u, -robot.tau_max, robot.tau_max)
 
 
-__all__ = ["brake_and_return", "plannable", "stopping_angles"]
+__all__ = ["brake_and_return", "plannable", "stopping_angles", "wrap_passive"]

@@ -51,6 +51,9 @@ def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -
     active_set = getattr(nmpc.solver, "active_set", None)
     if active_set is not None and active_set_max is not None:
         active_set.max_active = active_set_max
+        # Its own guard against cycling, 4·max_active + 8 steps: a cold plan's first QP took
+        # 214 steps (up to 84 active), and past 100 ProxSuite called it primal infeasible.
+        active_set.max_iter = 4 * active_set_max + 8
     stage = proxsuite_stage(nmpc.solver)
     if stage is not None:
         stage.infeasibility_solving = False

@@ -111,7 +111,8 @@ def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
     "field, value",
     [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
      ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
-     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0)],
+     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
+     ("recover_inset", -0.1), ("arrival_width", 2.0)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""
@@ -182,6 +183,6 @@ def test_from_a_state_no_plan_can_keep_within_the_limits_the_gait_recovers_witho
     info = gait.step_info()
     assert info["phase"] == "recover" and info["fallback"] and "outside" in info["status"]
     s = gait.settings
-    np.testing.assert_array_equal(u, brake_and_return(plant.robot, x, s.nmpc.q_margin, s.recover_stiffness, s.recover_gain))
+    np.testing.assert_array_equal(u, brake_and_return(plant.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain))
     gait(0.02, start_state(PARAMS, LINE))
     assert gait.step_info()["phase"] == "plan" and gait.retries == 0

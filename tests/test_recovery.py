@@ -3,7 +3,7 @@
 import numpy as np
 
 from brachio import RobotParams
-from brachio.controllers.recovery import brake_and_return, plannable, stopping_angles
+from brachio.controllers.recovery import brake_and_return, plannable, stopping_angles, wrap_passive
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -41,3 +41,9 @@ def test_past_a_limit_the_recovery_pushes_back_inside_within_the_torque_limits()
     np.testing.assert_allclose(u, [0.0, -20.0 * 0.25])
     u = brake_and_return(ROBOT, _state([-1.0, -np.pi - 3.0, 0.0], [0, 0, 0]), 0.05, 20.0, 10.0)
     np.testing.assert_allclose(u, [30.0, 0.0])
+
+
+def test_only_the_grip_angle_is_wrapped():
+    """The passive joint one turn round is the same pose; the motors' joints keep their turns."""
+    x = _state([-np.pi / 2 + 2 * np.pi, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1.0, 2.0, 3.0])
+    np.testing.assert_allclose(wrap_passive(ROBOT, x), _state([-np.pi / 2, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1, 2, 3]))

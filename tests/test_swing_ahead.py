@@ -20,7 +20,7 @@ def test_limit_qps_lets_the_active_set_method_take_many_active_constraints_and_b
     assert nmpc.solver.active_set.max_active == 10  # the chain's default
     limit_qps(nmpc, 100, 64)
     assert nmpc.solver.active_set.max_active == 64
-    assert nmpc.solver.proxsuite.max_iter == 100 and nmpc.solver.active_set.max_iter == 100
+    assert nmpc.solver.proxsuite.max_iter == 100 and nmpc.solver.active_set.max_iter == 4 * 64 + 8
     assert nmpc.solver.proxsuite.max_iter_in == QP_ITERATION_LIMITS[1]
     assert not nmpc.solver.proxsuite.retry_cold and not nmpc.solver.proxsuite.infeasibility_solving
 
