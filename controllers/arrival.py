@@ -1,4 +1,4 @@
-r"""The arrival posture of a swing: the body hanging within a band about straight down at the last knot.
+r"""The arrival of a swing: the body within a band about straight down, every motor's joint able to stop.
 
 A swing's plan ends at the catch, and the catch re-roots the robot at the new grip
 (:mod:`brachio.reroot`): the body's angle in the new root is
@@ -18,6 +18,16 @@ absolute angle :math:`\alpha = \theta_1 + \theta_2 \in (0, \pi)`, and
 :math:`\theta_3' = \beta - \alpha - \pi` (mod 2π) then lies in
 :math:`(-\tfrac{\pi}{2} - w, \tfrac{\pi}{2} + w)`: at least :math:`\tfrac{\pi}{2} - w`
 inside the next root's bounds.
+
+A body still turning fast at the arrival turns on past its bound when the catch does not
+come (line-irregular seed 3: θ3 = −2.6 rad at −11 rad/s at the last knot, −4.9 rad
+after). So the last knot also asks each actuated joint to be able to stop within its
+bounds at a deceleration a [rad/s²] (:class:`StoppableArrival`, the test of
+:func:`controllers.recovery.plannable` made a constraint):
+
+.. math::
+
+    \theta_{min} + m \le \theta_i + \frac{\dot\theta_i|\dot\theta_i|}{2a} \le \theta_{max} - m .
 """
 
 from __future__ import annotations
@@ -28,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brachio.exceptions import ParamsError
+from brachio.robot import Robot
 
 from .constraints import FixedBounds
 
@@ -59,7 +70,7 @@ class ArrivalPosture(FixedBounds):
             bound.setflags(write=False)
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        """The row :math:`\\theta_1 + \\theta_3` at knot N and, with ``jacobians``, its gradient (1 at both, 0 elsewhere)."""
+        r"""The row :math:`\theta_1 + \theta_3` at knot N and, with ``jacobians``, its gradient (1 at both, 0 elsewhere)."""
         x = data.xs[-1]
         out[start, 0] = x[SUPPORT] + x[BODY]
         if jacobians:
@@ -68,10 +79,49 @@ class ArrivalPosture(FixedBounds):
             out[start, 1 + BODY] = 1.0
 
 
-def add_arrival(problem: "HorizonProblem", width: float | None) -> None:
-    """Append an :class:`ArrivalPosture` of ``width`` to ``problem``'s constraints (none when ``width`` is None)."""
+class StoppableArrival(FixedBounds):
+    r"""Each actuated joint able to stop within its bounds less ``margin`` at ``deceleration``, at the last knot.
+
+    Args:
+        robot: The horizon's robot (its actuated joints and angle bounds).
+        margin: m [rad], ≥ 0.
+        deceleration: a [rad/s²], > 0.
+    """
+
+    name = "stoppable_arrival"
+    terminal = True
+
+    def __init__(self, robot: Robot, margin: float, deceleration: float) -> None:
+        if not (isinstance(deceleration, (int, float)) and math.isfinite(deceleration) and deceleration > 0):
+            raise ParamsError("deceleration", deceleration, "must be > 0 [rad/s²]")
+        self.joints = np.asarray(robot.actuated, dtype=int)
+        self.nq = robot.nq
+        self.deceleration = float(deceleration)
+        self._lower = robot.q_lower[self.joints] + margin
+        self._upper = robot.q_upper[self.joints] - margin
+        for bound in (self._lower, self._upper):
+            bound.setflags(write=False)
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        r"""The rows :math:`\theta_i + \dot\theta_i|\dot\theta_i|/(2a)` at knot N and their gradients (1 and |θ̇_i|/a)."""
+        x = data.xs[-1]
+        q, v = x[self.joints], x[self.nq + self.joints]
+        rows = out[start : start + self.joints.size]
+        rows[:, 0] = q + v * np.abs(v) / (2.0 * self.deceleration)
+        if jacobians:
+            rows[:, 1:] = 0.0
+            index = np.arange(self.joints.size)
+            rows[index, 1 + self.joints] = 1.0
+            rows[index, 1 + self.nq + self.joints] = np.abs(v) / self.deceleration
+
+
+def add_arrival(problem: "HorizonProblem", width: float | None, margin: float = 0.0, deceleration: float | None = None) -> None:
+    """Append the arrival's constraints to ``problem``'s: an :class:`ArrivalPosture` of ``width``
+    (none when None) and a :class:`StoppableArrival` at ``deceleration`` (none when None)."""
     if width is not None:
         problem.constraints.append(ArrivalPosture(width))
+    if deceleration is not None:
+        problem.constraints.append(StoppableArrival(problem.robot, margin, deceleration))
 
 
-__all__ = ["ArrivalPosture", "add_arrival"]
+__all__ = ["ArrivalPosture", "StoppableArrival", "add_arrival"]

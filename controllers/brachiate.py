@@ -118,7 +118,8 @@ class BrachiateSettings:
             more than the plan's ``q_margin``, so that it does not settle on the edge of
             what :func:`~controllers.recovery.plannable` accepts.
         recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
-            whether a plan is worth trying (:func:`~controllers.recovery.plannable`).
+            whether a plan is worth trying (:func:`~controllers.recovery.plannable`) and
+            in the plan's last knot (:class:`~controllers.arrival.StoppableArrival`).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -202,7 +203,7 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, s.arrival_width)
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration))
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
 
@@ -311,7 +312,7 @@ class Brachiate(Controller):
         )
         self.nmpc.settings = settings
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
-        add_arrival(self.nmpc.problem, self.settings.arrival_width)
+        add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)

@@ -88,7 +88,7 @@ class SwingAhead:
         knots: N of a whole swing.
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
-        arrival_width: The body's band at the arrival [rad] (:mod:`controllers.arrival`), or None.
+        arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -99,10 +99,10 @@ class SwingAhead:
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival_width: float | None = None,
+        arrival: tuple[float | None, float | None] = (None, None),
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots = line, settings, knots
-        self.qp_max_iter, self.active_set_max, self.arrival_width = qp_max_iter, active_set_max, arrival_width
+        self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
         self.forget()
@@ -151,19 +151,23 @@ class SwingAhead:
         if self.nmpc is None:
             self.nmpc = NMPC(other, settings)
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
-            add_arrival(self.nmpc.problem, self.arrival_width)
+            self._add_arrival()
         elif self.nmpc.robot is not other or self.nmpc.settings != settings:  # each rebuilds the problem
             if self.nmpc.robot is not other:
                 self.nmpc.robot = other
             self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
-            add_arrival(self.nmpc.problem, self.arrival_width)
+            self._add_arrival()
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
         except (SolveFailed, ValueError, FloatingPointError):
             return  # kept as it was: the next call tries again
         self.us = plan.us
         self.iterations += plan.iterations
+
+    def _add_arrival(self) -> None:
+        width, deceleration = self.arrival
+        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

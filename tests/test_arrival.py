@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, RobotParams
-from brachio.controllers.arrival import ArrivalPosture, add_arrival
+from brachio.controllers.arrival import ArrivalPosture, StoppableArrival, add_arrival
 from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
 from brachio.robot import Robot
@@ -46,3 +46,37 @@ def test_a_narrow_band_moves_the_planned_arrival_into_it():
 def test_a_width_outside_zero_to_half_pi_is_refused_by_name(width):
     with pytest.raises(ParamsError, match="arrival_width"):
         ArrivalPosture(width)
+
+
+def test_the_stoppable_rows_are_where_each_motor_joint_would_stop_with_their_gradient():
+    """r_i = θ_i + θ̇_i|θ̇_i|/(2a) at knot N for joints 2 and 3, bounds π − m; the Jacobian matches finite differences."""
+    term = StoppableArrival(ROBOT, 0.05, 20.0)
+    assert term.terminal and term.size == 2
+    np.testing.assert_allclose(term.upper, np.pi - 0.05)
+    nmpc = NMPC(ROBOT, replace(BrachiateSettings().nmpc, horizon=10, target=(1.0, 0.0)))
+    data = nmpc.problem.rollout(X0, np.full((10, 2), 3.0), derivatives=True)
+    rows = np.zeros((2, 1 + 6 + 2))
+    term.fill(data, rows, 0, True)
+    x = data.xs[-1]
+    np.testing.assert_allclose(rows[:, 0], x[1:3] + x[4:6] * np.abs(x[4:6]) / 40.0)
+    for i in range(6):
+        step = np.zeros(6)
+        step[i] = 1e-6
+        plus, minus = x + step, x - step
+        numeric = ((plus[1:3] + plus[4:6] * np.abs(plus[4:6]) / 40) - (minus[1:3] + minus[4:6] * np.abs(minus[4:6]) / 40)) / 2e-6
+        np.testing.assert_allclose(rows[:, 1 + i], numeric, atol=1e-6)
+
+
+def test_a_plan_with_the_stoppable_arrival_ends_where_its_motor_joints_can_stop():
+    """Free, this plan ends with the body at −2.55 rad turning at −5.3 rad/s (it would stop past −π + m at 20 rad/s²);
+    with the rows it ends where it can stop."""
+    stops = []
+    for deceleration in (None, 20.0):
+        nmpc = NMPC(ROBOT, replace(BrachiateSettings().nmpc, horizon=20, target=(1.0, 0.0)))
+        add_arrival(nmpc.problem, None, 0.05, deceleration)
+        plan = nmpc.solve(X0)
+        assert plan.status == "converged"
+        x = plan.xs[-1]
+        stops.append(x[1:3] + x[4:6] * np.abs(x[4:6]) / 40.0)
+    assert stops[0][1] < -np.pi + 0.05 - 0.1
+    assert np.all(np.abs(stops[1]) <= np.pi - 0.05 + 1e-7)
