@@ -44,6 +44,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
+from brachio.reroot import wrap
 
 from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
@@ -90,6 +91,11 @@ class BrachiateSettings:
         ahead_share: With ``real_time``, the part of a call's time budget, tracking
             included, that it may fill with refining the next swing's plan; the rest is
             left free, so that calls stay well under the budget.
+        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on calls
+            whose own solve took at most this many QPs (open-loop calls take none), once
+            it has ``ahead_min_iterations``: the calls that take both are the slowest
+            (docs/line.md, third session).
+        ahead_min_iterations: SQP iterations of the next swing's plan before ``ahead_max_qps`` applies.
         real_time: Hold every call after the run's first plan to the NMPC's time budget
             (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
             and the next swing's plan gets what is left of ``ahead_share``. Off by
@@ -111,6 +117,11 @@ class BrachiateSettings:
         arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
             w of straight down, so that the next root starts inside its angle bounds
             (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
+        keep_turns: Plan from the motor joints' angles as they are, so that one turn round
+            is out of the limits and the recovery turns it back; False (the default)
+            wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
+            round is then planned from and not undone (the run records the unwrapped
+            angles; ``docs/line.md`` third session compares the two).
         recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
             planned (:func:`~controllers.recovery.brake_and_return`).
         recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
@@ -128,6 +139,8 @@ class BrachiateSettings:
     plan_iterations: int = 3
     plan_ahead: bool = True
     ahead_share: float = 0.5
+    ahead_max_qps: int = 1
+    ahead_min_iterations: int = 10
     real_time: bool = False
     min_horizon: int = 3
     extend_radius: float = 0.15
@@ -136,6 +149,7 @@ class BrachiateSettings:
     qp_max_iter: int = 100
     active_set_max: int = 100
     arrival_width: float | None = 1.3
+    keep_turns: bool = False
     recover_gain: float = 10.0
     recover_stiffness: float = 60.0
     recover_inset: float = 0.2
@@ -165,9 +179,12 @@ class BrachiateSettings:
                 raise ParamsError(name, value, "must be a finite number >= 0")
         if self.arrival_width is not None:
             ArrivalPosture(self.arrival_width)  # validates it
+        if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
+            raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
-        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max"):
+        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
+                     "ahead_min_iterations"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")
@@ -242,9 +259,11 @@ class Brachiate(Controller):
         nmpc = self.settings.nmpc
         deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
-        u = self._control(wrap_passive(self.grip.robot, x), deadline)
+        x = wrap_passive(self.grip.robot, x) if self.settings.keep_turns else np.concatenate([wrap(x[:3]), x[3:]])
+        u = self._control(x, deadline)
         nxt = self.target_grasp
-        if self.settings.plan_ahead and nxt is not None and self._arrival is not None:
+        light = self._info.get("qps", 0) <= self.settings.ahead_max_qps or self.ahead.iterations < self.settings.ahead_min_iterations
+        if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (light or self.settings.real_time):
             ahead = None  # one SQP iteration, whatever it takes: the run does not depend on the clock
             if self.settings.real_time:
                 spent = time.thread_time() - start
@@ -316,7 +335,7 @@ class Brachiate(Controller):
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)
-            us, status, cost = plan.us, plan.status, plan.cost
+            us, status, cost, qps = plan.us, plan.status, plan.cost, plan.iterations
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan, or a failed re-solve from a state no plan can keep within the
@@ -326,14 +345,14 @@ class Brachiate(Controller):
                 u = self._recover(x, f"fallback: {str(failure)[:80]}")
                 self._info["horizon"] = horizon
                 return u
-            us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
+            us, status, cost, qps = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
         self._us = us[shift:] if us.shape[0] > shift else us[:0]
         self._info = {
             "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
-            "fallback": status.startswith("fallback"),
+            "fallback": status.startswith("fallback"), "qps": qps,
         }  # fmt: skip
         return u
 

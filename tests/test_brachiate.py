@@ -176,7 +176,7 @@ def test_from_a_state_no_plan_can_keep_within_the_limits_the_gait_recovers_witho
     """The body one turn round (not wrapped back): brake and push back, no plan tried; a plan again once inside."""
     from brachio.controllers.recovery import brake_and_return
 
-    gait, plant = _gait(UNHURRIED)
+    gait, plant = _gait(replace(UNHURRIED, keep_turns=True))
     x = start_state(PARAMS, LINE)
     x[2] += 2 * np.pi
     u = gait(0.0, x)
@@ -186,3 +186,12 @@ def test_from_a_state_no_plan_can_keep_within_the_limits_the_gait_recovers_witho
     np.testing.assert_array_equal(u, brake_and_return(plant.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain))
     gait(0.02, start_state(PARAMS, LINE))
     assert gait.step_info()["phase"] == "plan" and gait.retries == 0
+
+
+def test_by_default_a_turn_round_is_wrapped_and_planned_from():
+    """keep_turns=False: the body one turn round is the same pose for the plan (the run records the unwrapped angle)."""
+    gait, _ = _gait(UNHURRIED)
+    x = start_state(PARAMS, LINE)
+    x[2] += 2 * np.pi
+    gait(0.0, x)
+    assert gait.step_info()["phase"] == "plan" and not gait.step_info()["fallback"]
