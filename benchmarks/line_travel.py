@@ -2,9 +2,10 @@
 
 Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--spheres 10] [--json FILE]`` (or split
 it: ``--seeds 5`` and ``--no-regular --first-seed 5 --seeds 5``). Prints one
-row per run (catches, misses, consecutive catches, distance, cot, fallbacks, the tracking
-calls' median and p99 times) and writes the figures as JSON. The figures and the date are
-in docs/line.md.
+row per run (catches, misses, consecutive catches, distance, cot, fallbacks, the calls'
+CPU median, p99 and largest, the largest angle and whether every limit was kept) and
+writes the figures as JSON (with the calls by phase and the CPU spent on the next
+swing's plan). The figures and the date are in docs/line.md.
 """
 
 from __future__ import annotations
