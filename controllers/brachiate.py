@@ -19,11 +19,13 @@ support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arriva
 whole swing.
 
 That first call would be an SQP solved to convergence (some 10–30 QPs, several control
-intervals): so it is made ahead. During each swing, what is left of each call's time
-budget refines the plan of the next swing from the catch the current plan predicts
+intervals): so it is made ahead. During each swing, each call adds one SQP iteration to
+the plan of the next swing from the catch the current plan predicts
 (:class:`~controllers.swing_ahead.SwingAhead`); the first call after the catch starts
 from it and corrects it in a few iterations. With ``real_time``, every call after the
-run's first plan (made at rest, before the robot moves) is held to the NMPC's time budget.
+run's first plan (made at rest, before the robot moves) is held to the NMPC's time
+budget, and the next swing's iteration to what is left of its share; without, no
+decision reads a clock and a run is reproducible.
 
 When the horizon has run out without a catch the swing is planned again from where the
 robot is (it swings back and tries again), for ever, and the retries are counted. When
@@ -44,9 +46,11 @@ from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 
+from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
+from .recovery import brake_and_return, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
@@ -61,7 +65,11 @@ def _swing_settings() -> NMPCSettings:
         R_terminal=(30.0, 30.0),
         mode="sqp",
         max_iterations=30,
-        # A failed plan is met by damping and a new plan (below), not by the elastic QP:
+        # Keep the plan 0.05 rad inside the angle limits: the 2.5 ms plant departs from the
+        # 20 ms prediction, and a plan on the bound (the reach preset's 2 mrad) let the
+        # body pass it at the arrival (seed 1, docs/line.md third session).
+        q_margin=0.05,
+        # A failed plan is met by the recovery and a new plan (below), not by the elastic QP:
         # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
         # row on the irregular lines.
         soft_limits=False,
@@ -80,13 +88,21 @@ class BrachiateSettings:
             plan made ahead (:mod:`controllers.swing_ahead`).
         plan_ahead: Plan the next swing during the current one; False plans each swing
             to convergence at its first call, which is not a real-time call.
-        ahead_share: The part of a call's time budget, tracking included, that it
-            may fill with refining the next swing's plan; the rest is left free, so
-            that calls stay well under the budget.
+        ahead_share: With ``real_time``, the part of a call's time budget, tracking
+            included, that it may fill with refining the next swing's plan; the rest is
+            left free, so that calls stay well under the budget.
+        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on calls
+            whose own solve took at most this many QPs (open-loop calls take none), once
+            it has ``ahead_min_iterations``: the calls that take both are the slowest
+            (docs/line.md, third session).
+        ahead_min_iterations: SQP iterations of the next swing's plan before ``ahead_max_qps`` applies.
         real_time: Hold every call after the run's first plan to the NMPC's time budget
-            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has.
-            Off by default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell
-            short of 20 in a row with it, made 23 without; ``docs/line.md``).
+            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
+            and the next swing's plan gets what is left of ``ahead_share``. Off by
+            default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell short
+            of 20 in a row with it, made 23 without; ``docs/line.md``). Off, no decision
+            reads a clock (each call refines the next swing's plan by one SQP
+            iteration), so a run is reproducible.
         min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
         extend_radius: A swing whose horizon runs out with the hand this close to its
             grasp point [m] is extended by ``extend_time`` (a short horizon from the
@@ -94,8 +110,27 @@ class BrachiateSettings:
             from scratch: the arrival missed the capture circle by a little.
         extend_time: Duration [s] of an extension.
         max_extensions: Extensions in a row before the swing is planned again.
-        qp_max_iter: ProxSuite's iteration limit on the swing's QPs.
-        recover_gain: Damping gain [N·m·s/rad] applied while no swing can be planned.
+        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs.
+        active_set_max: Most active constraints of a swing QP that the dual active-set
+            method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
+            the chain's default is 10).
+        arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
+            w of straight down, so that the next root starts inside its angle bounds
+            (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
+        keep_turns: Plan from the motor joints' angles as they are, so that one turn round
+            is out of the limits and the recovery turns it back; False (the default)
+            wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
+            round is then planned from and not undone (the run records the unwrapped
+            angles; ``docs/line.md`` third session compares the two).
+        recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
+            planned (:func:`~controllers.recovery.brake_and_return`).
+        recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
+        recover_inset: How far inside its bound [rad] the recovery pushes such a joint back:
+            more than the plan's ``q_margin``, so that it does not settle on the edge of
+            what :func:`~controllers.recovery.plannable` accepts.
+        recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
+            whether a plan is worth trying (:func:`~controllers.recovery.plannable`) and
+            in the plan's last knot (:class:`~controllers.arrival.StoppableArrival`).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -104,13 +139,21 @@ class BrachiateSettings:
     plan_iterations: int = 3
     plan_ahead: bool = True
     ahead_share: float = 0.5
+    ahead_max_qps: int = 1
+    ahead_min_iterations: int = 10
     real_time: bool = False
     min_horizon: int = 3
     extend_radius: float = 0.15
     extend_time: float = 0.2
     max_extensions: int = 3
-    qp_max_iter: int = 300
-    recover_gain: float = 2.0
+    qp_max_iter: int = 100
+    active_set_max: int = 100
+    arrival_width: float | None = 1.3
+    keep_turns: bool = False
+    recover_gain: float = 10.0
+    recover_stiffness: float = 60.0
+    recover_inset: float = 0.2
+    recover_deceleration: float = 20.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -119,8 +162,13 @@ class BrachiateSettings:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
-        if not (isinstance(self.recover_gain, (int, float)) and self.recover_gain >= 0):
-            raise ParamsError("recover_gain", self.recover_gain, "must be >= 0 [N·m·s/rad]")
+        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, f"must be a finite number >= 0 [{unit}]")
+        if not (isinstance(self.recover_deceleration, (int, float)) and math.isfinite(self.recover_deceleration)
+                and self.recover_deceleration > 0):  # fmt: skip
+            raise ParamsError("recover_deceleration", self.recover_deceleration, "must be > 0 [rad/s²]")
         if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
@@ -129,9 +177,14 @@ class BrachiateSettings:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be a finite number >= 0")
+        if self.arrival_width is not None:
+            ArrivalPosture(self.arrival_width)  # validates it
+        if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
+            raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
-        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter"):
+        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
+                     "ahead_min_iterations"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")
@@ -167,7 +220,7 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter)
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration))
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
 
@@ -184,7 +237,7 @@ class Brachiate(Controller):
         self.grip = grip
         if self.nmpc is None:
             self.nmpc = NMPC(grip.robot, self.settings.nmpc)
-            limit_qps(self.nmpc, self.settings.qp_max_iter)
+            limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         elif self.nmpc.robot is not grip.robot:
             self.nmpc.robot = grip.robot
         self._us = self.ahead.take(grip.grasp + 1)
@@ -206,13 +259,19 @@ class Brachiate(Controller):
         nmpc = self.settings.nmpc
         deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
+        x = wrap_passive(self.grip.robot, x) if self.settings.keep_turns else np.concatenate([wrap(x[:3]), x[3:]])
         u = self._control(x, deadline)
         nxt = self.target_grasp
-        if self.settings.plan_ahead and nxt is not None and self._arrival is not None:
-            spent = time.thread_time() - start
-            ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
+        light = self._info.get("qps", 0) <= self.settings.ahead_max_qps or self.ahead.iterations < self.settings.ahead_min_iterations
+        if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (light or self.settings.real_time):
+            ahead = None  # one SQP iteration, whatever it takes: the run does not depend on the clock
+            if self.settings.real_time:
+                spent = time.thread_time() - start
+                ahead = Deadline(self.settings.ahead_share * nmpc.budget - spent, nmpc.budget_clock)
+            before = time.thread_time()
             self.ahead.refine(self.grip.robot, self._arrival, nxt, ahead)
             self._info["ahead_iterations"] = self.ahead.iterations
+            self._info["ahead_cpu_time"] = time.thread_time() - before
         self._info["cpu_time"] = time.thread_time() - start
         return u
 
@@ -239,6 +298,8 @@ class Brachiate(Controller):
                 self.ahead.forget()
             warm = self._us is not None  # from the plan made ahead
             if not warm:
+                if not self._plannable(x):  # a cold plan would be infeasible: not tried
+                    return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
             self._plan_now = False
             u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline)
@@ -260,7 +321,7 @@ class Brachiate(Controller):
         return bool(np.hypot(*(hand - self.grip.target(grasp))) <= self.settings.extend_radius)
 
     def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
-        x = np.concatenate([wrap(x[:3]), x[3:]])  # the dynamics are 2π-periodic; the bounds are not
+        # The actuated angles are not wrapped: one turn round is out of the limits (controllers/recovery.py).
         settings = replace(
             self.settings.nmpc,
             horizon=horizon,
@@ -269,28 +330,29 @@ class Brachiate(Controller):
             obstacles=self.near_obstacles(),
         )
         self.nmpc.settings = settings
-        limit_qps(self.nmpc, self.settings.qp_max_iter)
+        limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
+        add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)
-            us, status, cost = plan.us, plan.status, plan.cost
+            us, status, cost, qps = plan.us, plan.status, plan.cost, plan.iterations
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
-            # A failed plan: no torque (the robot swings on under gravity and friction)
-            # and a new plan at the next call; a failed re-solve: the plan so far.
-            if guess is None:
-                self._plan_now = True
-                self._info = {"phase": "recover", "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
-                              "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
-                return self._recover(x)
-            us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
+            # A failed plan, or a failed re-solve from a state no plan can keep within the
+            # limits: the recovery, and a new plan once one is worth trying; a failed
+            # re-solve otherwise: the plan so far.
+            if guess is None or not self._plannable(x):
+                u = self._recover(x, f"fallback: {str(failure)[:80]}")
+                self._info["horizon"] = horizon
+                return u
+            us, status, cost, qps = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
         self._us = us[shift:] if us.shape[0] > shift else us[:0]
         self._info = {
             "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
-            "fallback": status.startswith("fallback"),
+            "fallback": status.startswith("fallback"), "qps": qps,
         }  # fmt: skip
         return u
 
@@ -298,19 +360,24 @@ class Brachiate(Controller):
         """The line's spheres within the robot's reach of the grip, in the robot's local frame [m]."""
         return near_obstacles(self.line, self.grip.position, self.grip.robot)
 
-    def _recover(self, x: np.ndarray) -> np.ndarray:
-        r"""Damping torques :math:`-k\dot\theta` [N·m] on the actuated joints, clipped, while no plan is found.
+    def _plannable(self, x: np.ndarray) -> bool:
+        """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`)."""
+        s = self.settings
+        return plannable(self.grip.robot, x, s.nmpc.q_margin, s.nmpc.v_margin, s.recover_deceleration)
 
-        A plan fails when the measured state is outside the prediction's bounds (a speed
-        over the margin, say): the robot is slowed down until one is found again.
-        """
-        robot = self.grip.robot
-        u = -self.settings.recover_gain * x[robot.nq :][robot.actuated]
-        return np.clip(u, -robot.tau_max, robot.tau_max)
+    def _recover(self, x: np.ndarray, status: str) -> np.ndarray:
+        """Brake and push back within the limits (:func:`~controllers.recovery.brake_and_return`) while no
+        plan can be found; the swing's plan and the next one's are dropped, a new one is planned after."""
+        s = self.settings
+        self._plan_now, self._us, self._arrival = True, None, None
+        self.ahead.forget()
+        self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
+                      "fallback": True}  # fmt: skip
+        return brake_and_return(self.grip.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s]
-        and the SQP iterations spent so far on the next swing's plan."""
+        """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,
+        CPU time [s], the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
         return dict(self._info)
 
 

@@ -110,7 +110,9 @@ def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
 @pytest.mark.parametrize(
     "field, value",
     [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
-     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1)],
+     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
+     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
+     ("recover_inset", -0.1), ("arrival_width", 2.0)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""
@@ -160,3 +162,36 @@ def test_with_real_time_every_call_after_the_first_plan_keeps_to_the_budget():
     gait.settings = replace(gait.settings, nmpc=replace(gait.settings.nmpc, time_budget=1e-9))
     u = gait(0.02, x)
     assert "time budget" in gait.step_info()["status"] and np.all(np.abs(u) <= 30.0)
+
+
+def test_without_real_time_a_run_is_reproducible():
+    """real_time=False reads no clock for any decision: the same run twice gives the same torques, bit for bit."""
+    runs = [travel(PARAMS, LINE, Brachiate(LINE), 1.2) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].u, runs[1].u)
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert runs[0].events == runs[1].events
+
+
+def test_from_a_state_no_plan_can_keep_within_the_limits_the_gait_recovers_without_a_solve():
+    """The body one turn round (not wrapped back): brake and push back, no plan tried; a plan again once inside."""
+    from brachio.controllers.recovery import brake_and_return
+
+    gait, plant = _gait(replace(UNHURRIED, keep_turns=True))
+    x = start_state(PARAMS, LINE)
+    x[2] += 2 * np.pi
+    u = gait(0.0, x)
+    info = gait.step_info()
+    assert info["phase"] == "recover" and info["fallback"] and "outside" in info["status"]
+    s = gait.settings
+    np.testing.assert_array_equal(u, brake_and_return(plant.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain))
+    gait(0.02, start_state(PARAMS, LINE))
+    assert gait.step_info()["phase"] == "plan" and gait.retries == 0
+
+
+def test_by_default_a_turn_round_is_wrapped_and_planned_from():
+    """keep_turns=False: the body one turn round is the same pose for the plan (the run records the unwrapped angle)."""
+    gait, _ = _gait(UNHURRIED)
+    x = start_state(PARAMS, LINE)
+    x[2] += 2 * np.pi
+    gait(0.0, x)
+    assert gait.step_info()["phase"] == "plan" and not gait.step_info()["fallback"]

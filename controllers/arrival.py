@@ -1,0 +1,127 @@
+r"""The arrival of a swing: the body within a band about straight down, every motor's joint able to stop.
+
+A swing's plan ends at the catch, and the catch re-roots the robot at the new grip
+(:mod:`brachio.reroot`): the body's angle in the new root is
+:math:`\theta_3' = \theta_3 - \theta_2 - \pi` (wrapped), the body measured from the old
+swing arm. A plan that keeps :math:`|\theta_i| \le \pi` in its own root can still arrive
+with the body raised along the swing arm, :math:`\theta_3 \approx \theta_2`; the next
+root then starts on its angle bound :math:`\theta_3' = \pm\pi`, from where no plan is
+feasible (line-irregular seed 1, ``docs/line.md`` third session). So the swing's last
+knot bounds the body's absolute angle :math:`\beta = \theta_1 + \theta_3` [rad]:
+
+.. math::
+
+    -\tfrac{\pi}{2} - w \le \theta_1 + \theta_3 \le -\tfrac{\pi}{2} + w .
+
+At the arrival the swing arm points up from the shoulder to the grasp point, at an
+absolute angle :math:`\alpha = \theta_1 + \theta_2 \in (0, \pi)`, and
+:math:`\theta_3' = \beta - \alpha - \pi` (mod 2π) then lies in
+:math:`(-\tfrac{\pi}{2} - w, \tfrac{\pi}{2} + w)`: at least :math:`\tfrac{\pi}{2} - w`
+inside the next root's bounds.
+
+A body still turning fast at the arrival turns on past its bound when the catch does not
+come (line-irregular seed 3: θ3 = −2.6 rad at −11 rad/s at the last knot, −4.9 rad
+after). So the last knot also asks each actuated joint to be able to stop within its
+bounds at a deceleration a [rad/s²] (:class:`StoppableArrival`, the test of
+:func:`controllers.recovery.plannable` made a constraint):
+
+.. math::
+
+    \theta_{min} + m \le \theta_i + \frac{\dot\theta_i|\dot\theta_i|}{2a} \le \theta_{max} - m .
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from brachio.exceptions import ParamsError
+from brachio.robot import Robot
+
+from .constraints import FixedBounds
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .horizon import HorizonProblem
+    from .knots import HorizonData
+
+SUPPORT, BODY = 0, 2
+"""Indices of θ1 (the support arm's absolute angle) and θ3 (the body's, from the support arm) in the state."""
+
+
+class ArrivalPosture(FixedBounds):
+    r"""The body's absolute angle :math:`\theta_1 + \theta_3` within ``width`` [rad] of straight down, at the last knot.
+
+    Args:
+        width: w [rad], in (0, π/2]: the next root then starts at least π/2 − w inside its bounds.
+    """
+
+    name = "arrival_posture"
+    terminal = True
+
+    def __init__(self, width: float) -> None:
+        if isinstance(width, bool) or not isinstance(width, (int, float)) or not 0.0 < width <= math.pi / 2:
+            raise ParamsError("arrival_width", width, "must be in (0, π/2] [rad]")
+        self.width = float(width)
+        self._lower = np.array([-math.pi / 2 - self.width])
+        self._upper = np.array([-math.pi / 2 + self.width])
+        for bound in (self._lower, self._upper):
+            bound.setflags(write=False)
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        r"""The row :math:`\theta_1 + \theta_3` at knot N and, with ``jacobians``, its gradient (1 at both, 0 elsewhere)."""
+        x = data.xs[-1]
+        out[start, 0] = x[SUPPORT] + x[BODY]
+        if jacobians:
+            out[start, 1:] = 0.0
+            out[start, 1 + SUPPORT] = 1.0
+            out[start, 1 + BODY] = 1.0
+
+
+class StoppableArrival(FixedBounds):
+    r"""Each actuated joint able to stop within its bounds less ``margin`` at ``deceleration``, at the last knot.
+
+    Args:
+        robot: The horizon's robot (its actuated joints and angle bounds).
+        margin: m [rad], ≥ 0.
+        deceleration: a [rad/s²], > 0.
+    """
+
+    name = "stoppable_arrival"
+    terminal = True
+
+    def __init__(self, robot: Robot, margin: float, deceleration: float) -> None:
+        if not (isinstance(deceleration, (int, float)) and math.isfinite(deceleration) and deceleration > 0):
+            raise ParamsError("deceleration", deceleration, "must be > 0 [rad/s²]")
+        self.joints = np.asarray(robot.actuated, dtype=int)
+        self.nq = robot.nq
+        self.deceleration = float(deceleration)
+        self._lower = robot.q_lower[self.joints] + margin
+        self._upper = robot.q_upper[self.joints] - margin
+        for bound in (self._lower, self._upper):
+            bound.setflags(write=False)
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        r"""The rows :math:`\theta_i + \dot\theta_i|\dot\theta_i|/(2a)` at knot N and their gradients (1 and |θ̇_i|/a)."""
+        x = data.xs[-1]
+        q, v = x[self.joints], x[self.nq + self.joints]
+        rows = out[start : start + self.joints.size]
+        rows[:, 0] = q + v * np.abs(v) / (2.0 * self.deceleration)
+        if jacobians:
+            rows[:, 1:] = 0.0
+            index = np.arange(self.joints.size)
+            rows[index, 1 + self.joints] = 1.0
+            rows[index, 1 + self.nq + self.joints] = np.abs(v) / self.deceleration
+
+
+def add_arrival(problem: "HorizonProblem", width: float | None, margin: float = 0.0, deceleration: float | None = None) -> None:
+    """Append the arrival's constraints to ``problem``'s: an :class:`ArrivalPosture` of ``width``
+    (none when None) and a :class:`StoppableArrival` at ``deceleration`` (none when None)."""
+    if width is not None:
+        problem.constraints.append(ArrivalPosture(width))
+    if deceleration is not None:
+        problem.constraints.append(StoppableArrival(problem.robot, margin, deceleration))
+
+
+__all__ = ["ArrivalPosture", "StoppableArrival", "add_arrival"]
