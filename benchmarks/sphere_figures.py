@@ -3,7 +3,8 @@
 Run from the repository: ``python benchmarks/sphere_figures.py line-sphere`` or
 ``python benchmarks/sphere_figures.py line-spheres --seed 0``. Writes
 ``docs/line/NAME_{distance,energy,hands,clearance}.png`` and ``docs/line/NAME.json``
-(the summary, the date and the machine); the clearance is measured at every sample.
+(the summary, the date and the machine); the clearance is measured at every plant step
+(RK4 substep), replayed by ``brachio.plant_steps``.
 """
 
 import argparse
@@ -12,10 +13,8 @@ import platform
 import time
 from datetime import datetime, timezone
 
-from brachio.collision import trajectory_clearance
+from brachio.collision import plant_clearance
 from brachio.line_runs import line_run, run_line
-from brachio.reroot import swapped_params
-from brachio.robot import Robot
 from brachio.viz.line_plots import plot_clearance, save_line_figures
 from brachio.viz.plots import _save
 
@@ -33,9 +32,8 @@ def main() -> None:
     wall = time.perf_counter() - start
     for path in save_line_figures(trajectory, summary["swings"], args.out, name):
         print(f"wrote {path}")
-    robots = (Robot(run.params), Robot(swapped_params(run.params)))
-    clearance = trajectory_clearance(trajectory, robots, run.line.obstacles)
-    print(f"wrote {_save(plot_clearance(trajectory.t, clearance, run.margin), f'{args.out}/{name}_clearance.png')}")
+    times, clearance = plant_clearance(trajectory, run.params, run.line)  # every RK4 substep
+    print(f"wrote {_save(plot_clearance(times, clearance, run.margin), f'{args.out}/{name}_clearance.png')}")
     summary.pop("swings")
     summary.update(success=trajectory.success, failures=trajectory.failures, wall_s=wall)
     meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform()}

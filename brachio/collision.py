@@ -44,7 +44,10 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import URDFError
-from .line import Sphere, closest_on_segment
+from .line import Line, Sphere, closest_on_segment
+from .params import RobotParams
+from .plant_steps import plant_steps
+from .reroot import swapped_params
 from .robot import Robot
 from .urdf_loading import revolute_axis
 
@@ -187,25 +190,42 @@ class Clearance:
         return (norm - self._radii).reshape(K, -1), gradient.reshape(K, self.size, -1)
 
 
-def trajectory_clearance(trajectory, robots: Sequence[Robot], spheres: Sequence[Sphere]) -> np.ndarray:
-    """The smallest clearance [m] of any link to any sphere at each sample of a travel run.
+def trajectory_clearance(states, robots: Sequence[Robot], spheres: Sequence[Sphere]) -> np.ndarray:
+    """The smallest clearance [m] of any link to any sphere at each state of a travel run.
 
     Args:
-        trajectory: A run of :func:`brachio.travel.travel` (its ``grip`` and ``hand`` per
-            sample say which root the angles are of and where it hangs).
-        robots: The robot rooted at each hand (index by ``trajectory.hand``).
+        states: A run of :func:`brachio.travel.travel` (its samples) or its
+            :class:`brachio.plant_steps.PlantSteps` (every plant step): ``q`` (M, nq) in
+            the holding root's coordinates, ``hand`` (M,) which root, ``grip`` (M, 2) where it hangs.
+        robots: The robot rooted at each hand (index by ``hand``).
         spheres: The obstacles, in world coordinates.
 
     Returns:
-        Shape (K+1,); inf where there is no sphere.
+        Shape (M,); inf where there is no sphere.
     """
-    out = np.full(len(trajectory.q), np.inf)
+    q, hands, grips = (np.asarray(a) for a in (states.q, states.hand, states.grip))
+    out = np.full(len(q), np.inf)
     if not spheres:
         return out
-    clearances = [Clearance(robot, spheres) for robot in robots]
-    for k, (q, hand, grip) in enumerate(zip(trajectory.q, trajectory.hand, trajectory.grip)):
-        out[k] = clearances[int(hand)].distances(q, origin=grip).min()
+    for hand in np.unique(hands):
+        rows = np.flatnonzero(hands == hand)
+        clearance = Clearance(robots[int(hand)], spheres)
+        points, _ = clearance._end_points(q[rows], jacobians=False)
+        _, _, norm = clearance._closest(points + grips[rows, None, None, :])  # in the spheres' frame
+        out[rows] = (norm - clearance._radii[None, :, :]).min(axis=(1, 2))
     return out
 
 
-__all__ = ["Capsule", "Clearance", "capsules", "trajectory_clearance"]
+def plant_clearance(trajectory, params: RobotParams, line: Line) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] and the smallest clearance [m] of any link to any of ``line``'s spheres at every plant step.
+
+    The travel run ``trajectory`` of ``params`` on ``line`` is replayed RK4 substep by
+    substep (:func:`brachio.plant_steps.plant_steps`), so that a link passing nearer a
+    sphere between two samples than at either is seen. Shapes (M,), M = K · substeps + 1.
+    """
+    steps = plant_steps(trajectory, params, line)
+    robots = (Robot(params), Robot(swapped_params(params)))
+    return steps.t, trajectory_clearance(steps, robots, line.obstacles)
+
+
+__all__ = ["Capsule", "Clearance", "capsules", "plant_clearance", "trajectory_clearance"]

@@ -11,12 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
-from .collision import trajectory_clearance
+import numpy as np
+
+from .collision import plant_clearance
 from .controllers.brachiate import Brachiate, BrachiateSettings
 from .exceptions import ParamsError
 from .line import Gripper, Line
-from .reroot import swapped_params
-from .robot import Robot
 from .sphere_lines import SPHERE_MARGIN, sphere_line, spheres_line
 from .line_metrics import summarize_travel
 from .params import RobotParams
@@ -90,10 +90,11 @@ def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -
     trajectory = travel(run.params, run.line, controller, run.duration, gripper=run.gripper, progress=progress)
     summary = summarize_travel(trajectory, run.params)
     trajectory.meta["swings"] = summary["swings"]
-    if run.line.obstacles:
-        robots = (Robot(run.params), Robot(swapped_params(run.params)))
-        clearance = trajectory_clearance(trajectory, robots, run.line.obstacles)
-        summary["min_clearance"] = float(clearance.min())
+    if run.line.obstacles:  # at every plant step (RK4 substep), not only at the samples
+        times, clearance = plant_clearance(trajectory, run.params, run.line)
+        lowest = int(np.argmin(clearance))
+        summary["min_clearance"] = float(clearance[lowest])
+        summary["min_clearance_time"] = float(times[lowest])
         trajectory.meta["min_clearance"] = summary["min_clearance"]
     return trajectory, summary
 

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 
 from brachio import LinkParams, ParamsError, Robot, RobotParams
-from brachio.collision import Clearance, capsules
-from brachio.line import Sphere
+from brachio.collision import Clearance, capsules, plant_clearance, trajectory_clearance
+from brachio.controllers import ZeroTorque
+from brachio.line import Gripper, Line, Sphere
+from brachio.plant_steps import plant_steps
+from brachio.travel import travel
 
 
 @pytest.fixture(scope="module")
@@ -107,3 +110,38 @@ def test_distances_from_a_moved_root_are_those_of_the_spheres_moved_back(robot):
     g = np.array([1.3, 0.0])
     moved = Clearance(robot, [Sphere(2.0, 0.0, 0.3)]).distances(q, origin=g)
     np.testing.assert_allclose(moved, Clearance(robot, [Sphere(0.7, 0.0, 0.3)]).distances(q), atol=1e-14)
+
+
+def test_the_clearance_of_every_plant_step_sees_a_link_nearer_a_sphere_between_samples():
+    """At every RK4 substep: a sphere grazed by the swinging hand between two samples shows a minimum
+    below the samples' one, equal to the clearance of that substep's pose; at the samples it is theirs."""
+    params, line = RobotParams.paper(), Line.regular(1.0, 4)
+    run = travel(params, line, ZeroTorque(), 1.5, gripper=Gripper(capture_radius=1.1, capture_speed=10.0))
+    robot, substeps = Robot(params), run.meta["substeps"]
+    h = run.meta["dt"] / substeps
+    # Substep 4·50 + 2, half-way between samples 50 and 51: the free swing's hand moves at 8 m/s there.
+    x = np.concatenate([run.q[50], run.v[50]])
+    for _ in range(2):
+        x = robot.rk4_step(x, run.u[50], h)
+    hand = run.grip[50] + robot.end_effector(x[:3])
+    sphere = Sphere(float(hand[0]), float(hand[1]), 0.01)  # off the line: a Line would centre it on the line
+    steps = plant_steps(run, params, line)
+    clearance = trajectory_clearance(steps, (robot, robot), [sphere])
+    sampled = trajectory_clearance(run, (robot, robot), [sphere])
+    expected = Clearance(robot, [sphere]).distances(x[:3], origin=run.grip[50]).min()
+    np.testing.assert_allclose(clearance[50 * substeps + 2], expected, atol=1e-12)
+    np.testing.assert_array_equal(clearance[::substeps], sampled)
+    assert clearance.min() < sampled.min() - 0.01
+
+
+def test_plant_clearance_is_that_of_every_plant_step_to_the_line_s_spheres():
+    """plant_clearance replays the run and measures every substep against the line's spheres."""
+    params = RobotParams.paper()
+    line = Line((0.0, 1.0, 2.0, 3.0), obstacles=(Sphere(1.5, radius=0.3),))
+    run = travel(params, line, ZeroTorque(), 1.5, gripper=Gripper(capture_radius=1.1, capture_speed=10.0))
+    times, clearance = plant_clearance(run, params, line)
+    steps = plant_steps(run, params, line)
+    robot = Robot(params)
+    np.testing.assert_array_equal(times, steps.t)
+    np.testing.assert_array_equal(clearance, trajectory_clearance(steps, (robot, robot), line.obstacles))
+    assert np.all(np.isfinite(clearance))
