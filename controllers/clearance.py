@@ -12,6 +12,24 @@ Jacobians. It is an ordinary :class:`~brachio.controllers.constraints.Constraint
 in this one file: its :meth:`ClearanceLimit.fill` writes the rows and their Jacobians,
 and the horizon's compiled condensing linearises them into the QP like every other
 term's. Only the spheres given enter the rows: the caller passes those near the robot.
+
+**Softened rows.** A linearisation whose clearance rows no step can meet (a link of the
+iterate deep in a sphere, which the torques cannot move out within the horizon) makes
+the QP infeasible, and ProxSuite spent minutes on such QPs (``docs/obstacles.md``). The
+NMPC therefore solves the clearance rows in an exact-penalty form with *one* slack
+(:class:`ClearanceSlack`, an ℓ∞ penalty, so the QP grows by one variable where the
+ℓ1 elastic form of :mod:`~brachio.controllers.soft` adds one per row):
+
+.. math::
+
+    \min_{\Delta, s}\ \tfrac12\Delta^TH\Delta + g^T\Delta + \rho s + \tfrac12\epsilon s^2
+    \quad\text{s.t.}\quad l_i - s \le C_i\Delta \ \ (i \text{ a clearance row}),
+    \quad \text{the other rows and the box as they were},\quad s \ge 0 .
+
+It is feasible whenever the other rows are, and exact: the objective's slope in s at
+s = 0 is ρ, so whenever the hard QP is feasible with clearance multipliers of total
+:math:`\sum|w_i| < \rho`, its solution is this one's with s = 0 (ε > 0 only makes the
+Hessian definite, for the dual active-set method, and changes no solution with s = 0).
 """
 
 from __future__ import annotations
@@ -22,6 +40,8 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from brachio.collision import Clearance, Sphere
+from brachio.controllers.qp import QP, QPResult
+from brachio.controllers.solvers import WarmStart
 from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
@@ -65,4 +85,80 @@ class ClearanceLimit(FixedBounds):
         rows[:, 1 : 1 + nq] = gradient.reshape(N * r, nq)
 
 
-__all__ = ["ClearanceLimit"]
+SLACK_CURVATURE = 1.0
+"""ε of the slack's objective [cost per m²] (module docstring): any ε > 0 keeps the penalty exact."""
+
+
+def clearance_rows(layout) -> np.ndarray:
+    """Indices of the QP rows of every :class:`ClearanceLimit` of a horizon's :class:`~controllers.terms.Layout`."""
+    first = layout.index[0, layout.n_costs]
+    rows = [
+        np.arange(layout.index[0, layout.n_costs + c], layout.index[0, layout.n_costs + c + 1]) - first
+        for c, term in enumerate(layout.constraints)
+        if isinstance(term, ClearanceLimit)
+    ]
+    return np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
+
+
+class ClearanceSlack:
+    r"""The clearance rows of a QP softened by one slack with an exact penalty ρ (module docstring).
+
+    Args:
+        rows: The QP rows of the clearances (:func:`clearance_rows`); they have lower bounds only.
+        penalty: ρ [cost per m of the largest violation], > 0.
+    """
+
+    def __init__(self, rows: np.ndarray, penalty: float) -> None:
+        if isinstance(penalty, bool) or not isinstance(penalty, (int, float)) or not math.isfinite(penalty) or penalty <= 0:
+            raise ParamsError("soft_penalty", penalty, "must be a positive, finite number")
+        self.rows = np.asarray(rows, dtype=np.int64)
+        self.penalty = float(penalty)
+
+    def needed(self, violation: np.ndarray) -> bool:
+        """True when the linearisation point violates a clearance row (``violation``: every QP row's, [m] on these).
+
+        From a point outside every margin, Δ = 0 meets the clearance rows, so they alone cannot
+        make the QP infeasible and the hard QP is solved (numbers unchanged, and faster: the
+        slack's penalty slows ProxSuite down, 90–280 iterations where the hard QP takes 44).
+        """
+        return bool(np.max(violation[self.rows], initial=0.0) > 0.0)
+
+    def soften(self, qp: QP) -> QP:
+        """The QP in (Δ, s): ``qp``'s rows with a column +1 on the clearance rows, s ≥ 0 penalised."""
+        n = qp.n
+        H = np.zeros((n + 1, n + 1))
+        H[:n, :n] = qp.H
+        H[n, n] = SLACK_CURVATURE
+        C = np.zeros((qp.n_in, n + 1))
+        C[:, :n] = qp.C
+        C[self.rows, n] = 1.0
+        lb = np.append(np.full(n, -np.inf) if qp.lb is None else qp.lb, 0.0)
+        ub = np.append(np.full(n, np.inf) if qp.ub is None else qp.ub, np.inf)
+        return QP(H, np.append(qp.g, self.penalty), C, qp.l, qp.u, lb, ub)
+
+    def warm(self, warm: WarmStart) -> WarmStart:
+        """A warm start of ``qp`` for its softened form (the slack's bound multiplier 0)."""
+        w_box = None if warm.w_box is None else np.append(warm.w_box, 0.0)
+        z = None if warm.z is None else np.append(warm.z, 0.0)
+        return WarmStart(z=z, y=warm.y, w=warm.w, w_box=w_box)
+
+    def harden(self, result: QPResult, qp: QP) -> QPResult:
+        """The softened QP's ``result`` in ``qp``'s terms: z = Δ, the same row multipliers;
+        ``extras["slack"]`` is s [m], the most any clearance row of the step is short of its margin."""
+        n = qp.n
+        if result.z is None:
+            return QPResult(qp, False, status=result.status, iterations=result.iterations, extras=dict(result.extras))
+        return QPResult(
+            qp=qp,
+            found=result.found,
+            z=result.z[:n].copy(),
+            y=result.y,
+            w=result.w,
+            w_box=None if result.w_box is None else result.w_box[:n].copy(),
+            iterations=result.iterations,
+            status=result.status,
+            extras={**result.extras, "clearance_slack": max(float(result.z[n]), 0.0)},
+        )
+
+
+__all__ = ["SLACK_CURVATURE", "ClearanceLimit", "ClearanceSlack", "clearance_rows"]

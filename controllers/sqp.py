@@ -2,7 +2,8 @@ r"""The SQP (or RTI) iteration of one horizon: the body of :meth:`NMPC.solve` (s
 
 :class:`SQP` is the part of :class:`~controllers.nmpc.NMPC` that solves a horizon from a
 measured state: QPs by the backend, the ℓ1-merit line search, the convergence tests,
-the elastic retry of an infeasible QP and the RTI's next linearisation point. It reads
+the elastic retry of an infeasible QP, the clearance rows' exact-penalty slack
+(:class:`~controllers.clearance.ClearanceSlack`) and the RTI's next linearisation point. It reads
 the controller's ``problem``, ``solver``, ``stage_solver``, ``elastic``, ``qp_times``,
 ``stage_qp_times`` and settings.
 """
@@ -18,6 +19,7 @@ from brachio.exceptions import ParamsError, SolveFailed
 
 from . import kernels
 from .budget import Deadline
+from .clearance import ClearanceSlack, clearance_rows
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
 from .qp import QP, QPResult
@@ -97,6 +99,8 @@ class SQP:
         next_point = None
         soft_qps, slack = 0, 0.0
         iterations = 0  # QPs solved
+        rows = np.zeros(0, dtype=np.int64) if sparse else clearance_rows(problem.layout())
+        softener = ClearanceSlack(rows, settings.soft_penalty) if rows.size else None
         while True:
             # Convergence test before another QP: the NLP's KKT residuals at the new
             # iterate (its exact gradient and constraint Jacobian, those of the QP
@@ -139,10 +143,22 @@ class SQP:
                 status = "time_budget"
                 break
             qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
+            # A point inside a clearance margin can make the QP infeasible: its clearance rows get one
+            # exact-penalty slack then (controllers/clearance.py); from outside, the QP is the hard one.
+            soften = softener is not None and softener.needed(violation)
+            solved = softener.soften(qp) if soften else qp
             if iterations == 0 and (w is not None or w_box is not None):
-                result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
+                warm = WarmStart(w=w, w_box=w_box)
+                result = solver.solve(solved, softener.warm(warm) if soften else warm)
             else:
-                result = solver.solve(qp)
+                result = solver.solve(solved)
+            short = 0.0  # how far the step's linearised clearance rows fall short of their margin [m]
+            if soften:
+                result = softener.harden(result, qp)
+                short = result.extras.get("clearance_slack", 0.0)
+                if short > settings.qp_eps_abs:
+                    soft_qps += 1
+                    slack = max(slack, short)
             if deadline is not None and math.isfinite(deadline.budget):
                 qp_times.record(qp.n, qp.n_in, time.perf_counter() - qp_start)
             iterations += 1
@@ -171,7 +187,9 @@ class SQP:
             v1 = kernels.total_and_largest(violation)[0]
             mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
             merit = cost + mu * v1
-            slope = float(qp.g @ delta) - mu * v1
+            # The step removes the linearised violation, but for what the clearance slack leaves.
+            left = 0.0 if short <= settings.qp_eps_abs else float(np.maximum(qp.l[softener.rows] - qp.C[softener.rows] @ delta, 0.0).sum())
+            slope = float(qp.g @ delta) - mu * (v1 - left)
             alpha = 1.0
             out_of_time = False
             while True:

@@ -11,7 +11,9 @@ from brachio import ParamsError
 from brachio.collision import Clearance
 from brachio.line import Sphere
 from brachio.controllers import NMPC, NMPCSettings, build_problem
-from brachio.controllers.clearance import ClearanceLimit
+from brachio.controllers.clearance import ClearanceLimit, ClearanceSlack, clearance_rows
+from brachio.controllers.qp import QP
+from brachio.controllers.solvers.proxsuite import ProxSuiteSolver
 
 PAPER_2 = np.array([-3 * np.pi / 4, -np.pi / 2, np.pi / 4, 0.0, 0.0, 0.0])
 SPHERE = Sphere(-0.7, 0.0, 0.25)  # on the line, between the two hands of paper-2
@@ -101,3 +103,65 @@ def test_a_bad_margin_is_refused(robot):
     for margin in (-0.01, float("inf")):
         with pytest.raises(ParamsError, match=r"clearance\.margin"):
             ClearanceLimit(robot, [SPHERE], margin=margin)
+
+
+def _toy_qp(lower):
+    """min ½‖z‖² − z₁ over z ∈ [−5, 5]², rows z₁ ≥ lower[0] and −z₁ ≥ lower[1] (clearance rows), z₂ ≤ 3."""
+    C = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])
+    return QP(np.eye(2), np.array([-1.0, 0.0]), C, np.array([*lower, -np.inf]), np.array([np.inf, np.inf, 3.0]),
+              np.full(2, -5.0), np.full(2, 5.0))  # fmt: skip
+
+
+def test_the_slack_form_is_exact_where_the_clearance_rows_can_be_met():
+    """A feasible QP has the same solution and multipliers with the slack, and the slack is 0."""
+    qp = _toy_qp([1.5, -4.0])  # z₁ ≥ 1.5 is active
+    slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
+    solver = ProxSuiteSolver(infeasibility_solving=False)
+    hard = solver.solve(qp)
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp)), qp)
+    assert hard.found and soft.found
+    np.testing.assert_allclose(soft.z, [1.5, 0.0], atol=1e-8)
+    np.testing.assert_allclose(soft.z, hard.z, atol=1e-8)
+    np.testing.assert_allclose(soft.w, hard.w, atol=1e-6)
+    assert soft.extras["clearance_slack"] < 1e-8
+
+
+def test_the_slack_form_solves_a_qp_the_clearance_rows_make_infeasible():
+    """z₁ ≥ 1 and z₁ ≤ −1 cannot both hold: the hard QP fails; the slack form returns the step that
+    falls short of both by the least, s = 1 at z₁ = 0, and reports s."""
+    qp = _toy_qp([1.0, 1.0])
+    slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
+    assert not ProxSuiteSolver(infeasibility_solving=False, max_iter=200).solve(qp).found
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp)), qp)
+    assert soft.found and soft.z.shape == (2,)
+    np.testing.assert_allclose(soft.z, [0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(soft.extras["clearance_slack"], 1.0, atol=1e-7)
+    with pytest.raises(ParamsError, match="soft_penalty"):
+        ClearanceSlack(np.array([0]), penalty=0.0)
+
+
+def test_clearance_rows_are_where_the_layout_puts_the_clearance_limit(robot):
+    """clearance_rows gives the QP rows whose values are the linearised clearances' margins less the clearances."""
+    settings = replace(NMPCSettings(horizon=6), obstacles=(SPHERE,), clearance_margin=0.02)
+    problem = build_problem(robot, settings)
+    data = problem.rollout(PAPER_2, np.zeros((6, 2)), derivatives=True)
+    qp = problem.linearize(data)
+    rows = clearance_rows(problem.layout())
+    clearance = Clearance(robot, [SPHERE])
+    assert rows.size == 6 * clearance.size and rows[-1] == qp.n_in - 1
+    expected = np.concatenate([0.02 - clearance.distances(x[:3]) for x in data.xs[1:]])
+    first = clearance.size  # knot 1's angles are the start's under Euler: its rows are left free
+    assert np.all(np.isneginf(qp.l[rows[:first]]))
+    np.testing.assert_allclose(qp.l[rows[first:]], expected[first:], atol=1e-12)
+    assert np.all(np.isinf(qp.u[rows]))
+
+
+def test_a_start_with_a_link_inside_a_sphere_gives_a_plan_and_records_the_slack(robot):
+    """The body hanging through a sphere: no step clears it within the first knots, yet the NMPC returns a
+    plan, with the QPs whose clearance rows kept a slack counted and the largest slack [m] recorded."""
+    x0 = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])  # both arms and the body straight down
+    inside = Sphere(0.0, -2.2, 0.3)  # around the body's middle (shoulder at −1, body to −2.5)
+    settings = replace(NMPCSettings.reach(), obstacles=(inside,), soft_limits=False)
+    plan = NMPC(robot, settings).solve(x0)
+    assert plan.soft_qps >= 1
+    assert 0.2 < plan.slack < 0.4  # at least the body's depth in the sphere at knot 1, ~0.3 m + margin
