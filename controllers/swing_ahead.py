@@ -28,6 +28,7 @@ from brachio.travel import other_root
 
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
 
@@ -43,6 +44,10 @@ def limit_qps(nmpc: NMPC, qp_max_iter: int) -> None:
     stage = proxsuite_stage(nmpc.solver)
     if stage is not None:
         stage.infeasibility_solving = False
+        if nmpc.settings.obstacles:
+            # With spheres, also ProxSuite's inner iterations: an infeasible QP with clearance rows
+            # took over 2 minutes at its default 1500 per outer iteration (docs/obstacles.md).
+            stage.max_iter_in = QP_ITERATION_LIMITS[1]
 
 
 def near_obstacles(line: Line, grip: np.ndarray, robot: Robot) -> tuple[Sphere, ...]:
