@@ -273,7 +273,7 @@ class Brachiate(Controller):
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)
-            us, status, cost = plan.us, plan.status, plan.cost
+            us, status, cost, soft = plan.us, plan.status, plan.cost, plan.soft_qps
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan: no torque (the robot swings on under gravity and friction)
@@ -283,14 +283,14 @@ class Brachiate(Controller):
                 self._info = {"phase": "recover", "status": f"fallback: {str(failure)[:80]}", "cost": math.nan,
                               "horizon": horizon, "retries": self.retries, "fallback": True}  # fmt: skip
                 return self._recover(x)
-            us, status, cost = guess, f"fallback: {str(failure)[:80]}", math.nan
+            us, status, cost, soft = guess, f"fallback: {str(failure)[:80]}", math.nan, 0
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
         self._us = us[shift:] if us.shape[0] > shift else us[:0]
         self._info = {
             "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
-            "fallback": status.startswith("fallback"),
+            "fallback": status.startswith("fallback"), "soft_qps": soft,
         }  # fmt: skip
         return u
 
@@ -309,7 +309,8 @@ class Brachiate(Controller):
         return np.clip(u, -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s]
+        """The last call's phase (plan, track, extend, open_loop, hold), status, cost, horizon, retries, CPU time [s],
+        its QPs solved in a soft form (``soft_qps``: a clearance slack, ``controllers/clearance.py``)
         and the SQP iterations spent so far on the next swing's plan."""
         return dict(self._info)
 
