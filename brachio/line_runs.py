@@ -96,6 +96,11 @@ def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -
         summary["min_clearance"] = float(clearance[lowest])
         summary["min_clearance_time"] = float(times[lowest])
         trajectory.meta["min_clearance"] = summary["min_clearance"]
+        reached = float(np.max(trajectory.grip[:, 0]))  # the farthest grip held
+        summary["spheres_passed"] = sum(sphere.x < reached for sphere in run.line.obstacles)
+        summary["spheres"] = len(run.line.obstacles)
+        soft = trajectory.stats.get("soft_qps")
+        summary["soft_qps"] = 0 if soft is None else int(np.nansum(soft))
     return trajectory, summary
 
 
