@@ -131,7 +131,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def add_viz_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--viz``, ``--html FILE`` and ``--speed`` to a subcommand that makes a run."""
+    """Add ``--viz``, ``--html FILE``, ``--speed`` and ``--collisions`` to a subcommand that makes a run."""
     parser.add_argument(
         "--viz", action="store_true",
         help="play the run in a live Meshcat viewer (starts a server on 127.0.0.1)",
@@ -141,6 +141,9 @@ def add_viz_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--speed", type=float, default=1.0, help="playback rate of --viz (default: 1, real time)"
+    )
+    parser.add_argument(
+        "--collisions", action="store_true", help="with --viz or --html, also draw the links' collision capsules"
     )
 
 
@@ -173,7 +176,8 @@ def show(
     if getattr(args, "html", None):
         from brachio.viz.playback import export_html
 
-        print(f"wrote {export_html(trajectory, args.html, robot, target=target, line=line)}")
+        collisions = getattr(args, "collisions", False)
+        print(f"wrote {export_html(trajectory, args.html, robot, target=target, line=line, collisions=collisions)}")
     if not getattr(args, "viz", False):
         return
     from brachio.viz.shutdown import closing_on_signals
@@ -184,7 +188,8 @@ def show(
     viewer = None
     try:
         with closing_on_signals():  # SIGTERM, SIGHUP close the server as Ctrl-C does
-            viewer = play(trajectory, robot, args.speed, target=target, wait=interactive, line=line)
+            viewer = play(trajectory, robot, args.speed, target=target, wait=interactive, line=line,
+                          collisions=getattr(args, "collisions", False))  # fmt: skip
             if interactive:
                 input("brachio: replay it from the viewer's Animations panel; Enter closes it ")
     except ViewerError as error:

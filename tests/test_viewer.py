@@ -146,6 +146,14 @@ def test_export_html_is_one_offline_file(tmp_path, swing, robot):
     assert text.count("_cmd(") > 20  # robot, line, target, path segments and the animation
 
 
+def test_export_html_draws_the_collision_capsules_when_asked(tmp_path, swing, robot):
+    """collisions=True adds the three links' collision shapes to the scene (one object each, set and moved)."""
+    plain = export_html(swing, tmp_path / "plain.html", robot).read_text(encoding="utf-8")
+    capsules = export_html(swing, tmp_path / "capsules.html", robot, collisions=True).read_text(encoding="utf-8")
+    assert capsules.count("_cmd(") >= plain.count("_cmd(") + 3
+    assert len(capsules) > len(plain)
+
+
 def test_exported_html_shows_the_links_where_they_project(tmp_path, swing, robot):
     """In a real browser, each link's colour is drawn along its projected segment at the last frame."""
     path = export_html(swing, tmp_path / "swing.html", robot)

@@ -32,6 +32,7 @@ def play(
     viewer: Viewer | None = None,
     wait: bool = False,
     line: Any = None,
+    collisions: bool = False,
 ) -> Viewer:
     """Play ``trajectory`` in real time in a live Meshcat viewer; the URL is printed.
 
@@ -44,6 +45,7 @@ def play(
         viewer: A live viewer to reuse; a new one (and its server) otherwise.
         wait: Block until a browser has the page open before playing.
         line: The :class:`brachio.line.Line` of a travel run.
+        collisions: Also draw the links' collision capsules (a new viewer only).
 
     Returns:
         The viewer, still open, with the run also loaded in its "Animations" panel
@@ -53,7 +55,7 @@ def play(
         ViewerError: No Meshcat server could be started.
     """
     if viewer is None:
-        viewer = Viewer(robot, target=_target(trajectory, target), live=True, line=line)
+        viewer = Viewer(robot, target=_target(trajectory, target), live=True, line=line, collisions=collisions)
     print(f"brachio: Meshcat viewer at {viewer.url}", flush=True)
     if wait:
         print("brachio: waiting for a browser to open it...", flush=True)
@@ -75,6 +77,7 @@ def export_html(
     *,
     target: Sequence[float] | None = None,
     line: Any = None,
+    collisions: bool = False,
 ) -> Path:
     """Write ``trajectory`` as one standalone HTML animation that plays offline.
 
@@ -90,11 +93,13 @@ def export_html(
         fps: Frame rate of the animation [1/s]; samples are decimated to it.
         target: Target grasp point (x, y) [m]; ``trajectory.meta["target"]`` if any.
         line: The :class:`brachio.line.Line` of a travel run, drawn with its grasps and spheres.
+        collisions: Also draw the links' collision capsules (the URDF's ``<collision>``
+            cylinders), translucent over the visuals.
 
     Returns:
         The path written.
     """
-    viewer = Viewer(robot, target=_target(trajectory, target), live=False, line=line)
+    viewer = Viewer(robot, target=_target(trajectory, target), live=False, line=line, collisions=collisions)
     viewer.set_animation(trajectory, fps=fps, play=True)
     path = Path(path)
     write_text(path, viewer.static_html())  # atomically: brachio.io
