@@ -16,20 +16,22 @@ term's. Only the spheres given enter the rows: the caller passes those near the 
 **Softened rows.** A linearisation whose clearance rows no step can meet (a link of the
 iterate deep in a sphere, which the torques cannot move out within the horizon) makes
 the QP infeasible, and ProxSuite spent minutes on such QPs (``docs/obstacles.md``). The
-NMPC therefore solves the clearance rows in an exact-penalty form with *one* slack
-(:class:`ClearanceSlack`, an ℓ∞ penalty, so the QP grows by one variable where the
-ℓ1 elastic form of :mod:`~brachio.controllers.soft` adds one per row):
+NMPC therefore gives each clearance row that the linearisation point violates (the set
+V; only those can make the QP infeasible, Δ = 0 meeting the others) a slack with an
+exact ℓ1 penalty (:class:`ClearanceSlack`), the other rows staying hard:
 
 .. math::
 
-    \min_{\Delta, s}\ \tfrac12\Delta^TH\Delta + g^T\Delta + \rho s + \tfrac12\epsilon s^2
-    \quad\text{s.t.}\quad l_i - s \le C_i\Delta \ \ (i \text{ a clearance row}),
+    \min_{\Delta, s}\ \tfrac12\Delta^TH\Delta + g^T\Delta + \sum_{i\in V}(\rho s_i + \tfrac12\epsilon s_i^2)
+    \quad\text{s.t.}\quad l_i - s_i \le C_i\Delta \ \ (i \in V),
     \quad \text{the other rows and the box as they were},\quad s \ge 0 .
 
-It is feasible whenever the other rows are, and exact: the objective's slope in s at
-s = 0 is ρ, so whenever the hard QP is feasible with clearance multipliers of total
-:math:`\sum|w_i| < \rho`, its solution is this one's with s = 0 (ε > 0 only makes the
-Hessian definite, for the dual active-set method, and changes no solution with s = 0).
+It is feasible whenever the other rows are at Δ = 0, and exact: the objective's slope in
+each s_i at 0 is ρ, so whenever the hard QP is feasible with multipliers
+:math:`|w_i| < \rho`, its solution is this one's with s = 0 (ε > 0 only makes the
+Hessian definite, for the dual active-set method). One slack shared by all the rows (an
+ℓ∞ penalty) was tried first: once it is positive every row may fall short by as much
+for nothing, and plans went through spheres by up to 0.48 m (``docs/obstacles.md``).
 """
 
 from __future__ import annotations
@@ -101,11 +103,11 @@ def clearance_rows(layout) -> np.ndarray:
 
 
 class ClearanceSlack:
-    r"""The clearance rows of a QP softened by one slack with an exact penalty ρ (module docstring).
+    r"""The violated clearance rows of a QP softened, each by a slack with an exact penalty ρ (module docstring).
 
     Args:
         rows: The QP rows of the clearances (:func:`clearance_rows`); they have lower bounds only.
-        penalty: ρ [cost per m of the largest violation], > 0.
+        penalty: ρ [cost per m of violation], > 0.
     """
 
     def __init__(self, rows: np.ndarray, penalty: float) -> None:
@@ -114,37 +116,40 @@ class ClearanceSlack:
         self.rows = np.asarray(rows, dtype=np.int64)
         self.penalty = float(penalty)
 
-    def needed(self, violation: np.ndarray) -> bool:
-        """True when the linearisation point violates a clearance row (``violation``: every QP row's, [m] on these).
+    def violated(self, violation: np.ndarray) -> np.ndarray:
+        """The clearance rows that the linearisation point violates (``violation``: every QP row's, [m] on these).
 
-        From a point outside every margin, Δ = 0 meets the clearance rows, so they alone cannot
-        make the QP infeasible and the hard QP is solved (numbers unchanged, and faster: the
-        slack's penalty slows ProxSuite down, 90–280 iterations where the hard QP takes 44).
+        Only these can make the QP infeasible (Δ = 0 meets the others), so only these are
+        softened; none at a point outside every margin, where the hard QP is solved
+        (numbers unchanged, and faster: a slack's penalty slows ProxSuite down, 90–280
+        iterations where the hard QP of the reach preset with a sphere takes 44).
         """
-        return bool(np.max(violation[self.rows], initial=0.0) > 0.0)
+        return self.rows[violation[self.rows] > 0.0]
 
-    def soften(self, qp: QP) -> QP:
-        """The QP in (Δ, s): ``qp``'s rows with a column +1 on the clearance rows, s ≥ 0 penalised."""
-        n = qp.n
-        H = np.zeros((n + 1, n + 1))
+    def soften(self, qp: QP, rows: np.ndarray) -> QP:
+        """The QP in (Δ, s): ``qp`` with a slack s_k ≥ 0 added to each row of ``rows``, ρ·s_k + ½ε·s_k² in the objective."""
+        n, k = qp.n, rows.size
+        H = np.zeros((n + k, n + k))
         H[:n, :n] = qp.H
-        H[n, n] = SLACK_CURVATURE
-        C = np.zeros((qp.n_in, n + 1))
+        H[n:, n:] = SLACK_CURVATURE * np.eye(k)
+        C = np.zeros((qp.n_in, n + k))
         C[:, :n] = qp.C
-        C[self.rows, n] = 1.0
-        lb = np.append(np.full(n, -np.inf) if qp.lb is None else qp.lb, 0.0)
-        ub = np.append(np.full(n, np.inf) if qp.ub is None else qp.ub, np.inf)
-        return QP(H, np.append(qp.g, self.penalty), C, qp.l, qp.u, lb, ub)
+        C[rows, n + np.arange(k)] = 1.0
+        lb = np.concatenate([np.full(n, -np.inf) if qp.lb is None else qp.lb, np.zeros(k)])
+        ub = np.concatenate([np.full(n, np.inf) if qp.ub is None else qp.ub, np.full(k, np.inf)])
+        return QP(H, np.concatenate([qp.g, np.full(k, self.penalty)]), C, qp.l, qp.u, lb, ub)
 
-    def warm(self, warm: WarmStart) -> WarmStart:
-        """A warm start of ``qp`` for its softened form (the slack's bound multiplier 0)."""
-        w_box = None if warm.w_box is None else np.append(warm.w_box, 0.0)
-        z = None if warm.z is None else np.append(warm.z, 0.0)
+    @staticmethod
+    def warm(warm: WarmStart, k: int) -> WarmStart:
+        """A warm start of a QP for its form with ``k`` slacks (their bounds' multipliers 0)."""
+        w_box = None if warm.w_box is None else np.concatenate([warm.w_box, np.zeros(k)])
+        z = None if warm.z is None else np.concatenate([warm.z, np.zeros(k)])
         return WarmStart(z=z, y=warm.y, w=warm.w, w_box=w_box)
 
-    def harden(self, result: QPResult, qp: QP) -> QPResult:
+    @staticmethod
+    def harden(result: QPResult, qp: QP) -> QPResult:
         """The softened QP's ``result`` in ``qp``'s terms: z = Δ, the same row multipliers;
-        ``extras["slack"]`` is s [m], the most any clearance row of the step is short of its margin."""
+        ``extras["clearance_slack"]`` is the largest s_k [m], the most a softened row of the step is short of its margin."""
         n = qp.n
         if result.z is None:
             return QPResult(qp, False, status=result.status, iterations=result.iterations, extras=dict(result.extras))
@@ -157,7 +162,7 @@ class ClearanceSlack:
             w_box=None if result.w_box is None else result.w_box[:n].copy(),
             iterations=result.iterations,
             status=result.status,
-            extras={**result.extras, "clearance_slack": max(float(result.z[n]), 0.0)},
+            extras={**result.extras, "clearance_slack": max(float(np.max(result.z[n:], initial=0.0)), 0.0)},
         )
 
 

@@ -2,7 +2,7 @@ r"""The SQP (or RTI) iteration of one horizon: the body of :meth:`NMPC.solve` (s
 
 :class:`SQP` is the part of :class:`~controllers.nmpc.NMPC` that solves a horizon from a
 measured state: QPs by the backend, the ℓ1-merit line search, the convergence tests,
-the elastic retry of an infeasible QP, the clearance rows' exact-penalty slack
+the elastic retry of an infeasible QP, the clearance rows' exact-penalty slacks
 (:class:`~controllers.clearance.ClearanceSlack`) and the RTI's next linearisation point. It reads
 the controller's ``problem``, ``solver``, ``stage_solver``, ``elastic``, ``qp_times``,
 ``stage_qp_times`` and settings.
@@ -26,6 +26,7 @@ from .qp import QP, QPResult
 from .solvers import WarmStart
 
 _EMPTY = np.zeros(0)
+_NO_ROWS = np.zeros(0, dtype=np.int64)
 
 
 class SQP:
@@ -99,7 +100,7 @@ class SQP:
         next_point = None
         soft_qps, slack = 0, 0.0
         iterations = 0  # QPs solved
-        rows = np.zeros(0, dtype=np.int64) if sparse else clearance_rows(problem.layout())
+        rows = _NO_ROWS if sparse else clearance_rows(problem.layout())
         softener = ClearanceSlack(rows, settings.soft_penalty) if rows.size else None
         while True:
             # Convergence test before another QP: the NLP's KKT residuals at the new
@@ -143,13 +144,14 @@ class SQP:
                 status = "time_budget"
                 break
             qp_start = time.perf_counter()  # QPs are timed in wall time: cheap, and never shorter than in CPU time
-            # A point inside a clearance margin can make the QP infeasible: its clearance rows get one
-            # exact-penalty slack then (controllers/clearance.py); from outside, the QP is the hard one.
-            soften = softener is not None and softener.needed(violation)
-            solved = softener.soften(qp) if soften else qp
+            # A point inside a clearance margin can make the QP infeasible: the rows it violates get
+            # exact-penalty slacks then (controllers/clearance.py); from outside, the QP is the hard one.
+            soft_rows = _NO_ROWS if softener is None else softener.violated(violation)
+            soften = soft_rows.size > 0
+            solved = softener.soften(qp, soft_rows) if soften else qp
             if iterations == 0 and (w is not None or w_box is not None):
                 warm = WarmStart(w=w, w_box=w_box)
-                result = solver.solve(solved, softener.warm(warm) if soften else warm)
+                result = solver.solve(solved, softener.warm(warm, soft_rows.size) if soften else warm)
             else:
                 result = solver.solve(solved)
             short = 0.0  # how far the step's linearised clearance rows fall short of their margin [m]
@@ -188,7 +190,7 @@ class SQP:
             mu = max(mu, 1.1 * (kernels.total_and_largest(w)[1] if w is not None else 0.0) + 1e-6)
             merit = cost + mu * v1
             # The step removes the linearised violation, but for what the clearance slack leaves.
-            left = 0.0 if short <= settings.qp_eps_abs else float(np.maximum(qp.l[softener.rows] - qp.C[softener.rows] @ delta, 0.0).sum())
+            left = 0.0 if short <= settings.qp_eps_abs else float(np.maximum(qp.l[soft_rows] - qp.C[soft_rows] @ delta, 0.0).sum())
             slope = float(qp.g @ delta) - mu * (v1 - left)
             alpha = 1.0
             out_of_time = False

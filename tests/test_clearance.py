@@ -11,7 +11,7 @@ from brachio import ParamsError
 from brachio.collision import Clearance
 from brachio.line import Sphere
 from brachio.controllers import NMPC, NMPCSettings, build_problem
-from brachio.controllers.clearance import ClearanceLimit, ClearanceSlack, clearance_rows
+from brachio.controllers.clearance import SLACK_CURVATURE, ClearanceLimit, ClearanceSlack, clearance_rows
 from brachio.controllers.qp import QP
 from brachio.controllers.solvers.proxsuite import ProxSuiteSolver
 
@@ -113,12 +113,12 @@ def _toy_qp(lower):
 
 
 def test_the_slack_form_is_exact_where_the_clearance_rows_can_be_met():
-    """A feasible QP has the same solution and multipliers with the slack, and the slack is 0."""
+    """A feasible QP has the same solution and multipliers with slacks on its clearance rows, and they are 0."""
     qp = _toy_qp([1.5, -4.0])  # z₁ ≥ 1.5 is active
     slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
-    solver = ProxSuiteSolver(infeasibility_solving=False)
-    hard = solver.solve(qp)
-    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp)), qp)
+    hard = ProxSuiteSolver(infeasibility_solving=False).solve(qp)
+    rows = np.array([0, 1])
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp)
     assert hard.found and soft.found
     np.testing.assert_allclose(soft.z, [1.5, 0.0], atol=1e-8)
     np.testing.assert_allclose(soft.z, hard.z, atol=1e-8)
@@ -127,17 +127,36 @@ def test_the_slack_form_is_exact_where_the_clearance_rows_can_be_met():
 
 
 def test_the_slack_form_solves_a_qp_the_clearance_rows_make_infeasible():
-    """z₁ ≥ 1 and z₁ ≤ −1 cannot both hold: the hard QP fails; the slack form returns the step that
-    falls short of both by the least, s = 1 at z₁ = 0, and reports s."""
+    """z₁ ≥ 1 and z₁ ≤ −1 cannot both hold: the hard QP fails; softening the rows the point z = 0 violates
+    (both, by 1) gives a step that falls short of the two by the least in ℓ1, and reports the larger slack."""
     qp = _toy_qp([1.0, 1.0])
     slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
     assert not ProxSuiteSolver(infeasibility_solving=False, max_iter=200).solve(qp).found
-    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp)), qp)
+    rows = slack.violated(np.array([1.0, 1.0, 0.0]))  # the rows' violations at Δ = 0
+    np.testing.assert_array_equal(rows, [0, 1])
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp)
     assert soft.found and soft.z.shape == (2,)
-    np.testing.assert_allclose(soft.z, [0.0, 0.0], atol=1e-7)
-    np.testing.assert_allclose(soft.extras["clearance_slack"], 1.0, atol=1e-7)
+    # Any z₁ in [−1, 1] falls 2 short in all (s₀ = 1 − z₁, s₁ = 1 + z₁); the rest of the objective,
+    # ½z₁² − z₁ + ½ε(s₀² + s₁²), is least at z₁ = 1/(1 + 2ε).
+    z1 = 1.0 / (1.0 + 2.0 * SLACK_CURVATURE)
+    np.testing.assert_allclose(soft.z, [z1, 0.0], atol=1e-6)
+    np.testing.assert_allclose(soft.extras["clearance_slack"], 1.0 + z1, atol=1e-6)
     with pytest.raises(ParamsError, match="soft_penalty"):
         ClearanceSlack(np.array([0]), penalty=0.0)
+
+
+def test_only_the_violated_clearance_rows_get_a_slack():
+    """A row that the point meets stays hard: with z₁ ≥ 1 violated and z₁ ≤ 3 (as −z₁ ≥ −3) met, the step
+    meets both, and only the first row has a slack."""
+    qp = _toy_qp([1.0, -3.0])
+    slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
+    rows = slack.violated(np.array([1.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(rows, [0])
+    soft_qp = slack.soften(qp, rows)
+    assert soft_qp.n == 3 and soft_qp.C[0, 2] == 1.0 and soft_qp.C[1, 2] == 0.0
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(soft_qp), qp)
+    np.testing.assert_allclose(soft.z, [1.0, 0.0], atol=1e-7)
+    assert soft.extras["clearance_slack"] < 1e-7
 
 
 def test_clearance_rows_are_where_the_layout_puts_the_clearance_limit(robot):
