@@ -84,10 +84,18 @@ def line_run(
 
 
 def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -> tuple[Trajectory, dict[str, Any]]:
-    """Travel ``run`` with the gait layer; returns the trajectory and its summary."""
+    """Travel ``run`` with the gait layer; returns the trajectory and its summary (:func:`summarize_run`)."""
     settings = BrachiateSettings()
     controller = Brachiate(run.line, replace(settings, nmpc=replace(settings.nmpc, clearance_margin=run.margin)))
     trajectory = travel(run.params, run.line, controller, run.duration, gripper=run.gripper, progress=progress)
+    return trajectory, summarize_run(run, trajectory)
+
+
+def summarize_run(run: LineRun, trajectory: Trajectory) -> dict[str, Any]:
+    """The summary of a travel ``trajectory`` of ``run`` (:func:`brachio.line_metrics.summarize_travel`) and,
+    on a line with spheres, ``min_clearance`` [m] over every plant step and its time [s],
+    ``spheres_passed`` (spheres behind the farthest grip), ``spheres`` and ``soft_qps``.
+    Sets ``trajectory.meta["swings"]`` (and ``["min_clearance"]``)."""
     summary = summarize_travel(trajectory, run.params)
     trajectory.meta["swings"] = summary["swings"]
     if run.line.obstacles:  # at every plant step (RK4 substep), not only at the samples
@@ -101,7 +109,7 @@ def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -
         summary["spheres"] = len(run.line.obstacles)
         soft = trajectory.stats.get("soft_qps")
         summary["soft_qps"] = 0 if soft is None else int(np.nansum(soft))
-    return trajectory, summary
+    return summary
 
 
-__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "travel_duration"]
+__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "summarize_run", "travel_duration"]
