@@ -11,12 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
-from .collision import trajectory_clearance
+import numpy as np
+
+from .collision import plant_clearance
 from .controllers.brachiate import Brachiate, BrachiateSettings
 from .exceptions import ParamsError
 from .line import Gripper, Line
-from .reroot import swapped_params
-from .robot import Robot
 from .sphere_lines import SPHERE_MARGIN, sphere_line, spheres_line
 from .line_metrics import summarize_travel
 from .params import RobotParams
@@ -84,18 +84,32 @@ def line_run(
 
 
 def run_line(run: LineRun, progress: Callable[[int, int], None] | None = None) -> tuple[Trajectory, dict[str, Any]]:
-    """Travel ``run`` with the gait layer; returns the trajectory and its summary."""
+    """Travel ``run`` with the gait layer; returns the trajectory and its summary (:func:`summarize_run`)."""
     settings = BrachiateSettings()
     controller = Brachiate(run.line, replace(settings, nmpc=replace(settings.nmpc, clearance_margin=run.margin)))
     trajectory = travel(run.params, run.line, controller, run.duration, gripper=run.gripper, progress=progress)
+    return trajectory, summarize_run(run, trajectory)
+
+
+def summarize_run(run: LineRun, trajectory: Trajectory) -> dict[str, Any]:
+    """The summary of a travel ``trajectory`` of ``run`` (:func:`brachio.line_metrics.summarize_travel`) and,
+    on a line with spheres, ``min_clearance`` [m] over every plant step and its time [s],
+    ``spheres_passed`` (spheres behind the farthest grip), ``spheres`` and ``soft_qps``.
+    Sets ``trajectory.meta["swings"]`` (and ``["min_clearance"]``)."""
     summary = summarize_travel(trajectory, run.params)
     trajectory.meta["swings"] = summary["swings"]
-    if run.line.obstacles:
-        robots = (Robot(run.params), Robot(swapped_params(run.params)))
-        clearance = trajectory_clearance(trajectory, robots, run.line.obstacles)
-        summary["min_clearance"] = float(clearance.min())
+    if run.line.obstacles:  # at every plant step (RK4 substep), not only at the samples
+        times, clearance = plant_clearance(trajectory, run.params, run.line)
+        lowest = int(np.argmin(clearance))
+        summary["min_clearance"] = float(clearance[lowest])
+        summary["min_clearance_time"] = float(times[lowest])
         trajectory.meta["min_clearance"] = summary["min_clearance"]
-    return trajectory, summary
+        reached = float(np.max(trajectory.grip[:, 0]))  # the farthest grip held
+        summary["spheres_passed"] = sum(sphere.x < reached for sphere in run.line.obstacles)
+        summary["spheres"] = len(run.line.obstacles)
+        soft = trajectory.stats.get("soft_qps")
+        summary["soft_qps"] = 0 if soft is None else int(np.nansum(soft))
+    return summary
 
 
-__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "travel_duration"]
+__all__ = ["GRASPS", "LINE_SCENARIOS", "LineRun", "line_run", "run_line", "summarize_run", "travel_duration"]

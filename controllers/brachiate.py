@@ -335,7 +335,7 @@ class Brachiate(Controller):
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline)
-            us, status, cost, qps = plan.us, plan.status, plan.cost, plan.iterations
+            us, status, cost, qps, soft = plan.us, plan.status, plan.cost, plan.iterations, plan.soft_qps
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan, or a failed re-solve from a state no plan can keep within the
@@ -345,14 +345,14 @@ class Brachiate(Controller):
                 u = self._recover(x, f"fallback: {str(failure)[:80]}")
                 self._info["horizon"] = horizon
                 return u
-            us, status, cost, qps = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations
+            us, status, cost, qps, soft = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations, 0
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
         self._us = us[shift:] if us.shape[0] > shift else us[:0]
         self._info = {
             "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
-            "fallback": status.startswith("fallback"), "qps": qps,
+            "fallback": status.startswith("fallback"), "qps": qps, "soft_qps": soft,
         }  # fmt: skip
         return u
 
@@ -377,7 +377,8 @@ class Brachiate(Controller):
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,
-        CPU time [s], the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
+        CPU time [s], its QPs solved in a soft form (``soft_qps``: a clearance slack, ``controllers/clearance.py``),
+        the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
         return dict(self._info)
 
 

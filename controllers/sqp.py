@@ -2,7 +2,8 @@ r"""The SQP (or RTI) iteration of one horizon: the body of :meth:`NMPC.solve` (s
 
 :class:`SQP` is the part of :class:`~controllers.nmpc.NMPC` that solves a horizon from a
 measured state: QPs by the backend, the ℓ1-merit line search, the convergence tests,
-the elastic retry of an infeasible QP and the RTI's next linearisation point. It reads
+the elastic retry of an infeasible QP, the clearance rows' exact-penalty slacks
+(:class:`~controllers.clearance.ClearanceSlack`) and the RTI's next linearisation point. It reads
 the controller's ``problem``, ``solver``, ``stage_solver``, ``elastic``, ``qp_times``,
 ``stage_qp_times`` and settings.
 """
@@ -18,12 +19,14 @@ from brachio.exceptions import ParamsError, SolveFailed
 
 from . import kernels, shooting
 from .budget import CLOCKS, Deadline
+from .clearance import ClearanceSlack, clearance_rows
 from .knots import HorizonData
 from .plan import KKT, Plan, kkt_at, shift_controls
 from .qp import QP, QPResult
 from .solvers import WarmStart
 
 _EMPTY = np.zeros(0)
+_NO_ROWS = np.zeros(0, dtype=np.int64)
 
 
 class SQP:
@@ -105,6 +108,8 @@ class SQP:
         next_point = None
         soft_qps, slack = 0, 0.0
         iterations = 0  # QPs solved
+        rows = _NO_ROWS if sparse else clearance_rows(problem.layout())
+        softener = ClearanceSlack(rows, settings.soft_penalty) if rows.size else None
         while True:
             # Convergence test before another QP: the NLP's KKT residuals at the new
             # iterate (its exact gradient and constraint Jacobian, those of the QP
@@ -151,10 +156,23 @@ class SQP:
             # the machine's load refused its size for the rest of a run (docs/sparse.md).
             clock = CLOCKS[settings.budget_clock] if sparse else time.perf_counter
             qp_start = clock()
+            # A point inside a clearance margin can make the QP infeasible: the rows it violates get
+            # exact-penalty slacks then (controllers/clearance.py); from outside, the QP is the hard one.
+            soft_rows = _NO_ROWS if softener is None else softener.violated(violation)
+            soften = soft_rows.size > 0
+            solved = softener.soften(qp, soft_rows) if soften else qp
             if iterations == 0 and (w is not None or w_box is not None):
-                result = solver.solve(qp, WarmStart(w=w, w_box=w_box))
+                warm = WarmStart(w=w, w_box=w_box)
+                result = solver.solve(solved, softener.warm(warm, soft_rows.size) if soften else warm)
             else:
-                result = solver.solve(qp)
+                result = solver.solve(solved)
+            short = 0.0  # how far the step's linearised clearance rows fall short of their margin [m]
+            if soften:
+                result = softener.harden(result, qp)
+                short = result.extras.get("clearance_slack", 0.0)
+                if short > settings.qp_eps_abs:
+                    soft_qps += 1
+                    slack = max(slack, short)
             if deadline is not None and math.isfinite(deadline.budget):
                 qp_times.record(qp.n, qp.n_in, clock() - qp_start)
             iterations += 1
@@ -195,7 +213,9 @@ class SQP:
                 largest = max(largest, qp.largest_costate(dX, delta, w))
             mu = max(mu, 1.1 * largest + 1e-6)
             merit = cost + mu * v1
-            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * v1
+            # The step removes the linearised violation, but for what the clearance slack leaves.
+            left = 0.0 if short <= settings.qp_eps_abs else float(np.maximum(qp.l[soft_rows] - qp.C[soft_rows] @ delta, 0.0).sum())
+            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * (v1 - left)
             alpha = 1.0
             out_of_time = False
             while True:
