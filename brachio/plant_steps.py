@@ -86,7 +86,7 @@ def plant_steps(trajectory: Trajectory, params: RobotParams, line: Line) -> Plan
         u = np.asarray(trajectory.u[k], dtype=float)
         t0 = float(trajectory.t[k])
         for j in range(substeps):
-            x, u, _ = _substep(plant, x, u, h, t0 + j * h)
+            x, u, _, _ = _substep(plant, x, u, h, t0 + j * h)  # no external torque: runs with a disturbance are not replayed
             i = k * substeps + j + 1
             xs[i], grips[i], hands[i] = x, plant.position, plant.hand
         recorded = np.concatenate([trajectory.q[k + 1], trajectory.v[k + 1]])
