@@ -62,6 +62,21 @@ def _screenshot(url: str, tmp_path, name: str, budget_ms: int = 3000) -> np.ndar
     from PIL import Image
 
     out = tmp_path / f"{name}.png"
+    for attempt in range(2):  # headless Chromium now and then hangs at start (seen once in ~10 quiet runs): once more, afresh
+        stderr = _chromium_screenshot(url, tmp_path, f"{name}-{attempt}", out, budget_ms)
+        if out.is_file():
+            break
+    assert out.is_file(), f"chromium wrote no screenshot in two tries:\n{stderr[-2000:]}"
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=float) / 255.0
+    assert image.shape == (HEIGHT, WIDTH, 3)
+    return image
+
+
+def _chromium_screenshot(url: str, tmp_path, profile: str, out, budget_ms: int) -> str:
+    """One headless Chromium run writing the screenshot of ``url`` to ``out``; its stderr.
+
+    A run that outlives 60 s is killed: by then it has either written the file or hung.
+    """
     command = [
         _chromium(),
         "--headless",
@@ -73,17 +88,16 @@ def _screenshot(url: str, tmp_path, name: str, budget_ms: int = 3000) -> np.ndar
         "--disable-component-update",
         "--disable-sync",
         "--enable-unsafe-swiftshader",  # WebGL through software, opted in explicitly
-        f"--user-data-dir={tmp_path / f'profile-{name}'}",
+        f"--user-data-dir={tmp_path / f'profile-{profile}'}",
         f"--screenshot={out}",
         f"--window-size={WIDTH},{HEIGHT}",
         f"--virtual-time-budget={budget_ms}",
         url,
     ]
-    run = subprocess.run(command, capture_output=True, text=True, timeout=120)
-    assert out.is_file(), f"chromium wrote no screenshot (exit {run.returncode}):\n{run.stderr[-2000:]}"
-    image = np.asarray(Image.open(out).convert("RGB"), dtype=float) / 255.0
-    assert image.shape == (HEIGHT, WIDTH, 3)
-    return image
+    try:
+        return subprocess.run(command, capture_output=True, text=True, timeout=60).stderr
+    except subprocess.TimeoutExpired as hung:
+        return hung.stderr.decode(errors="replace") if isinstance(hung.stderr, bytes) else (hung.stderr or "")
 
 
 def _pixels(viewer: Viewer, points: np.ndarray) -> np.ndarray:
