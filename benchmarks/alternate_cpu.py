@@ -7,32 +7,13 @@ other processes on a shared machine inflate far less than the wall time:
     for i in $(seq 10); do for v in old line; do echo $v $(/work/venvs/$v/bin/python benchmarks/alternate_cpu.py); done; done
 """
 
-import time
 from dataclasses import replace
 
 import numpy as np
 
 import brachio
 from brachio.controllers import NMPC, NMPCSettings
-
-
-class _Timed:
-    """A controller wrapper that keeps each call's thread CPU time [s]."""
-
-    def __init__(self, inner):
-        self.inner, self.times = inner, []
-
-    def reset(self, x0=None):
-        self.inner.reset()
-
-    def step_info(self):
-        return self.inner.step_info()
-
-    def __call__(self, t, x):
-        start = time.thread_time()
-        u = self.inner(t, x)
-        self.times.append(time.thread_time() - start)
-        return u
+from replay_minima import Recorder  # benchmarks/ is on the path of a script run from it
 
 
 robot = brachio.Robot()
@@ -42,7 +23,7 @@ out = []
 for settings, duration in ((paper, 5.0), (replace(paper, mode="rti"), 5.0), (replace(paper, horizon=50, mode="rti"), 4.0)):
     controller = NMPC(robot, settings)
     controller.warm_up()
-    timed = _Timed(controller)
+    timed = Recorder(controller)
     brachio.simulate(robot, x0, timed, duration=duration)
     out.append(np.median(timed.times) * 1e3)
 print(" ".join(f"{t:.4f}" for t in out))

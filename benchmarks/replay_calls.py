@@ -9,49 +9,7 @@ Alternate it between two installs, as ``alternate_old_new.py``:
     for i in 1 2 3 4 5; do for v in old line; do echo $v $(/work/venvs/$v/bin/python benchmarks/replay_calls.py); done; done
 """
 
-import time
-from dataclasses import replace
-
 import numpy as np
+from replay_minima import CASES, replay_times  # benchmarks/ is on the path of a script run from it
 
-import brachio
-from brachio.controllers import NMPC, NMPCSettings
-
-
-class _Recorder:
-    """A controller wrapper that keeps each call's time and state."""
-
-    def __init__(self, inner):
-        self.inner, self.calls = inner, []
-
-    def reset(self, x0=None):
-        self.inner.reset()
-
-    def step_info(self):
-        return self.inner.step_info()
-
-    def __call__(self, t, x):
-        self.calls.append((t, x.copy()))
-        return self.inner(t, x)
-
-
-robot = brachio.Robot()
-x0 = np.array([-np.pi, 0.0, np.pi / 2, 0, 0, 0])
-paper = NMPCSettings.paper()
-out = []
-for settings in (paper, replace(paper, mode="rti"), replace(paper, horizon=50, mode="rti")):
-    controller = NMPC(robot, settings)
-    controller.warm_up()
-    recorder = _Recorder(controller)
-    brachio.simulate(robot, x0, recorder, duration=2.0)
-    medians = []
-    for _ in range(7):
-        controller.reset()
-        times = []
-        for t, x in recorder.calls:
-            start = time.thread_time()
-            controller(t, x)
-            times.append(time.thread_time() - start)
-        medians.append(np.median(times))
-    out.append(min(medians) * 1e3)
-print(" ".join(f"{t:.4f}" for t in out))
+print(" ".join(f"{np.median(replay_times(name, 7), axis=1).min() * 1e3:.4f}" for name in CASES))

@@ -21,41 +21,56 @@ import numpy as np
 CASES = ("sqp5", "rti5", "rti50")
 
 
-def record(path: str) -> None:
+class Recorder:
+    """A controller wrapper that keeps each call's time and state ``(t, x)`` and its thread CPU time [s]."""
+
+    def __init__(self, inner):
+        self.inner, self.calls, self.times = inner, [], []
+
+    def reset(self, x0=None):
+        self.inner.reset()
+
+    def step_info(self):
+        return self.inner.step_info()
+
+    def __call__(self, t, x):
+        self.calls.append((t, x.copy()))
+        start = time.thread_time()
+        u = self.inner(t, x)
+        self.times.append(time.thread_time() - start)
+        return u
+
+
+def settings_of(name: str):
+    """The NMPC settings of a case of :data:`CASES`: the paper's, its RTI, N = 50 RTI."""
+    from brachio.controllers import NMPCSettings
+
+    paper = NMPCSettings.paper()
+    return {"sqp5": paper, "rti5": replace(paper, mode="rti"), "rti50": replace(paper, horizon=50, mode="rti")}[name]
+
+
+def replay_times(name: str, repeats: int) -> np.ndarray:
+    """Thread CPU time [s] of each call of a 2 s paper-1 closed loop of case ``name``, replayed ``repeats`` times: (repeats, calls)."""
     import brachio
-    from brachio.controllers import NMPC, NMPCSettings
+    from brachio.controllers import NMPC
 
     robot = brachio.Robot()
-    x0 = np.array([-np.pi, 0.0, np.pi / 2, 0, 0, 0])
-    paper = NMPCSettings.paper()
-    settings = {"sqp5": paper, "rti5": replace(paper, mode="rti"), "rti50": replace(paper, horizon=50, mode="rti")}
-    out = {}
-    for name in CASES:
-        controller = NMPC(robot, settings[name])
-        controller.warm_up()
-        calls = []
+    controller = NMPC(robot, settings_of(name))
+    controller.warm_up()
+    recorder = Recorder(controller)
+    brachio.simulate(robot, np.array([-np.pi, 0.0, np.pi / 2, 0, 0, 0]), recorder, duration=2.0)
+    times = np.empty((repeats, len(recorder.calls)))
+    for r in range(repeats):
+        controller.reset()
+        for i, (t, x) in enumerate(recorder.calls):
+            start = time.thread_time()
+            controller(t, x)
+            times[r, i] = time.thread_time() - start
+    return times
 
-        class Recorder:
-            def reset(self, x0=None):
-                controller.reset()
 
-            def step_info(self):
-                return controller.step_info()
-
-            def __call__(self, t, x):
-                calls.append((t, x.copy()))
-                return controller(t, x)
-
-        brachio.simulate(robot, x0, Recorder(), duration=2.0)
-        times = np.empty((9, len(calls)))
-        for r in range(9):
-            controller.reset()
-            for i, (t, x) in enumerate(calls):
-                start = time.thread_time()
-                controller(t, x)
-                times[r, i] = time.thread_time() - start
-        out[name] = times.min(axis=0)
-    np.savez(path, **out)
+def record(path: str) -> None:
+    np.savez(path, **{name: replay_times(name, 9).min(axis=0) for name in CASES})
 
 
 def compare(old: str, new: str) -> None:
