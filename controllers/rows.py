@@ -105,11 +105,8 @@ def fill_rows(count, spec, targets, xs, us, X, Xdot, J, dXdot_dq, jacobians, out
         kind, start, first = spec[g, 0], spec[g, 1], spec[g, 2]
         if kind == FRAME_POSITION:
             frame_rows(X, targets[g], J, none, first, start, jacobians, out)
-        elif kind == FRAME_VELOCITY:
-            if jacobians:
-                frame_rows(Xdot, targets[g], dXdot_dq, J, first, start, True, out)
-            else:
-                frame_rows(Xdot, targets[g], none, none, first, start, False, out)
+        elif kind == FRAME_VELOCITY:  # without jacobians, J and ∂Ẋ/∂θ are the empty ones already
+            frame_rows(Xdot, targets[g], dXdot_dq, J, first, start, jacobians, out)
         elif kind == CONTROLS:
             control_rows(us, first, start, jacobians, out)
         else:

@@ -196,4 +196,4 @@ def evaluate(layout: Layout, data: "HorizonData", costs_only: bool = False) -> n
     return out
 
 
-__all__ = ["Layout", "Term", "evaluate"]
+__all__ = ["CompiledTerm", "Layout", "Term", "evaluate"]
