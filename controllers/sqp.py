@@ -48,10 +48,10 @@ class SQP:
         ``x0``; solve one QP; take the full step. Then integrate the new plan from
         ``x0`` for one control interval (s knots, the plan's first states) and, with its
         derivatives, on from the state it reaches under the plan shifted by s
-        (:func:`shift_controls`): that second rollout gives the plan's remaining states
-        and is the next call's linearisation point (``Plan.prepared``). A call thus
-        integrates N + s knots, as many as without the preparation (N with derivatives,
-        then N for the plan's cost), less N − s.
+        (:func:`shift_controls`): that rollout gives the plan's remaining states and is
+        the next call's linearisation point (``Plan.prepared``). Both are one rollout of
+        N + s knots (:meth:`_plan_and_next_point`), as many as without the preparation
+        (N with derivatives, then N for the plan's cost), less N − s.
 
         On the sparse path (``settings.structure == "sparse"``) the linearisation point is
         multiple-shooting nodes (:mod:`controllers.shooting`): in RTI, ``prepared`` is the
@@ -282,22 +282,25 @@ class SQP:
         return result
 
     def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:
-        """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`)."""
+        """The RTI plan's rollout from ``x0``, and the next call's linearisation point (see :meth:`solve`).
+
+        Both come from one rollout with derivatives of N + s knots from ``x0``, under the
+        plan followed by its last control repeated s times: its first N knots are the
+        plan's, and its knots s..N+s are the rollout of the shifted plan
+        (:func:`shift_controls`) from the state the plan reaches after s knots, the next
+        point. Views of the one rollout, no copies.
+        """
         problem = self.problem
         N = problem.horizon
         s = self._settings.shift
         if s >= N:
             return problem.rollout(x0, us), None
-        head = problem.rollout(x0, us[:s])
-        next_point = problem.rollout(head.xs[s], shift_controls(us, s), derivatives=True)
-        tail = N - s  # the plan's knots s+1..N are the next point's 1..N−s
-        plan = HorizonData(
-            x0=head.x0,
-            us=us,
-            xs=np.concatenate([head.xs, next_point.xs[1 : tail + 1]]),
-            X=np.concatenate([head.X, next_point.X[:tail]]),
-            Xdot=np.concatenate([head.Xdot, next_point.Xdot[:tail]]),
-        )
+        full = problem.rollout(x0, np.concatenate([us, np.repeat(us[-1:], s, axis=0)]), derivatives=True)
+        plan = HorizonData(x0=full.x0, us=us, xs=full.xs[: N + 1], X=full.X[:N], Xdot=full.Xdot[:N])
+        next_point = HorizonData(
+            x0=full.xs[s].copy(), us=full.us[s:], xs=full.xs[s:], X=full.X[s:], Xdot=full.Xdot[s:],
+            J=full.J[s:], dXdot_dq=full.dXdot_dq[s:], A=full.A[s:], B=full.B[s:],
+        )  # fmt: skip
         return plan, next_point
 
 
