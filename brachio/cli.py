@@ -27,7 +27,7 @@ from .robot import Robot
 from .line_runs import LINE_SCENARIOS
 from .scenarios import SCENARIOS
 from .controllers.nmpc import PRESETS, NMPCSettings
-from .controllers.solvers.active_set import dual_active_set
+from .controllers.condensing import linearization
 from .trajectory import Trajectory
 from .exceptions import BrachioError, ParamsError
 from .io import check_output_dir, check_output_file, write_text
@@ -308,7 +308,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        compile_ahead.start(dual_active_set)  # a first run only: the QP kernel compiled beside the others
+        compile_ahead.start(linearization)  # a first run only: the condensing compiled beside the rest
         with compile_notice():
             return args.func(args)
     except (BrachioError, ValueError, OSError) as error:  # bad input or a file: one clear line

@@ -1,14 +1,16 @@
-"""On a first run, compile the dual active-set kernel in a second process while this one compiles the rest.
+"""On a first run, compile the condensing in a second process while this one compiles the rest.
 
-The dual active-set kernel (:func:`brachio.controllers.solvers.active_set.dual_active_set`)
-is about a fifth of the kernels' compile time of a first run (``docs/first-run.md``),
-and nothing needs it before the first QP. When it is not in numba's cache and a core is
-free, :func:`start` compiles it in a child process (``python -m brachio.compile_ahead``:
-one small QP through :class:`~brachio.controllers.solvers.active_set.ActiveSetSolver`,
-the same argument types as the NMPC's), while this process compiles the rollouts and the
-condensing. The solver calls :func:`wait` before its first solve and then loads the
-kernel from the cache the child wrote. The compiled code is the same either way; if the
-child fails, this process compiles the kernel itself at its first call.
+The condensed linearisation (:func:`brachio.controllers.condensing.linearization`, with the
+kernels it calls) is about two fifths of the kernels' compile time of a first run, and
+the dual active-set kernel with the KKT residuals a fifth (``docs/first-run.md``).
+When the linearisation is not in numba's cache and a core is free, :func:`start`
+compiles it in a child process (``python -m brachio.compile_ahead``: one linearisation
+of the paper's horizon at a made-up point, with the argument types of the NMPC's), while
+this process compiles the rollouts and the terms' rows. Before its first linearisation,
+this process calls :func:`wait`: while the child is still at work it compiles the dual
+active-set kernel and the KKT residuals itself (one small QP), then it waits and loads
+the child's kernels from the cache. The compiled code is the same either way; if
+the child fails, this process compiles the kernels itself at their first call.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def cached(kernel) -> bool:
 
 
 def start(kernel) -> bool:
-    """Start the child when ``kernel`` (the dual active-set dispatcher) is not cached and a core is free; True when started."""
+    """Start the child when ``kernel`` (the condensed linearisation's dispatcher) is not cached and a core is free; True when started."""
     global _child
     cores = os.cpu_count() or 1
     if _child is not None or cores < 2 or os.getloadavg()[0] > cores - 1 or cached(kernel):
@@ -48,21 +50,55 @@ def running() -> bool:
 
 
 def wait() -> None:
-    """Wait for the child (if any) to finish, adding the time to :data:`waited`."""
+    """Wait for the child (if any) to finish, adding the time to :data:`waited`; meanwhile compile the QP kernel here."""
     global _child, waited
     if _child is None:
         return
+    if _child.poll() is None:
+        compile_active_set()
     begin = time.perf_counter()
     _child.wait()
     waited += time.perf_counter() - begin
     _child = None
 
 
-if __name__ == "__main__":  # pragma: no cover - the child: one small QP, so that numba compiles and caches the kernel
+def compile_active_set() -> None:
+    """Compile (or load) the dual active-set kernel and the KKT residuals: one small QP, the argument types of the NMPC's."""
     import numpy as np
 
+    from brachio.controllers.plan import kkt_at
     from brachio.controllers.qp import QP
     from brachio.controllers.solvers.active_set import ActiveSetSolver
 
     n = 4
-    ActiveSetSolver().solve(QP(H=np.eye(n), g=np.ones(n), C=np.ones((2, n)), l=-np.ones(2), u=np.ones(2), lb=-np.ones(n), ub=np.ones(n)))
+    qp = QP(H=np.eye(n), g=np.ones(n), C=np.ones((2, n)), l=-np.ones(2), u=np.ones(2), lb=-np.ones(n), ub=np.ones(n))
+    result = ActiveSetSolver().solve(qp)
+    kkt_at(qp, np.zeros(2), result.w, result.w_box)
+
+
+def compile_condensing() -> None:
+    """Compile (or load) the condensed linearisation: the paper's horizon linearised at a made-up point.
+
+    The horizon keeps only its box constraints (the torque limits): the kernel gets the
+    argument types of the NMPC's (numba compiles for types, not sizes), and no term's
+    rows are compiled here, which this process would only compile twice.
+    """
+    import numpy as np
+
+    import brachio
+    from brachio.controllers import HorizonData, NMPC, NMPCSettings
+
+    problem = NMPC(brachio.Robot(), NMPCSettings.paper()).problem
+    problem.costs, problem.constraints = [], [c for c in problem.constraints if c.box]
+    N, nu, nq = problem.horizon, problem.nu, problem.robot.nq
+    nx = 2 * nq
+    problem.linearize(
+        HorizonData(
+            x0=np.zeros(nx), us=np.zeros((N, nu)), xs=np.zeros((N + 1, nx)), X=np.zeros((N, 2)), Xdot=np.zeros((N, 2)),
+            J=np.ones((N, 2, nq)), dXdot_dq=np.zeros((N, 2, nq)), A=np.tile(np.eye(nx), (N, 1, 1)), B=np.ones((N, nx, nu)),
+        )  # fmt: skip
+    )
+
+
+if __name__ == "__main__":  # pragma: no cover - the child
+    compile_condensing()

@@ -75,7 +75,7 @@ def compile_notice(stream: TextIO | None = None) -> Iterator[CompileListener]:
             yield listener
     finally:
         if listener.count:
-            beside = f", and waited {compile_ahead.waited:.1f} s for the one compiled beside them" if compile_ahead.waited >= 0.05 else ""
+            beside = f", and waited {compile_ahead.waited:.1f} s for the ones compiled beside them" if compile_ahead.waited >= 0.05 else ""
             print(
                 f"brachio: compiled {listener.count} kernels in {listener.seconds:.1f} s{beside} (cached from now on)",
                 file=listener.stream,

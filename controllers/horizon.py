@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from brachio import compile_ahead
 from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
@@ -230,6 +231,7 @@ class HorizonProblem:
             self._derivatives(data)
         layout = self.layout()
         lo, hi = self.control_bounds()
+        compile_ahead.wait()  # a first run: the kernel may be compiling in a second process
         # No outputs kept: the kernel makes its own arrays for the empty ones.
         return condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data), data.A, data.B,
@@ -271,6 +273,7 @@ class HorizonProblem:
         H, g = np.empty((n, n)), np.empty(n)
         C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
         free, violation = np.empty(m, dtype=np.bool_), np.empty(m)
+        compile_ahead.wait()  # a first run: the kernel may be compiling in a second process
         finite = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
             S, H, g, C, l, u, free, lb, ub, violation, True, _EMPTY, _EMPTY,

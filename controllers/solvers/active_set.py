@@ -46,7 +46,6 @@ import math
 import numba
 import numpy as np
 
-from brachio import compile_ahead
 from brachio.exceptions import ParamsError
 
 from ..kkt import kkt_residuals
@@ -353,8 +352,6 @@ class ActiveSetSolver(QPSolver):
         ub = _EMPTY if not box else (np.full(n, np.inf) if qp.ub is None else qp.ub)
         z, w, w_box = np.empty(n), np.empty(m + p), np.empty(n if box else 0)
         max_active = n if self.max_active is None else self.max_active
-        if compile_ahead.running():  # a first run: the kernel is being compiled in a second process
-            compile_ahead.wait()
         status, steps, active = dual_active_set(
             qp.H, qp.g, C, l, u, lb, ub, max_active, self.max_iter, self.eps_abs, self._work, z, w, w_box
         )
