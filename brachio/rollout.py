@@ -94,6 +94,9 @@ def frame_ids(robot: "Robot", frames: Sequence[str | int] | None) -> tuple[int, 
     return tuple(robot.frame_id(frame) for frame in frames)
 
 
+_view, _FLOAT = np.ndarray, np.dtype(float)
+
+
 @lru_cache(maxsize=64)
 def _fields(N: int, nq: int, nu: int, F: int, single: bool) -> tuple[tuple, int]:
     """The (start, stop, shape) of each field of :data:`brachio.kernels.FIELDS`, and the buffer's size.
@@ -119,7 +122,8 @@ def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool
     us = np.asarray(us, dtype=float)
     layout, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
     work = np.empty(size)
-    views = tuple(work[a:b].reshape(shape) for a, b, shape in layout[:fields])
+    # A view made in one call (a slice and its reshape are two): the views are a rollout's fixed cost.
+    views = tuple([_view(shape, _FLOAT, work, 8 * a) for a, _, shape in layout[:fields]])
     kernels.euler_start(np.asarray(x0, dtype=float).reshape(-1), us, robot.actuated, robot._knot_consts, work)
     return work, views
 

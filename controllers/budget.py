@@ -60,13 +60,16 @@ class QPTimes:
         """Learn from one solve that took ``elapsed`` [s]."""
         self._fastest[(n, m)] = min(self._fastest.get((n, m), math.inf), elapsed)
 
-    def fits(self, n: int, m: int, remaining: float, budget: float = math.inf) -> bool:
+    def fits(self, n: int, m: int, remaining: "float | Deadline", budget: float = math.inf) -> bool:
         """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]
-        and than the whole ``budget`` [s] (a QP that could never fit is not started, even untimed)."""
+        (a number, or what is left of a :class:`Deadline`) and than the whole ``budget`` [s]
+        (a QP that could never fit is not started, even untimed)."""
         fastest = self._fastest.get((n, m))
         if fastest is None:
             fastest = self.prior(n, m)
-        return fastest < remaining and fastest < budget
+        if not fastest < budget:
+            return False
+        return remaining.allows(fastest) if isinstance(remaining, Deadline) else fastest < remaining
 
 
 CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
@@ -86,11 +89,24 @@ class Deadline:
     def __init__(self, budget: float, clock: str = "cpu") -> None:
         self.budget = float(budget)
         self._now = CLOCKS[clock]
-        self.end = self._now() + self.budget
+        finite = not math.isinf(self.budget)
+        self.end = self._now() + self.budget if finite else math.inf
+        self._wall_end = time.perf_counter() + self.budget if finite else math.inf
 
     def remaining(self) -> float:
         """Seconds left, ≤ 0 once past; inf for an infinite budget."""
         return math.inf if math.isinf(self.budget) else self.end - self._now()
+
+    def allows(self, seconds: float) -> bool:
+        """True when more than ``seconds`` [s] are left: ``seconds < remaining()``.
+
+        The wall clock is read first: a thread's CPU time never runs ahead of the
+        time elapsed, so when ``seconds`` fit in what is left by the wall clock they fit
+        in what is left of the budget. Only when they do not is the budget's own clock
+        read: the answer is the same, and a CPU clock read is a system call (about
+        2 µs here, against 0.06 µs for the wall clock).
+        """
+        return seconds < self._wall_end - time.perf_counter() or seconds < self.remaining()
 
     def expired(self) -> bool:
         """True once the budget is spent."""

@@ -93,8 +93,12 @@ SLACK_CURVATURE = 1.0
 
 
 @lru_cache(maxsize=16)  # asked at every solve; a layout is immutable (and hashed by identity)
+@lru_cache(maxsize=8)
 def clearance_rows(layout) -> np.ndarray:
-    """Indices of the QP rows of every :class:`ClearanceLimit` of a horizon's :class:`~controllers.terms.Layout` (read-only)."""
+    """Indices of the QP rows of every :class:`ClearanceLimit` of a horizon's :class:`~controllers.terms.Layout` (read-only).
+
+    Kept per layout (immutable, hashed by identity): the SQP asks at every call.
+    """
     first = layout.index[0, layout.n_costs]
     rows = [
         np.arange(layout.index[0, layout.n_costs + c], layout.index[0, layout.n_costs + c + 1]) - first

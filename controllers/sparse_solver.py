@@ -23,7 +23,7 @@ import numpy as np
 
 from brachio.exceptions import ParamsError
 
-from .budget import QPTimes
+from .budget import Deadline, QPTimes
 from .qp import QPResult
 from .riccati import RiccatiSolver
 from .soft import DEFAULT_PENALTY
@@ -67,7 +67,7 @@ class StageQPTimes(QPTimes):
     def __init__(self) -> None:
         super().__init__(prior=stage_prior)
 
-    def fits(self, n: int, m: int, remaining: float, budget: float = math.inf) -> bool:
+    def fits(self, n: int, m: int, remaining: "float | Deadline", budget: float = math.inf) -> bool:
         """As :meth:`QPTimes.fits`; when not, the size's kept time is halved."""
         if super().fits(n, m, remaining, budget):
             return True

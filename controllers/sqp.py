@@ -146,7 +146,7 @@ class SQP:
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
             # Even an untimed call (the first) starts no QP that could never fit in a budget.
-            if deadline is not None and not qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
+            if deadline is not None and not qp_times.fits(qp.n, qp.n_in, deadline, settings.budget):
                 if iterations == 0:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
@@ -273,7 +273,7 @@ class SQP:
     def _soft_solve(self, qp: QP, hard: QPResult, deadline: Deadline | None) -> QPResult:
         """The elastic form of ``qp`` solved (:mod:`brachio.controllers.soft`), if there is time for it."""
         n, m = qp.n + qp.n_in, 2 * qp.n_in
-        if deadline is not None and not self.qp_times.fits(n, m, deadline.remaining(), self._settings.budget):
+        if deadline is not None and not self.qp_times.fits(n, m, deadline, self._settings.budget):
             return hard
         start = time.perf_counter()
         result = self.elastic.solve(qp)

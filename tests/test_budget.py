@@ -108,3 +108,14 @@ def test_no_qp_starts_whose_size_could_never_fit_the_budget():
     info = nmpc.step_info()
     assert info["fallback"] and "time budget" in info["error"]
     assert time.perf_counter() - start < 5.0  # the rollout and its kernels, not a QP of seconds
+
+
+def test_a_deadline_allows_what_fits_in_its_own_clocks_time_left():
+    """allows(s) is s < remaining(): on the CPU clock, after a sleep past the wall clock's end, by the CPU clock."""
+    deadline = Deadline(20e-3, "cpu")
+    time.sleep(30e-3)  # the wall clock's bound is spent, the CPU budget is not
+    assert deadline.allows(5e-3) and not deadline.allows(25e-3)
+    times = QPTimes()
+    times.record(10, 30, 5e-3)
+    assert times.fits(10, 30, deadline) and not times.fits(10, 30, Deadline(1e-3, "cpu"))
+    assert Deadline(math.inf).allows(1e9) and not Deadline(-1.0, "wall").allows(0.0)
