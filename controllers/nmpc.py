@@ -25,7 +25,9 @@ the QP in the step Δ of the torques with ProxSuite, and takes a step along Δ:
 
 Warm starts: between control calls the plan is shifted by the number of prediction
 steps in a control interval (2 for the paper: 20 ms / 10 ms) and the last control
-repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP). The
+repeated (and, with ``warm_duals``, the multipliers too, for the call's first QP; on the
+sparse path always, as the Riccati active set's guess of the active set, which changes its
+work and not its solution: :func:`controllers.riccati.working_set`). The
 QPs themselves start cold, by the backend ``qp_solver`` (:mod:`controllers.solvers`);
 the default chain solves those with few active constraints (most of the paper's have
 none, most at N = 50 one to three) exactly by a dual active-set method from their
@@ -305,7 +307,7 @@ class NMPC(SQP, Controller):
         s = min(self._settings.shift, N)
         us = shift_controls(plan.us, s)
         w = w_box = None
-        if not self._settings.warm_duals:
+        if not (self._settings.warm_duals or self._settings.structure == "sparse"):
             return us, None, None
         if plan.w is not None:
             w = self.problem.shift_duals(plan.w, s)

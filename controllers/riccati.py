@@ -87,6 +87,30 @@ class StageQPResult(QPResult):
         return float(np.max(np.abs(qp.stationarity_vector(self.z, self.w, self.w_box))))
 
 
+def working_set(qp: StageQP, warm: WarmStart | None, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The active set that ``warm``'s multipliers guess, in the numbering of :func:`stage_active_set`: the constraints
+    and sides (+1 upper, −1 lower: ProxSuite's signs) of the multipliers above ``tol`` in magnitude; empty without any
+    (a cold start).
+
+    Multipliers of the wrong size are no guess (a QP of another horizon). ``tol`` keeps an interior point's
+    multipliers of the inactive rows (tiny, but none zero) out of the guess."""
+    N, nu = qp.lb.shape
+    index, side = [], []
+    if warm is not None and warm.w is not None and np.shape(warm.w) == (qp.n_in,):
+        w = qp.stage_multipliers(warm.w).reshape(-1)
+        rows = np.flatnonzero(np.abs(w) > tol)
+        index.append(rows)
+        side.append(np.sign(w[rows]))
+    if warm is not None and warm.w_box is not None and np.shape(warm.w_box) == (N * nu,):
+        w_box = np.asarray(warm.w_box, dtype=float)
+        bounds = np.flatnonzero(np.abs(w_box) > tol)
+        index.append(qp.l.size + bounds)
+        side.append(np.sign(w_box[bounds]))
+    if not index:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    return np.concatenate(index).astype(np.int64), np.concatenate(side).astype(float)
+
+
 class RiccatiSolver:
     """Solve :class:`StageQP` s by the method of the module docstring.
 
@@ -130,7 +154,8 @@ class RiccatiSolver:
         self.fallback.reset()
 
     def solve(self, qp: StageQP, warm: WarmStart | None = None) -> QPResult:
-        """Solve ``qp``. The warm start (the QP backends' signature) is passed to the fallback only.
+        """Solve ``qp``. The warm start's multipliers are the method's guess of the active set
+        (:func:`working_set`: only the work depends on it, not the solution); it is passed to the fallback too.
 
         Returns:
             A :class:`StageQPResult` (``extras["method"]``: ``"riccati_active_set"``),
@@ -143,9 +168,10 @@ class RiccatiSolver:
         K, Lu = np.empty((N, nu, nx)), np.empty((N, nu, nu))
         X, U = np.empty((N, nx)), np.empty((N, nu))
         w, w_box = np.empty((N, m)), np.empty((N, nu))
+        start, start_side = working_set(qp, warm, self._eps_abs)
         status, steps, active = stage_active_set(
             qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub, qp.defects_or_none(),
-            self.max_active, self._eps_abs, K, Lu, X, U, w, w_box,
+            self.max_active, self._eps_abs, K, Lu, X, U, w, w_box, start, start_side,
         )  # fmt: skip
         if status != SOLVED and qp.n > self.fallback_max_n:
             return StageQPResult(qp=qp, found=False, iterations=steps, status=f"gave_up: {STATUS[status]}", extras={"active": active})  # type: ignore[arg-type]
@@ -156,4 +182,4 @@ class RiccatiSolver:
         return StageQPResult.of_stages(qp, U, w, w_box, steps, "solved", {"method": "riccati_active_set", "active": active}, X)
 
 
-__all__ = ["RiccatiSolver", "StageQPResult"]
+__all__ = ["RiccatiSolver", "StageQPResult", "working_set"]

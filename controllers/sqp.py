@@ -145,6 +145,7 @@ class SQP:
             # Only the first QP of a call takes the given dual guess: between SQP
             # iterations the cold start (ProxSuite's box and its own initial guess) took
             # fewer iterations than the last multipliers (3.9 against 4.5 on the paper run).
+            # The sparse path's exact active set takes the last multipliers as its start.
             # Even an untimed call (the first) starts no QP that could never fit in a budget.
             if deadline is not None and not qp_times.fits(qp.n, qp.n_in, deadline.remaining(), settings.budget):
                 if iterations == 0:
@@ -164,6 +165,8 @@ class SQP:
             if iterations == 0 and (w is not None or w_box is not None):
                 warm = WarmStart(w=w, w_box=w_box)
                 result = solver.solve(solved, softener.warm(warm, soft_rows.size) if soften else warm)
+            elif sparse and w is not None:  # the last QP's active set, the Riccati active set's guess (not its solution's)
+                result = solver.solve(solved, WarmStart(w=w, w_box=w_box))
             else:
                 result = solver.solve(solved)
             short = 0.0  # how far the step's linearised clearance rows fall short of their margin [m]

@@ -14,38 +14,10 @@ import numba
 import numpy as np
 
 from .solvers.active_set import INEXACT, NO_STEP, NOT_POSITIVE_DEFINITE, SOLVED, TOO_MANY_ACTIVE, backward, cholesky, forward, ratio_test
-from .riccati_kernels import factorize, lq_solve, reduced_gradient, row_value, row_values
+from .riccati_kernels import factorize, lq_solve, reduced_gradient, row_values
+from .stage_gram import add_normal, gram_dot, half_response
 
 _jit = numba.njit(cache=True, nogil=True)
-
-
-@_jit
-def _normal_dot(index, side, Cx, Cu, X, U):  # pragma: no cover - compiled
-    """The signed normal of constraint ``index`` (a row j·m + i, or N·m + j·nu + c for a bound) applied to the trajectory (X, U)."""
-    N, m, nx = Cx.shape
-    nu = Cu.shape[2]
-    if index < N * m:
-        return side * row_value(Cx, Cu, X, U, index // m, index % m)
-    k = index - N * m
-    return side * U[k // nu, k % nu]
-
-
-@_jit
-def _set_normal(index, scale, Cx, Cu, qt, rt):  # pragma: no cover - compiled
-    """Write ``scale`` times constraint ``index``'s normal into the linear terms qt, rt (``scale`` 0 clears them); returns its stage."""
-    N, m, nx = Cx.shape
-    nu = Cu.shape[2]
-    if index < N * m:
-        j, i = index // m, index % m
-        for a in range(nx):
-            qt[j, a] = scale * Cx[j, i, a]
-        for c in range(nu):
-            rt[j, c] = scale * Cu[j, i, c]
-        return j
-    k = index - N * m
-    j = k // nu
-    rt[j, k % nu] = scale
-    return j
 
 
 @_jit
@@ -77,22 +49,123 @@ def _most_violated(cz, l, u, U, lb, ub, active, tol):  # pragma: no cover - comp
 
 
 @_jit
+def _violation(index, side, cz, l, u, U, lb, ub):  # pragma: no cover - compiled
+    r"""How far the current point is past constraint ``index``'s side (+1 upper, −1 lower): :math:`\pm(n^Tz - \text{bound})`; nan for an infinite bound."""
+    N, m = cz.shape
+    nu = U.shape[1]
+    if index < N * m:
+        j, i = index // m, index % m
+        value, bound = cz[j, i], (u[j, i] if side > 0.0 else l[j, i])
+    else:
+        k = index - N * m
+        j, c = k // nu, k % nu
+        value, bound = U[j, c], (ub[j, c] if side > 0.0 else lb[j, c])
+    if not np.isfinite(bound):
+        return np.nan
+    return side * (value - bound)
+
+
+@_jit
+def _move(A, B, K, Lu, M, Pbar, d0, Cx, Cu, index, sides, coef, n, kff, qt, rt, DX, DU):  # pragma: no cover - compiled
+    r"""The step :math:`H^{-1}\sum_{a<n} c_a\tilde n_a` of n signed normals (:math:`\tilde n_a = \pm n_a`: ``index``, ``sides``;
+    :math:`c_a`: ``coef``) by one LQ solve without the defects (``d0`` no rows), into DX, DU."""
+    last = 0
+    for a in range(n):
+        last = max(last, add_normal(index[a], -coef[a] * sides[a], Cx, Cu, qt, rt))  # the LQ's z is −H⁻¹(linear term)
+    lq_solve(A, B, K, Lu, qt, rt, last, kff, DX, DU, M, Pbar, d0)
+    for j in range(last + 1):  # the linear terms back to zero
+        qt[j] = 0.0
+        rt[j] = 0.0
+
+
+@_jit
+def _remove(drop, k, index, sides, mu, bvec, coef, stage, Y, gram):  # pragma: no cover - compiled
+    """Remove active constraint ``drop`` of k from the working arrays (the Gram matrix's row and column too)."""
+    for a in range(drop, k - 1):
+        index[a], sides[a], mu[a], bvec[a], stage[a] = index[a + 1], sides[a + 1], mu[a + 1], bvec[a + 1], stage[a + 1]
+        coef[a] = coef[a + 1]
+        Y[a] = Y[a + 1]
+    for a in range(drop, k - 1):
+        for b in range(k):
+            gram[a, b] = gram[a + 1, b]
+    for b in range(drop, k - 1):
+        for a in range(k - 1):
+            gram[a, b] = gram[a, b + 1]
+
+
+@_jit
+def _warm_start(A, B, K, Lu, M, Pbar, d0, Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU):  # pragma: no cover - compiled
+    r"""Start from the guessed working set: the minimiser with its constraints as equalities, those of negative multiplier dropped.
+
+    With :math:`\tilde N` the guessed constraints' signed normals and s their violations at the
+    unconstrained minimiser :math:`z_0`, the multipliers solve :math:`G\mu = s`
+    (:math:`G = \tilde N^TH^{-1}\tilde N`, :mod:`controllers.stage_gram`); while some
+    :math:`\mu_a < 0` the most negative one's constraint leaves and μ is solved again. The point
+    :math:`z = z_0 - H^{-1}\tilde N\mu` (one LQ solve) then meets the rest as equalities with
+    μ ≥ 0: the optimum of the QP with those constraints alone, the dual-feasible pair the
+    Goldfarb–Idnani steps start from. Moves X, U, cz there; returns how many are active (0: a
+    cold start, when the normals are dependent or none is left).
+    """
+    Kmax = index.shape[0]
+    k = 0
+    for g in range(start.shape[0]):
+        if k == Kmax:
+            break
+        s = _violation(start[g], start_side[g], cz, l, u, U, lb, ub)
+        if np.isnan(s):
+            continue
+        index[k], sides[k], bvec[k] = start[g], start_side[g], s
+        stage[k] = half_response(A, B, K, Lu, start[g], start_side[g], Cx, Cu, Y[k])
+        for a in range(k + 1):
+            gram[k, a] = gram[a, k] = gram_dot(Y[a], stage[a], Y[k], stage[k])
+        k += 1
+    while k:
+        if not cholesky(gram[:k, :k], F[:k, :k]):
+            return 0
+        for a in range(k):
+            rvec[a] = bvec[a]
+        forward(F[:k, :k], rvec[:k], rvec[:k])
+        backward(F[:k, :k], rvec[:k], rvec[:k])
+        drop = -1
+        for a in range(k):
+            if rvec[a] < 0.0 and (drop < 0 or rvec[a] < rvec[drop]):
+                drop = a
+        if drop < 0:
+            break
+        _remove(drop, k, index, sides, rvec, bvec, mu, stage, Y, gram)
+        k -= 1
+    if k == 0:
+        return 0
+    for a in range(k):
+        mu[a] = rvec[a]
+    _move(A, B, K, Lu, M, Pbar, d0, Cx, Cu, index, sides, mu, k, kff, qt, rt, DX, DU)
+    for j in range(X.shape[0]):
+        for e in range(X.shape[1]):
+            X[j, e] -= DX[j, e]
+        for c in range(U.shape[1]):
+            U[j, c] -= DU[j, c]
+    row_values(Cx, Cu, X, U, cz)
+    return k
+
+
+@_jit
 def stage_active_set(
-    A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, d, max_active, eps, K, Lu, X, U, w, w_box
+    A, B, Q, M, R, q, r, Cx, Cu, l, u, lb, ub, d, max_active, eps, K, Lu, X, U, w, w_box, start, start_side
 ):  # pragma: no cover - compiled
     r"""Solve the multiple-shooting QP by Goldfarb–Idnani steps on its Riccati factors, into X, U, w, w_box.
 
     The dual active-set method of :func:`controllers.active_set.dual_active_set`, in
-    the condensed variables z but with every product by :math:`H^{-1}` made by
-    :func:`lq_solve`: from the unconstrained minimiser, while a constraint p is
-    violated by s > 0, its response :math:`v_p = H^{-1}n_p` (one LQ solve with its
-    normal as the linear term), the active normals' values on it
-    :math:`b = N_{\mathcal A}^Tv_p`, :math:`r = G^{-1}b` with the Gram matrix
+    the condensed variables z but with every product by :math:`H^{-1}` made on the Riccati
+    factors: from the unconstrained minimiser (or the warm start's point, :func:`_warm_start`),
+    while a constraint p is violated by s > 0, the products of its normal with the active
+    ones' :math:`b = N_{\mathcal A}^TH^{-1}n_p` and :math:`n_p^TH^{-1}n_p` (half an LQ solve
+    and dot products, :mod:`controllers.stage_gram`), :math:`r = G^{-1}b` with the Gram matrix
     :math:`G = N_{\mathcal A}^TH^{-1}N_{\mathcal A}` (kept, one row per add), and the
-    step :math:`\Delta z = -t(v_p - V_{\mathcal A}r)`, which lowers s by
-    :math:`t(n_p^Tv_p - b^Tr)`; the multipliers move by :math:`-tr` and a full step
-    adds p, a partial one drops the active constraint whose multiplier reaches zero.
-    Each add costs one LQ solve and O(k·N) for k active constraints.
+    step :math:`\Delta z = -tH^{-1}(n_p - N_{\mathcal A}r)`, which lowers s by
+    :math:`t(n_p^TH^{-1}n_p - b^Tr)`; the multipliers move by :math:`-tr` and a full step
+    adds p, a partial one drops the active constraint whose multiplier reaches zero. The
+    steps made while adding p are summed and taken at once when p joins (one LQ solve).
+    Each add costs one LQ solve, half of one, and O(k·N·nu) for k active constraints.
 
     Args:
         A..ub: The StageQP's arrays (rows l ≤ C_x x + C_u u ≤ u of shape (N, m), bounds (N, nu)).
@@ -107,6 +180,9 @@ def stage_active_set(
         K, Lu: Work for the factors, (N, nu, nx) and (N, nu, nu).
         X, U: The solution's trajectory (N, nx), (N, nu): U is the step of the controls.
         w, w_box: Multipliers (N, m), (N, nu), ProxSuite's signs.
+        start, start_side: A guess of the active set (constraint numbers as above, and sides
+            +1 upper, −1 lower; empty for a cold start), e.g. the last QP's shifted. Only the
+            work depends on it: the method ends at the QP's unique solution from any start.
 
     Returns:
         ``(status, steps, n_active)`` as the condensed method's.
@@ -125,8 +201,9 @@ def stage_active_set(
     index = np.empty(Kmax, dtype=np.int64)
     sides = np.empty(Kmax)
     mu = np.empty(Kmax)
-    VX = np.empty((Kmax, N, nx))  # the active constraints' responses H⁻¹n_a
-    VU = np.empty((Kmax, N, nu))
+    stage = np.empty(Kmax, dtype=np.int64)
+    Y = np.empty((Kmax, N, nu))  # the active constraints' half responses (controllers/stage_gram.py)
+    YP = np.empty((N, nu))
     gram = np.empty((Kmax, Kmax))
     F = np.empty((Kmax, Kmax))
     bvec = np.empty(Kmax)
@@ -134,11 +211,16 @@ def stage_active_set(
     active = np.zeros(n_rows + N * nu, dtype=np.bool_)
     qt = np.zeros((N, nx))
     rt = np.zeros((N, nu))
-    PX = np.empty((N, nx))
-    PU = np.empty((N, nu))
     DX = np.empty((N, nx))
     DU = np.empty((N, nu))
+    coef = np.empty(Kmax)
+    d_index, d_side, d_coef = np.empty(Kmax, dtype=np.int64), np.empty(Kmax), np.empty(Kmax)  # dropped while adding one
+    t_index, t_side, t_coef = np.empty(2 * Kmax + 1, dtype=np.int64), np.empty(2 * Kmax + 1), np.empty(2 * Kmax + 1)
     k = 0
+    if start.shape[0] and Kmax:
+        k = _warm_start(A, B, K, Lu, M, Pbar, d[:0], Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU)
+        for a in range(k):
+            active[index[a]] = True
     steps = 0
     max_steps = 4 * Kmax + 8
     while True:
@@ -147,13 +229,16 @@ def stage_active_set(
             break
         if k == Kmax:
             return TOO_MANY_ACTIVE, steps, k
-        stage = _set_normal(p, -side, Cx, Cu, qt, rt)  # the LQ's z is −H⁻¹(linear term)
-        lq_solve(A, B, K, Lu, qt, rt, stage, kff, PX, PU, M, Pbar, d[:0])
-        _set_normal(p, 0.0, Cx, Cu, qt, rt)
-        npv = _normal_dot(p, side, Cx, Cu, PX, PU)
+        stage_p = half_response(A, B, K, Lu, p, side, Cx, Cu, YP)
+        npv = gram_dot(YP, stage_p, YP, stage_p)
         for a in range(k):
-            bvec[a] = _normal_dot(index[a], sides[a], Cx, Cu, PX, PU)
-        mu_p = 0.0
+            bvec[a] = gram_dot(Y[a], stage[a], YP, stage_p)
+        # The primal moves once p is added, by the partial steps' sum (one LQ solve):
+        # Δz = −H⁻¹(c_p ñ_p − Σ c_a ñ_a), c_p = Σ t, c_a = Σ t·r_a over the steps, dropped ones' too.
+        mu_p = c_p = 0.0
+        n_dropped = 0
+        for a in range(k):
+            coef[a] = 0.0
         while True:  # partial steps (each drops a constraint) until the full step adds p
             steps += 1
             if steps > max_steps:
@@ -174,31 +259,31 @@ def stage_active_set(
             if step == np.inf:
                 return NO_STEP, steps, k  # p cannot be satisfied: the QP is infeasible
             if full < np.inf:
-                for j in range(N):
-                    for e in range(nx):
-                        t = PX[j, e]
-                        for a in range(k):
-                            t -= rvec[a] * VX[a, j, e]
-                        DX[j, e] = t
-                    for c in range(nu):
-                        t = PU[j, c]
-                        for a in range(k):
-                            t -= rvec[a] * VU[a, j, c]
-                        DU[j, c] = t
-                for j in range(N):
-                    for e in range(nx):
-                        X[j, e] -= step * DX[j, e]
-                    for c in range(nu):
-                        U[j, c] -= step * DU[j, c]
-                row_values(Cx, Cu, X, U, cz)
+                c_p += step
+                for a in range(k):
+                    coef[a] += step * rvec[a]
                 s -= step * dd
             for a in range(k):
                 mu[a] -= step * rvec[a]
             mu_p += step
             if full <= partial:  # p is satisfied: it joins the active set
-                index[k], sides[k], mu[k] = p, side, mu_p
-                VX[k] = PX
-                VU[k] = PU
+                n = 0
+                for a in range(k):
+                    t_index[n], t_side[n], t_coef[n] = index[a], sides[a], -coef[a]
+                    n += 1
+                for a in range(n_dropped):
+                    t_index[n], t_side[n], t_coef[n] = d_index[a], d_side[a], -d_coef[a]
+                    n += 1
+                t_index[n], t_side[n], t_coef[n] = p, side, c_p
+                _move(A, B, K, Lu, M, Pbar, d[:0], Cx, Cu, t_index, t_side, t_coef, n + 1, kff, qt, rt, DX, DU)
+                for j in range(N):
+                    for e in range(nx):
+                        X[j, e] -= DX[j, e]
+                    for c in range(nu):
+                        U[j, c] -= DU[j, c]
+                row_values(Cx, Cu, X, U, cz)
+                index[k], sides[k], mu[k], stage[k] = p, side, mu_p, stage_p
+                Y[k, : stage_p + 1] = YP[: stage_p + 1]
                 for a in range(k):
                     gram[k, a] = gram[a, k] = bvec[a]
                 gram[k, k] = npv
@@ -206,16 +291,9 @@ def stage_active_set(
                 k += 1
                 break
             active[index[drop]] = False  # a multiplier reached zero: drop its constraint
-            for a in range(drop, k - 1):
-                index[a], sides[a], mu[a], bvec[a] = index[a + 1], sides[a + 1], mu[a + 1], bvec[a + 1]
-                VX[a] = VX[a + 1]
-                VU[a] = VU[a + 1]
-            for a in range(drop, k - 1):
-                for b in range(k):
-                    gram[a, b] = gram[a + 1, b]
-            for b in range(drop, k - 1):
-                for a in range(k - 1):
-                    gram[a, b] = gram[a, b + 1]
+            d_index[n_dropped], d_side[n_dropped], d_coef[n_dropped] = index[drop], sides[drop], coef[drop]
+            n_dropped += 1
+            _remove(drop, k, index, sides, mu, bvec, coef, stage, Y, gram)
             k -= 1
     # The multipliers in ProxSuite's signs, then the check of the result.
     w[:] = 0.0

@@ -78,3 +78,61 @@ def test_a_qp_with_defects_gets_the_exact_solution_of_its_condensed_form(horizon
     np.testing.assert_allclose(result.w, exact.w, rtol=0, atol=1e-8, err_msg="Wrong w.")
     np.testing.assert_allclose(result.w_box, exact.w_box, rtol=0, atol=1e-8, err_msg="Wrong w_box.")
     np.testing.assert_allclose(result.states, stages.trajectory(result.z)[0], rtol=0, atol=1e-8, err_msg="Wrong states.")
+
+
+def _guesses(stages, exact, seed: int) -> dict:
+    """Guesses of the active set as multipliers: the exact ones, with spurious constraints, half of them, the wrong sides."""
+    from brachio.controllers.solvers import WarmStart
+
+    rng = np.random.default_rng(seed)
+    w, w_box = np.array(exact.w), np.array(exact.w_box)
+    spurious_w, spurious_box = w.copy(), w_box.copy()
+    idle = np.flatnonzero((w == 0) & np.isfinite(stages.l.reshape(-1)[np.argsort(stages.order)]))
+    spurious_w[rng.choice(idle, 6, replace=False)] = rng.choice([-1.0, 1.0], 6)
+    spurious_box[rng.choice(np.flatnonzero(w_box == 0), 4, replace=False)] = rng.choice([-1.0, 1.0], 4)
+    half_w = np.where(rng.random(w.size) < 0.5, w, 0.0)
+    return {
+        "exact": WarmStart(w=w, w_box=w_box),
+        "spurious": WarmStart(w=spurious_w, w_box=spurious_box),
+        "half": WarmStart(w=half_w, w_box=None),
+        "wrong sides": WarmStart(w=-w, w_box=-w_box),
+        "another horizon": WarmStart(w=np.ones(3), w_box=np.ones(5)),
+    }
+
+
+@pytest.mark.parametrize("lifted", [False, True])
+def test_a_warm_start_changes_the_work_not_the_solution(lifted):
+    """From any guess of the active set (the exact one, with spurious constraints, half of it, the wrong sides, one of
+    another size) z, w and w_box are the dense active set's to 1e-8; from the exact guess no step is left to take."""
+    from qp_problems import lifted_stage_qp
+
+    if lifted:
+        stages = lifted_stage_qp(50, 1)
+        qp = stages.to_condensed()
+    else:
+        qp, stages = _qps(50, 1)
+    exact = ChainSolver(active_set_max=200).solve(qp)
+    cold = RiccatiSolver(max_active=200).solve(stages)
+    assert exact.extras["active"] >= 6
+    for name, warm in _guesses(stages, cold, 3).items():
+        result = RiccatiSolver(max_active=200).solve(stages, warm)
+        assert result.extras["method"] == "riccati_active_set", name
+        for field in ("z", "w", "w_box"):
+            np.testing.assert_allclose(getattr(result, field), getattr(exact, field), rtol=0, atol=1e-8, err_msg=f"{field}, {name}")
+        if name == "exact":
+            assert result.iterations == 0 and cold.iterations >= exact.extras["active"]
+
+
+def test_the_guessed_working_set_is_that_of_the_multipliers_above_the_tolerance():
+    """working_set numbers the rows as the stages (j·m + i) and the bounds after them, with ProxSuite's signs as sides."""
+    from brachio.controllers.riccati import working_set
+    from brachio.controllers.solvers import WarmStart
+
+    _, stages = _qps(5, 0)
+    N, m = stages.l.shape
+    w, w_box = np.zeros(stages.n_in), np.zeros(stages.n)
+    w[stages.order[2 * m + 1]], w[stages.order[3]] = 2.0, 1e-12
+    w_box[3] = -0.5
+    index, side = working_set(stages, WarmStart(w=w, w_box=w_box), 1e-9)
+    assert index.tolist() == [2 * m + 1, N * m + 3] and side.tolist() == [1.0, -1.0]
+    assert working_set(stages, None)[0].size == 0 and working_set(stages, WarmStart(w=np.ones(2)))[0].size == 0
