@@ -6,7 +6,7 @@ Per call: the QP solve (active set, interior point, and their iterations / activ
 the rest of the call (Python glue). Printed: medians over the calls and the sum per call of each part, and the
 medians of the interior point's iterations and time per iteration.
 
-    python benchmarks/horizon_profile.py [--horizons 50 200 400] [--samples 200] [--calls-detail]
+    python benchmarks/horizon_profile.py [--horizons 50 200 400] [--samples 200] [--structure sparse]
 """
 
 import argparse
@@ -56,7 +56,6 @@ def instrument(controller: NMPC, log: dict) -> None:
     problem = controller.problem
     problem.linearize_stages = timed("linearize", problem.linearize_stages)
     problem.cost = timed("cost", problem.cost)
-    return problem
 
 
 def main() -> None:
@@ -114,7 +113,8 @@ def main() -> None:
         line.append(
             f"  interior point on {len(ipm)} calls, iterations median {np.median(it):.0f} (max {np.max(it)}), "
             f"{np.median(per):.3f} ms an iteration; active set found on {sum(c.get('as_found', 0) for c in calls)}, "
-            f"active constraints median {np.median(active):.0f} (max {np.max(active)}); fallbacks {sum(c['fallback'] for c in calls)}"
+            f"active constraints median {np.median(active):.0f} (max {np.max(active)}), steps median "
+            f"{np.median([c.get('as_steps', 0) for c in calls]):.0f}; fallbacks {sum(c['fallback'] for c in calls)}"
         )
         print("\n".join(line), flush=True)
 

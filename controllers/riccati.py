@@ -4,7 +4,13 @@ r"""A structure-exploiting solver of the multiple-shooting QP: Riccati factors i
 active constraint: one Riccati factorisation of the stage blocks
 (:func:`controllers.riccati_kernels.factorize`), the unconstrained minimiser by one
 LQ solve, then Goldfarb and Idnani's dual active-set steps with every product by the
-inverse condensed Hessian made by an LQ solve (:func:`controllers.stage_active_set.stage_active_set`).
+inverse condensed Hessian made on the factors (:func:`controllers.stage_active_set.stage_active_set`).
+A warm start's multipliers (the last QP's, shifted) are its guess of the active set
+(:func:`working_set`): it starts at the optimum with those constraints as equalities
+(those of negative multiplier dropped), so that a call adds only the constraints that
+changed; from N = 200 to 400 the active constraints of the closed loop grow with N
+(8 and 19 at the median) and a cold start's steps with them (16 and 33), which made the
+cost grow as N² (``docs/sparse.md``).
 It is the same method as the condensed path's first try
 (:func:`controllers.active_set.dual_active_set`), so the two give the same solution
 to rounding: it is exact once the active set is found (no tolerance of an iterative

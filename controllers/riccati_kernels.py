@@ -152,14 +152,20 @@ def lq_solve(A, B, K, Lu, qt, rt, last, kff, X, U, M, Pbar, d):  # pragma: no co
         forward(Lu[j], kff[j], kff[j])
         backward(Lu[j], kff[j], kff[j])
         if j:
-            for b in range(nx):
-                s = 0.0
-                for a in range(nx):
-                    s += A[j, a, b] * pb[a]
-                for c in range(nu):
-                    s += K[j, c, b] * hu[c]
-                p[b] = s
+            costate(A, K, j, pb, hu, p)
     closed_loop(A, B, K, kff, True, d, X, U)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def costate(A, K, j, pb, hu, p):  # pragma: no cover - compiled
+    r"""The backward pass's costate :math:`p_j = A_j^T\bar p + K_j^Th_u`, into p (inlined where it is called)."""
+    for b in range(A.shape[2]):
+        s = 0.0
+        for a in range(A.shape[1]):
+            s += A[j, a, b] * pb[a]
+        for c in range(K.shape[1]):
+            s += K[j, c, b] * hu[c]
+        p[b] = s
 
 
 @_jit
@@ -323,4 +329,4 @@ def row_reach(A, B, Cx, Cu, out):  # pragma: no cover - compiled
             out[j, i] = s
 
 
-__all__ = ["affine_rollout", "closed_loop", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]
+__all__ = ["affine_rollout", "closed_loop", "costate", "factorize", "linear_rollout", "lq_solve", "reduced_gradient", "row_reach", "row_value", "row_values", "stage_gradients"]

@@ -48,7 +48,9 @@ class NMPCSettings:
         warm_duals: Also shift the previous call's QP multipliers into the first QP's
             dual guess. Off by default: measured on the paper runs and at N = 50, the
             shifted multipliers save no ProxSuite iteration at the median and now and
-            then stall a QP until its cold retry (``brachio bench``'s p99).
+            then stall a QP until its cold retry (``brachio bench``'s p99). The sparse
+            path shifts them whatever this says: they are its exact active set's guess
+            of the active set, which changes its work, not its plan.
         qp_solver: The QP backend (:func:`controllers.solvers.available`):
             ``"chain"`` (the dual active-set method first, ProxSuite when it gives
             up), ``"proxsuite"`` or ``"active_set"``.

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .riccati_kernels import costate
 from .solvers.active_set import forward
 
 _jit = numba.njit(cache=True, nogil=True)
@@ -81,13 +82,7 @@ def half_response(A, B, K, Lu, index, side, Cx, Cu, Y):  # pragma: no cover - co
             hu[c] = t
         forward(Lu[j], hu, Y[j])
         if j:
-            for b in range(nx):
-                t = 0.0
-                for a in range(nx):
-                    t += A[j, a, b] * pb[a]
-                for c in range(nu):
-                    t += K[j, c, b] * hu[c]
-                p[b] = t
+            costate(A, K, j, pb, hu, p)
             pb, p = p, pb
     return s
 
