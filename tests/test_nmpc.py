@@ -443,3 +443,25 @@ def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_o
     assert replace(NMPCSettings.paper(), horizon=5, qp_structure="sparse").structure == "sparse"
     with pytest.raises(ParamsError, match="qp_structure"):
         NMPCSettings(qp_structure="banded")
+
+
+def test_the_sparse_rti_guesses_its_active_set_from_the_last_plan_and_plans_the_same():
+    """RTI at N = 100 from paper-1: each QP after the first is given the last plan's multipliers shifted (whatever
+    warm_duals says), and its active set starts from them; the controls equal those of cold starts on the same states
+    to 1e-8, in fewer active-set steps."""
+    settings = replace(NMPCSettings.paper(), horizon=100, mode="rti", qp_structure="sparse", time_budget=math.inf)
+    assert not settings.warm_duals
+    warm, cold = NMPC(ROBOT, settings), NMPC(ROBOT, settings)
+    guesses = _spy(warm.stage_solver, "solve", lambda args, kwargs, result: (args[1] if len(args) > 1 else kwargs.get("warm")))
+    steps = {"warm": _spy(warm.stage_solver.active_set, "solve", lambda args, kwargs, result: result.iterations)}
+    solve = cold.stage_solver.active_set.solve
+    cold.stage_solver.active_set.solve = lambda qp, warm=None: solve(qp)
+    steps["cold"] = _spy(cold.stage_solver.active_set, "solve", lambda args, kwargs, result: result.iterations)
+    x = SCENARIOS["paper-1"].initial_state
+    for k in range(30):
+        u = warm(0.02 * k, x)
+        np.testing.assert_allclose(cold(0.02 * k, x), u, rtol=0, atol=1e-8)
+        assert warm.step_info()["status"] == cold.step_info()["status"] == "rti"
+        x = ROBOT.rk4_step(x, u, 0.02)
+    assert guesses[0] is None and all(g is not None and g.w is not None for g in guesses[1:])
+    assert sum(steps["cold"]) >= 10 and sum(steps["warm"]) < sum(steps["cold"])
