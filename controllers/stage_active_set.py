@@ -94,13 +94,16 @@ def _remove(drop, k, index, sides, mu, bvec, coef, stage, Y, gram):  # pragma: n
 
 
 @_jit
-def _warm_start(A, B, K, Lu, M, Pbar, d0, Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU):  # pragma: no cover - compiled
+def _warm_start(
+    A, B, K, Lu, M, Pbar, d0, Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU
+):  # pragma: no cover - compiled
     r"""Start from the guessed working set: the minimiser with its constraints as equalities, those of negative multiplier dropped.
 
     With :math:`\tilde N` the guessed constraints' signed normals and s their violations at the
     unconstrained minimiser :math:`z_0`, the multipliers solve :math:`G\mu = s`
     (:math:`G = \tilde N^TH^{-1}\tilde N`, :mod:`controllers.stage_gram`); while some
-    :math:`\mu_a < 0` the most negative one's constraint leaves and μ is solved again. The point
+    :math:`\mu_a < 0` their constraints leave (all at once: a round costs a Cholesky factor
+    of G) and μ is solved again. The point
     :math:`z = z_0 - H^{-1}\tilde N\mu` (one LQ solve) then meets the rest as equalities with
     μ ≥ 0: the optimum of the QP with those constraints alone, the dual-feasible pair the
     Goldfarb–Idnani steps start from. Moves X, U, cz there; returns how many are active (0: a
@@ -126,14 +129,14 @@ def _warm_start(A, B, K, Lu, M, Pbar, d0, Cx, Cu, l, u, lb, ub, X, U, cz, start,
             rvec[a] = bvec[a]
         forward(F[:k, :k], rvec[:k], rvec[:k])
         backward(F[:k, :k], rvec[:k], rvec[:k])
-        drop = -1
-        for a in range(k):
-            if rvec[a] < 0.0 and (drop < 0 or rvec[a] < rvec[drop]):
-                drop = a
-        if drop < 0:
+        negative = False
+        for a in range(k - 1, -1, -1):  # from the end, so that removing one moves none still to test
+            if rvec[a] < 0.0:
+                negative = True
+                _remove(a, k, index, sides, rvec, bvec, mu, stage, Y, gram)
+                k -= 1
+        if not negative:
             break
-        _remove(drop, k, index, sides, rvec, bvec, mu, stage, Y, gram)
-        k -= 1
     if k == 0:
         return 0
     for a in range(k):
@@ -218,7 +221,9 @@ def stage_active_set(
     t_index, t_side, t_coef = np.empty(2 * Kmax + 1, dtype=np.int64), np.empty(2 * Kmax + 1), np.empty(2 * Kmax + 1)
     k = 0
     if start.shape[0] and Kmax:
-        k = _warm_start(A, B, K, Lu, M, Pbar, d[:0], Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU)
+        k = _warm_start(
+            A, B, K, Lu, M, Pbar, d[:0], Cx, Cu, l, u, lb, ub, X, U, cz, start, start_side, index, sides, mu, stage, Y, gram, F, rvec, bvec, kff, qt, rt, DX, DU
+        )  # fmt: skip
         for a in range(k):
             active[index[a]] = True
     steps = 0
