@@ -8,9 +8,8 @@ inverse condensed Hessian made on the factors (:func:`controllers.stage_active_s
 A warm start's multipliers (the last QP's, shifted) are its guess of the active set
 (:func:`working_set`): it starts at the optimum with those constraints as equalities
 (those of negative multiplier dropped), so that a call adds only the constraints that
-changed; from N = 200 to 400 the active constraints of the closed loop grow with N
-(8 and 19 at the median) and a cold start's steps with them (16 and 33), which made the
-cost grow as N² (``docs/sparse.md``).
+changed. In a long horizon's closed loop the active constraints grow with N, and a cold
+start's steps with them: O(N) steps of O(N) each, the N² that ``docs/sparse.md`` measured.
 It is the same method as the condensed path's first try
 (:func:`controllers.active_set.dual_active_set`), so the two give the same solution
 to rounding: it is exact once the active set is found (no tolerance of an iterative
