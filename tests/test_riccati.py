@@ -136,3 +136,16 @@ def test_the_guessed_working_set_is_that_of_the_multipliers_above_the_tolerance(
     index, side = working_set(stages, WarmStart(w=w, w_box=w_box), 1e-9)
     assert index.tolist() == [2 * m + 1, N * m + 3] and side.tolist() == [1.0, -1.0]
     assert working_set(stages, None)[0].size == 0 and working_set(stages, WarmStart(w=np.ones(2)))[0].size == 0
+
+
+def test_a_guess_larger_than_the_room_gives_up_as_a_cold_start_does():
+    """With room for fewer constraints than are active, a guess of all of them (more than the room) gives up as the
+    cold start does, and the warm start's arrays stay within their room."""
+    from brachio.controllers.solvers import WarmStart
+
+    _, stages = _qps(50, 1)
+    exact = RiccatiSolver(max_active=200).solve(stages)
+    assert exact.extras["active"] == 6
+    cold = RiccatiSolver(max_active=3, fallback_max_n=0).solve(stages)
+    warm = RiccatiSolver(max_active=3, fallback_max_n=0).solve(stages, WarmStart(w=exact.w, w_box=exact.w_box))
+    assert not cold.found and not warm.found and cold.status == warm.status == "gave_up: too_many_active"
