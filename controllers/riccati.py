@@ -39,7 +39,7 @@ from brachio.exceptions import ParamsError
 from .solvers.active_set import SOLVED, STATUS
 from .qp import QPResult
 from .solvers import ChainSolver, WarmStart
-from .stage_active_set import stage_active_set
+from .stage_active_set import guessed_set, stage_active_set
 from .stage_qp import StageQP
 
 
@@ -100,20 +100,12 @@ def working_set(qp: StageQP, warm: WarmStart | None, tol: float = 0.0) -> tuple[
     Multipliers of the wrong size are no guess (a QP of another horizon). ``tol`` keeps an interior point's
     multipliers of the inactive rows (tiny, but none zero) out of the guess."""
     N, nu = qp.lb.shape
-    index, side = [], []
-    if warm is not None and warm.w is not None and np.shape(warm.w) == (qp.n_in,):
-        w = qp.stage_multipliers(warm.w).reshape(-1)
-        rows = np.flatnonzero(np.abs(w) > tol)
-        index.append(rows)
-        side.append(np.sign(w[rows]))
-    if warm is not None and warm.w_box is not None and np.shape(warm.w_box) == (N * nu,):
-        w_box = np.asarray(warm.w_box, dtype=float)
-        bounds = np.flatnonzero(np.abs(w_box) > tol)
-        index.append(qp.l.size + bounds)
-        side.append(np.sign(w_box[bounds]))
-    if not index:
-        return np.zeros(0, dtype=np.int64), np.zeros(0)
-    return np.concatenate(index).astype(np.int64), np.concatenate(side).astype(float)
+    w = warm.w if warm is not None and warm.w is not None and np.shape(warm.w) == (qp.n_in,) else _NONE
+    w_box = warm.w_box if warm is not None and warm.w_box is not None and np.shape(warm.w_box) == (N * nu,) else _NONE
+    return guessed_set(np.ascontiguousarray(w, dtype=float), qp.order, np.ascontiguousarray(w_box, dtype=float), float(tol))
+
+
+_NONE = np.zeros(0)
 
 
 class RiccatiSolver:

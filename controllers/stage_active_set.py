@@ -21,6 +21,26 @@ _jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
+def guessed_set(w, order, w_box, tol):  # pragma: no cover - compiled
+    """The constraints and sides (+1 upper, −1 lower: ProxSuite's signs) of the multipliers above ``tol`` in magnitude: the rows'
+    ``w`` in the condensed order (``order`` their stage numbers' places; or empty), then the bounds' ``w_box`` (or empty)."""
+    n_rows = order.shape[0]
+    index = np.empty(w.shape[0] + w_box.shape[0], dtype=np.int64)
+    side = np.empty(index.shape[0])
+    k = 0
+    for row in range(w.shape[0]):  # empty, or one a row
+        value = w[order[row]]
+        if abs(value) > tol:
+            index[k], side[k] = row, 1.0 if value > 0.0 else -1.0
+            k += 1
+    for bound in range(w_box.shape[0]):
+        if abs(w_box[bound]) > tol:
+            index[k], side[k] = n_rows + bound, 1.0 if w_box[bound] > 0.0 else -1.0
+            k += 1
+    return index[:k], side[:k]
+
+
+@_jit
 def _most_violated(cz, l, u, U, lb, ub, active, tol):  # pragma: no cover - compiled
     """The inactive constraint violated most (index, side +1 upper / −1 lower, violation), or index −1."""
     N, m = cz.shape
@@ -334,4 +354,4 @@ def stage_active_set(
     return SOLVED, steps, k
 
 
-__all__ = ["stage_active_set"]
+__all__ = ["guessed_set", "stage_active_set"]
