@@ -4,7 +4,12 @@ r"""A structure-exploiting solver of the multiple-shooting QP: Riccati factors i
 active constraint: one Riccati factorisation of the stage blocks
 (:func:`controllers.riccati_kernels.factorize`), the unconstrained minimiser by one
 LQ solve, then Goldfarb and Idnani's dual active-set steps with every product by the
-inverse condensed Hessian made by an LQ solve (:func:`controllers.stage_active_set.stage_active_set`).
+inverse condensed Hessian made on the factors (:func:`controllers.stage_active_set.stage_active_set`).
+A warm start's multipliers (the last QP's, shifted) are its guess of the active set
+(:func:`working_set`): it starts at the optimum with those constraints as equalities
+(those of negative multiplier dropped), so that a call adds only the constraints that
+changed. In a long horizon's closed loop the active constraints grow with N, and a cold
+start's steps with them: O(N) steps of O(N) each, the N² that ``docs/sparse.md`` measured.
 It is the same method as the condensed path's first try
 (:func:`controllers.active_set.dual_active_set`), so the two give the same solution
 to rounding: it is exact once the active set is found (no tolerance of an iterative
@@ -34,7 +39,7 @@ from brachio.exceptions import ParamsError
 from .solvers.active_set import SOLVED, STATUS
 from .qp import QPResult
 from .solvers import ChainSolver, WarmStart
-from .stage_active_set import stage_active_set
+from .stage_active_set import guessed_set, stage_active_set
 from .stage_qp import StageQP
 
 
@@ -87,6 +92,22 @@ class StageQPResult(QPResult):
         return float(np.max(np.abs(qp.stationarity_vector(self.z, self.w, self.w_box))))
 
 
+def working_set(qp: StageQP, warm: WarmStart | None, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The active set that ``warm``'s multipliers guess, in the numbering of :func:`stage_active_set`: the constraints
+    and sides (+1 upper, −1 lower: ProxSuite's signs) of the multipliers above ``tol`` in magnitude; empty without any
+    (a cold start).
+
+    Multipliers of the wrong size are no guess (a QP of another horizon). ``tol`` keeps an interior point's
+    multipliers of the inactive rows (tiny, but none zero) out of the guess."""
+    N, nu = qp.lb.shape
+    w = warm.w if warm is not None and warm.w is not None and np.shape(warm.w) == (qp.n_in,) else _NONE
+    w_box = warm.w_box if warm is not None and warm.w_box is not None and np.shape(warm.w_box) == (N * nu,) else _NONE
+    return guessed_set(np.ascontiguousarray(w, dtype=float), qp.order, np.ascontiguousarray(w_box, dtype=float), float(tol))
+
+
+_NONE = np.zeros(0)
+
+
 class RiccatiSolver:
     """Solve :class:`StageQP` s by the method of the module docstring.
 
@@ -130,7 +151,8 @@ class RiccatiSolver:
         self.fallback.reset()
 
     def solve(self, qp: StageQP, warm: WarmStart | None = None) -> QPResult:
-        """Solve ``qp``. The warm start (the QP backends' signature) is passed to the fallback only.
+        """Solve ``qp``. The warm start's multipliers are the method's guess of the active set
+        (:func:`working_set`: only the work depends on it, not the solution); it is passed to the fallback too.
 
         Returns:
             A :class:`StageQPResult` (``extras["method"]``: ``"riccati_active_set"``),
@@ -143,9 +165,10 @@ class RiccatiSolver:
         K, Lu = np.empty((N, nu, nx)), np.empty((N, nu, nu))
         X, U = np.empty((N, nx)), np.empty((N, nu))
         w, w_box = np.empty((N, m)), np.empty((N, nu))
+        start, start_side = working_set(qp, warm, self._eps_abs)
         status, steps, active = stage_active_set(
             qp.A, qp.B, qp.Q, qp.M, qp.R, qp.q, qp.r, qp.Cx, qp.Cu, qp.l, qp.u, qp.lb, qp.ub, qp.defects_or_none(),
-            self.max_active, self._eps_abs, K, Lu, X, U, w, w_box,
+            self.max_active, self._eps_abs, K, Lu, X, U, w, w_box, start, start_side,
         )  # fmt: skip
         if status != SOLVED and qp.n > self.fallback_max_n:
             return StageQPResult(qp=qp, found=False, iterations=steps, status=f"gave_up: {STATUS[status]}", extras={"active": active})  # type: ignore[arg-type]
@@ -156,4 +179,4 @@ class RiccatiSolver:
         return StageQPResult.of_stages(qp, U, w, w_box, steps, "solved", {"method": "riccati_active_set", "active": active}, X)
 
 
-__all__ = ["RiccatiSolver", "StageQPResult"]
+__all__ = ["RiccatiSolver", "StageQPResult", "working_set"]
