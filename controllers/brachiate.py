@@ -50,7 +50,7 @@ from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
-from .recovery import brake_and_return, plannable, wrap_passive
+from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
@@ -91,11 +91,13 @@ class BrachiateSettings:
         ahead_share: With ``real_time``, the part of a call's time budget, tracking
             included, that it may fill with refining the next swing's plan; the rest is
             left free, so that calls stay well under the budget.
-        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on calls
-            whose own solve took at most this many QPs (open-loop calls take none), once
-            it has ``ahead_min_iterations``: the calls that take both are the slowest
-            (docs/line.md, third session).
-        ahead_min_iterations: SQP iterations of the next swing's plan before ``ahead_max_qps`` applies.
+        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on tracking
+            and open-loop calls whose own solve took at most this many QPs (open-loop calls
+            take none), never on a swing's first call: the calls that take both are the
+            slowest (docs/line.md, third and fourth sessions).
+        ahead_min_iterations: SQP iterations the next swing's plan gets in any case: once the
+            calls left in the swing are no more than the iterations it still lacks, every call
+            refines it, whatever its own QPs.
         real_time: Hold every call after the run's first plan to the NMPC's time budget
             (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
             and the next swing's plan gets what is left of ``ahead_share``. Off by
@@ -131,6 +133,11 @@ class BrachiateSettings:
         recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
             whether a plan is worth trying (:func:`~controllers.recovery.plannable`) and
             in the plan's last knot (:class:`~controllers.arrival.StoppableArrival`).
+        brake_guess: Start a cold plan (after a miss, or once the recovery lets one be
+            tried) from the recovery's brake along its own rollout
+            (:func:`~controllers.recovery.brake_guess`) rather than from zero torques.
+        ahead_brake_guess: Start the next swing's plan (:mod:`controllers.swing_ahead`) from the
+            same brake, along its rollout from the predicted catch, rather than from zero torques.
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -154,6 +161,8 @@ class BrachiateSettings:
     recover_stiffness: float = 60.0
     recover_inset: float = 0.2
     recover_deceleration: float = 20.0
+    brake_guess: bool = True
+    ahead_brake_guess: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -220,9 +229,11 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration))
+        brake = (s.recover_inset, s.recover_stiffness, s.recover_gain) if s.ahead_brake_guess else None
+        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration), brake)
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
+        self._moved = False  # no call yet: the first plan starts at rest
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -230,6 +241,7 @@ class Brachiate(Controller):
         self._us = None
         self._plan_now = True
         self._arrival, self._timed = None, False
+        self._moved = False  # no call yet: the first plan starts at rest
         self.ahead.forget()
 
     def on_grip(self, grip) -> None:
@@ -261,9 +273,9 @@ class Brachiate(Controller):
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
         x = wrap_passive(self.grip.robot, x) if self.settings.keep_turns else np.concatenate([wrap(x[:3]), x[3:]])
         u = self._control(x, deadline)
+        self._moved = True
         nxt = self.target_grasp
-        light = self._info.get("qps", 0) <= self.settings.ahead_max_qps or self.ahead.iterations < self.settings.ahead_min_iterations
-        if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (light or self.settings.real_time):
+        if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (self._light() or self.settings.real_time):
             ahead = None  # one SQP iteration, whatever it takes: the run does not depend on the clock
             if self.settings.real_time:
                 spent = time.thread_time() - start
@@ -271,9 +283,21 @@ class Brachiate(Controller):
             before = time.thread_time()
             self.ahead.refine(self.grip.robot, self._arrival, nxt, ahead)
             self._info["ahead_iterations"] = self.ahead.iterations
+            self._info["ahead_failed"] = self.ahead.failed
             self._info["ahead_cpu_time"] = time.thread_time() - before
         self._info["cpu_time"] = time.thread_time() - start
         return u
+
+    def _light(self) -> bool:
+        """Refine the next swing's plan on this call (without ``real_time``): the call's own solve took at
+        most ``ahead_max_qps`` QPs and was not the swing's first, or the calls left in the swing are
+        too few for the plan's ``ahead_min_iterations`` otherwise (docs/line.md, fourth session)."""
+        s = self.settings
+        if self._info.get("phase") in ("track", "open_loop") and self._info.get("qps", 0) <= s.ahead_max_qps:
+            return True
+        owed = s.ahead_min_iterations - self.ahead.iterations
+        left = 0 if self._us is None else self._us.shape[0] // max(s.nmpc.shift, 1)
+        return owed > 0 and left <= owed
 
     def _control(self, x: np.ndarray, deadline: Deadline) -> np.ndarray:
         nxt = self.target_grasp
@@ -301,8 +325,11 @@ class Brachiate(Controller):
                 if not self._plannable(x):  # a cold plan would be infeasible: not tried
                     return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
+                if self.settings.brake_guess and self._moved:  # the run's first plan, at rest, from zero torques
+                    s = self.settings
+                    self._us = brake_guess(self.grip.robot, x, s.knots, s.nmpc.dt, s.recover_inset, s.recover_stiffness, s.recover_gain)
             self._plan_now = False
-            u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline)
+            u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline, guess_fallback=warm)
             self._info["from_ahead"] = warm
             return u
         remaining = self._us.shape[0]
@@ -320,7 +347,11 @@ class Brachiate(Controller):
         hand = self.grip.robot.end_effector(x[: self.grip.robot.nq])
         return bool(np.hypot(*(hand - self.grip.target(grasp))) <= self.settings.extend_radius)
 
-    def _solve(self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline) -> np.ndarray:
+    def _solve(
+        self, x: np.ndarray, grasp: int, horizon: int, iterations: int, phase: str, deadline: Deadline, guess_fallback: bool = True
+    ) -> np.ndarray:
+        """One NMPC solve over ``horizon`` knots from ``x``; a failure is met by the guess (``guess_fallback``,
+        when there is one and the state is plannable) or by the recovery."""
         # The actuated angles are not wrapped: one turn round is out of the limits (controllers/recovery.py).
         settings = replace(
             self.settings.nmpc,
@@ -334,14 +365,14 @@ class Brachiate(Controller):
         add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
         guess = None if self._us is None else self._us
         try:
-            plan = self.nmpc.solve(x, guess, deadline=deadline)
+            plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)
             us, status, cost, qps, soft = plan.us, plan.status, plan.cost, plan.iterations, plan.soft_qps
             self._arrival = plan.xs[-1]
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan, or a failed re-solve from a state no plan can keep within the
             # limits: the recovery, and a new plan once one is worth trying; a failed
             # re-solve otherwise: the plan so far.
-            if guess is None or not self._plannable(x):
+            if guess is None or not guess_fallback or not self._plannable(x):
                 u = self._recover(x, f"fallback: {str(failure)[:80]}")
                 self._info["horizon"] = horizon
                 return u

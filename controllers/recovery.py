@@ -88,4 +88,26 @@ def brake_and_return(robot: Robot, x: np.ndarray, q_margin: float, stiffness: fl
     return np.clip(u, -robot.tau_max, robot.tau_max)
 
 
-__all__ = ["brake_and_return", "plannable", "stopping_angles", "wrap_passive"]
+def brake_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, q_margin: float, stiffness: float, gain: float) -> np.ndarray:
+    r"""Torques (knots, nu) [N·m] of :func:`brake_and_return` along its own closed-loop RK4 rollout
+    from ``x`` at steps of ``dt`` [s]: the guess of a swing planned cold from a moving state.
+
+    From zero torques the rollout of a robot that is still swinging (after a miss, or after a
+    catch that left the body turning) runs through the angle bounds, and the first QP, with those
+    bounds linearised there, was primal infeasible (robot-0, docs/line.md fourth session). The
+    brake's rollout stays within them when the robot can be stopped: a first linearisation
+    near a feasible point. At rest, inside the bounds, it is zero torques.
+    """
+    us = np.zeros((knots, robot.nu))
+    state = np.array(x, dtype=float)
+    for k in range(knots):
+        us[k] = brake_and_return(robot, state, q_margin, stiffness, gain)
+        xs = robot.rk4_rollout(state, us[k : k + 1], dt)[0]
+        state = xs[-1]
+        if not np.all(np.isfinite(state)):
+            us[k + 1 :] = 0.0
+            break
+    return us
+
+
+__all__ = ["brake_and_return", "brake_guess", "plannable", "stopping_angles", "wrap_passive"]

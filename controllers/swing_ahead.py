@@ -29,8 +29,12 @@ from brachio.travel import other_root
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .recovery import brake_guess
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
+
+BACKOFF = 4
+"""Most calls a failed refinement of the next swing's plan waits before it is tried again."""
 
 
 def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -> None:
@@ -89,22 +93,29 @@ class SwingAhead:
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
         arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
+        brake: (inset [rad], k_p [N·m/rad], k_d [N·m·s/rad]) of the recovery's brake, whose torques along
+            its own rollout (:func:`controllers.recovery.brake_guess`) start the plan; None: zero torques.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
         us: The plan's torques (knots, nu) [N·m], or None before its first iteration.
         x0: The predicted state after the catch, in the new root's coordinates.
         iterations: SQP iterations spent on this plan so far.
+        failures: Refinements of this plan that failed in a row; after one, the next
+            ``min(failures, BACKOFF)`` refinements are skipped, and after two the plan restarts
+            from zero torques.
+        failed, skipped: Failed refinements, and refinements skipped after a failure, in the run.
     """
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None] = (None, None),
+        arrival: tuple[float | None, float | None] = (None, None), brake: tuple[float, float, float] | None = None,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots = line, settings, knots
-        self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
+        self.qp_max_iter, self.active_set_max, self.arrival, self.brake = qp_max_iter, active_set_max, arrival, brake
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
+        self.failed = self.skipped = 0  # failed refinements, and refinements skipped after one, in the run
         self.forget()
 
     def forget(self) -> None:
@@ -113,6 +124,8 @@ class SwingAhead:
         self.us: np.ndarray | None = None
         self.x0: np.ndarray | None = None
         self.iterations = 0
+        self.failures = 0  # failed refinements in a row
+        self._wait = 0  # refinements to skip after a failure
 
     def _models(self, robot: Robot) -> tuple[FloatingRobot, Robot]:
         """The floating model of ``robot`` (for the impact) and the robot rooted at its other hand."""
@@ -137,6 +150,10 @@ class SwingAhead:
         if self.grasp != target_grasp:
             self.forget()
             self.grasp = target_grasp
+        if self._wait > 0:  # backing off after a failure
+            self._wait -= 1
+            self.skipped += 1
+            return
         floating, other = self._models(robot)
         x0 = floating.catch(arrival[:3], arrival[3:]).x_after
         self.x0 = np.concatenate([wrap(x0[:3]), x0[3:]])
@@ -158,10 +175,21 @@ class SwingAhead:
             self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
+        if self.us is None and self.brake is not None:
+            self.us = brake_guess(other, self.x0, self.knots, self.settings.dt, *self.brake)
         try:
-            plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
+            plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
-            return  # kept as it was: the next call tries again
+            # Kept as it was, and tried again after ``failures`` calls (at most BACKOFF): a failed
+            # QP costs as much as several solved ones (robot-0 retried one at 36-62 ms a call for a
+            # whole swing, docs/line.md fourth session); a second failure in a row restarts it cold.
+            self.failures += 1
+            self.failed += 1
+            self._wait = min(self.failures, BACKOFF)
+            if self.failures >= 2:
+                self.us = None
+            return
+        self.failures = 0
         self.us = plan.us
         self.iterations += plan.iterations
 

@@ -76,11 +76,13 @@ def test_the_next_swing_is_planned_during_the_current_one_from_the_catch_it_pred
     from brachio.impact import FloatingRobot
     from brachio.reroot import wrap
 
-    gait, plant = _gait(UNHURRIED)
+    gait, plant = _gait(replace(UNHURRIED, ahead_max_qps=2))  # every tracking call light (2 QPs at most)
     x = start_state(PARAMS, LINE)
-    for k in range(3):
+    gait(0.0, x)
+    assert gait.step_info()["phase"] == "plan" and "ahead_iterations" not in gait.step_info()  # not on a swing's first call
+    for k in range(1, 4):
         gait(0.02 * k, x)
-        assert gait.step_info()["ahead_iterations"] == k + 1  # one SQP iteration a call
+        assert gait.step_info()["phase"] == "track" and gait.step_info()["ahead_iterations"] == k  # one SQP iteration a call
     assert gait.ahead.grasp == 3 and gait.ahead.us.shape == (50, 2)
     after = FloatingRobot(plant.robot).catch(gait._arrival[:3], gait._arrival[3:]).x_after
     np.testing.assert_allclose(gait.ahead.x0, np.concatenate([wrap(after[:3]), after[3:]]), atol=1e-12)
@@ -195,3 +197,19 @@ def test_by_default_a_turn_round_is_wrapped_and_planned_from():
     x[2] += 2 * np.pi
     gait(0.0, x)
     assert gait.step_info()["phase"] == "plan" and not gait.step_info()["fallback"]
+
+
+def test_the_next_swing_is_refined_on_heavy_calls_only_when_the_swing_would_end_before_its_minimum_iterations():
+    """Tracking calls of two QPs leave the plan made ahead alone until the calls left are no more than the
+    iterations it still lacks; from then on every call refines it, so that it has them at the catch."""
+    settings = replace(UNHURRIED, swing_time=0.2, ahead_max_qps=0, ahead_min_iterations=4, min_horizon=1)
+    gait, _ = _gait(settings)
+    x = start_state(PARAMS, LINE)
+    gait(0.0, x)  # the plan: 10 knots
+    iterations = []
+    for k in range(1, 10):
+        gait(0.02 * k, x)
+        iterations.append(gait.ahead.iterations)
+    # 9 knots left after the first call; owed 4: calls refine once 4 or fewer knots are left (the 6th call on).
+    assert iterations[:4] == [0, 0, 0, 0]
+    assert iterations[-1] >= 4

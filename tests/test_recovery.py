@@ -3,7 +3,7 @@
 import numpy as np
 
 from brachio import RobotParams
-from brachio.controllers.recovery import brake_and_return, plannable, stopping_angles, wrap_passive
+from brachio.controllers.recovery import brake_and_return, brake_guess, plannable, stopping_angles, wrap_passive
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -47,3 +47,16 @@ def test_only_the_grip_angle_is_wrapped():
     """The passive joint one turn round is the same pose; the motors' joints keep their turns."""
     x = _state([-np.pi / 2 + 2 * np.pi, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1.0, 2.0, 3.0])
     np.testing.assert_allclose(wrap_passive(ROBOT, x), _state([-np.pi / 2, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1, 2, 3]))
+
+
+def test_the_brake_guess_is_the_brake_along_its_own_rollout_and_zero_at_rest():
+    """Each knot's torque is the brake at the state the guess itself reaches; hanging at rest it is zero torques."""
+    np.testing.assert_allclose(brake_guess(ROBOT, HANGING, 10, 0.02, 0.2, 60.0, 10.0), np.zeros((10, 2)), atol=1e-12)
+    x = _state([-1.2, 0.8, 0.3], [2.0, -6.0, 8.0])
+    us = brake_guess(ROBOT, x, 25, 0.02, 0.2, 60.0, 10.0)
+    xs = ROBOT.rk4_rollout(x, us, 0.02)[0]
+    for k in (0, 7, 24):
+        np.testing.assert_allclose(us[k], brake_and_return(ROBOT, xs[k], 0.2, 60.0, 10.0), atol=1e-9)
+    assert np.all(np.abs(us) <= 30.0)
+    a = ROBOT.actuated
+    assert np.abs(xs[-1][3:][a]).max() < 0.5 * np.abs(x[3:][a]).max()  # the motors' joints brought nearly to rest

@@ -6,7 +6,8 @@ from brachio import RobotParams
 from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
 from brachio.controllers.soft import QP_ITERATION_LIMITS
-from brachio.controllers.swing_ahead import SwingAhead, limit_qps
+from brachio.controllers.swing_ahead import BACKOFF, SwingAhead, limit_qps
+from brachio.exceptions import SolveFailed
 from brachio.line import Line
 from brachio.robot import Robot
 
@@ -37,3 +38,57 @@ def test_without_a_deadline_each_refine_is_one_sqp_iteration_and_the_same_every_
             assert ahead.iterations == k + 1 and ahead.grasp == 3
         plans.append(ahead.us.copy())
     np.testing.assert_array_equal(plans[0], plans[1])
+
+
+def test_a_failed_refinement_backs_off_and_a_second_failure_in_a_row_restarts_the_plan_cold():
+    """After the n-th failure in a row the next min(n, BACKOFF) refinements are skipped; after two, the plan is dropped."""
+    settings = BrachiateSettings()
+    arrival = np.array([-np.pi / 3, 2 * np.pi / 3, -np.pi / 6, 0.0, 0.0, 0.0])
+    ahead = SwingAhead(LINE, settings.nmpc, settings.knots, settings.qp_max_iter, settings.active_set_max)
+    ahead.refine(ROBOT, arrival, 2)
+    assert ahead.us is not None and ahead.iterations == 1
+    solve, calls = ahead.nmpc.solve, []
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        raise SolveFailed("QP not solved: primal_infeasible")
+
+    ahead.nmpc.solve = failing
+    pattern = []
+    for _ in range(1 + 1 + 1 + 2 + 1):
+        before = len(calls)
+        ahead.refine(ROBOT, arrival, 2)
+        pattern.append(len(calls) - before)
+    assert pattern == [1, 0, 1, 0, 0, 1]  # fail, wait 1, fail, wait 2, fail
+    assert ahead.failures == 3 and ahead.failed == 3 and ahead.skipped == 3 and ahead.us is None
+    assert BACKOFF >= 2
+    ahead.nmpc.solve = solve
+    for _ in range(3):
+        ahead.refine(ROBOT, arrival, 2)  # the wait of 3, then a success from zero torques
+    ahead.refine(ROBOT, arrival, 2)
+    assert ahead.failures == 0 and ahead.us is not None
+
+
+def test_with_a_brake_the_plan_starts_from_the_brake_along_the_predicted_catch():
+    """A brake given: the first refinement's guess is brake_guess from the predicted state after the catch."""
+    from brachio.controllers.recovery import brake_guess
+
+    settings = BrachiateSettings()
+    arrival = np.array([-np.pi / 3, 2 * np.pi / 3, -np.pi / 6, 1.0, -2.0, 3.0])
+    brake = (0.2, 60.0, 10.0)
+    ahead = SwingAhead(LINE, settings.nmpc, settings.knots, settings.qp_max_iter, settings.active_set_max, brake=brake)
+    seen = []
+    solve = None
+
+    def spy(x0, us, **kwargs):
+        seen.append(None if us is None else np.array(us))
+        return solve(x0, us, **kwargs)
+
+    ahead.refine(ROBOT, arrival, 2)  # builds the NMPC
+    ahead.forget()
+    ahead.grasp = 3
+    solve = ahead.nmpc.solve
+    ahead.nmpc.solve = spy
+    ahead.refine(ROBOT, arrival, 2)
+    other = ahead._models(ROBOT)[1]
+    np.testing.assert_allclose(seen[0], brake_guess(other, ahead.x0, settings.knots, settings.nmpc.dt, *brake))
