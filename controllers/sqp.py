@@ -40,6 +40,7 @@ class SQP:
         w_box: np.ndarray | None = None,
         prepared: HorizonData | None = None,
         deadline: Deadline | None = None,
+        final_check: bool = True,
     ) -> Plan:
         """Solve the horizon from ``x0`` by SQP (or one RTI step).
 
@@ -70,6 +71,11 @@ class SQP:
                 guess, and ``us`` is ignored.
             deadline: When to stop (:class:`~brachio.controllers.budget.Deadline`); None
                 for no time limit.
+            final_check: False: once ``max_iterations`` QPs are solved, the last step's
+                rollout is integrated without derivatives and not linearised again for the
+                convergence test, which only its status would use: the same iterate, status
+                ``max_iter`` (a 1-iteration call saves one rollout's derivatives and one
+                linearisation, ``docs/line.md`` fourth session).
 
         Returns:
             The :class:`Plan`.
@@ -121,6 +127,8 @@ class SQP:
             # compiled call (HorizonProblem.kkt_residuals, the same numbers), the QP
             # built only when it fails.
             qp = None
+            if not final_check and iterations >= settings.max_iterations and iterations > 0:
+                break  # status "max_iter": the test would only set the status (final_check)
             if iterations >= 2 and not rti:
                 if sparse:  # the multiple-shooting QP costs O(N): the test is made on it
                     qp = problem.linearize_stages(data)
@@ -226,7 +234,8 @@ class SQP:
                 # defects whose penalty rejects it (docs/sparse.md), near one it is taken.
                 for closed in (False, True) if sparse else (True,):
                     if closed:
-                        trial = problem.rollout(x0, trial_us, derivatives=alpha == 1.0 or sparse)
+                        last = not final_check and iterations >= settings.max_iterations
+                        trial = problem.rollout(x0, trial_us, derivatives=(alpha == 1.0 and not last) or sparse)
                     else:
                         trial = shooting.stepped(problem, data, dX, alpha, trial_us)
                     trial_cost, trial_violation = problem.cost_and_violation(trial, data.free_rows)
