@@ -73,7 +73,8 @@ class SQP:
                 for no time limit.
             final_check: False: once ``max_iterations`` QPs are solved, the last step's
                 rollout is integrated without derivatives and not linearised again for the
-                convergence test, which only its status would use: the same iterate, status
+                convergence test, which only its status would use: the same torques (the states to
+                rounding: the plain rollout's arithmetic is not the derivative one's), status
                 ``max_iter`` (a 1-iteration call saves one rollout's derivatives and one
                 linearisation, ``docs/line.md`` fourth session).
 

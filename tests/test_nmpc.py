@@ -443,3 +443,21 @@ def test_qp_structure_auto_is_condensed_for_short_horizons_and_sparse_for_long_o
     assert replace(NMPCSettings.paper(), horizon=5, qp_structure="sparse").structure == "sparse"
     with pytest.raises(ParamsError, match="qp_structure"):
         NMPCSettings(qp_structure="banded")
+
+
+@pytest.mark.parametrize("iterations", [1, 2])
+def test_without_the_final_check_the_last_step_is_the_same_and_integrated_once_without_derivatives(iterations):
+    """final_check=False: the same torques as with the check, status max_iter, and one derivative rollout fewer
+    (the states of the plain rollout agree to rounding: its arithmetic is not the derivative rollout's)."""
+    x0 = SCENARIOS["paper-2"].initial_state
+    plans, derivative_rollouts = [], []
+    for final_check in (True, False):
+        nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), max_iterations=iterations))
+        notes = _spy(nmpc.problem, "rollout", lambda args, kwargs, result: bool(kwargs.get("derivatives")))
+        plans.append(nmpc.solve(x0, final_check=final_check))
+        derivative_rollouts.append(sum(notes))
+    np.testing.assert_array_equal(plans[0].us, plans[1].us)
+    np.testing.assert_allclose(plans[0].xs, plans[1].xs, rtol=0, atol=1e-12)  # the plain rollout's rounding
+    assert plans[0].iterations == plans[1].iterations == iterations
+    assert plans[1].status == "max_iter"
+    assert derivative_rollouts[1] == derivative_rollouts[0] - 1
