@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -46,162 +46,14 @@ from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 
-from .arrival import ArrivalPosture, add_arrival
+from .arrival import add_arrival
+from .brachiate_settings import BrachiateSettings
 from .budget import Deadline
 from .controller import Controller
-from .nmpc import NMPC, NMPCSettings
+from .nmpc import NMPC
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
-
-
-def _swing_settings() -> NMPCSettings:
-    """The swing's NMPC: RK4 prediction at 20 ms, terminal weights on the hand, converged SQP."""
-    return replace(
-        NMPCSettings.reach(),
-        Q=(1e-3, 1e-3),
-        R=(1e-3, 1e-3),
-        S=1e-3,
-        Q_terminal=(1000.0, 1000.0),
-        R_terminal=(30.0, 30.0),
-        mode="sqp",
-        max_iterations=30,
-        # Keep the plan 0.05 rad inside the angle limits: the 2.5 ms plant departs from the
-        # 20 ms prediction, and a plan on the bound (the reach preset's 2 mrad) let the
-        # body pass it at the arrival (seed 1, docs/line.md third session).
-        q_margin=0.05,
-        # A failed plan is met by the recovery and a new plan (below), not by the elastic QP:
-        # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
-        # row on the irregular lines.
-        soft_limits=False,
-    )
-
-
-@dataclass(frozen=True)
-class BrachiateSettings:
-    """Settings of the gait layer.
-
-    Attributes:
-        nmpc: The swing's NMPC settings; its horizon and target are set here.
-        swing_time: Duration [s] of a planned swing, from its first call to the arrival.
-        tracking_iterations: SQP iterations of each call after the swing's first.
-        plan_iterations: SQP iterations of a swing's first call when it starts from the
-            plan made ahead (:mod:`controllers.swing_ahead`).
-        plan_ahead: Plan the next swing during the current one; False plans each swing
-            to convergence at its first call, which is not a real-time call.
-        ahead_share: With ``real_time``, the part of a call's time budget, tracking
-            included, that it may fill with refining the next swing's plan; the rest is
-            left free, so that calls stay well under the budget.
-        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on tracking
-            and open-loop calls whose own solve took at most this many QPs (open-loop calls
-            take none), never on a swing's first call: the calls that take both are the
-            slowest (docs/line.md, third and fourth sessions).
-        ahead_min_iterations: SQP iterations the next swing's plan gets in any case: once the
-            calls left in the swing are no more than the iterations it still lacks, every call
-            refines it, whatever its own QPs.
-        real_time: Hold every call after the run's first plan to the NMPC's time budget
-            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
-            and the next swing's plan gets what is left of ``ahead_share``. Off by
-            default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell short
-            of 20 in a row with it, made 23 without; ``docs/line.md``). Off, no decision
-            reads a clock (each call refines the next swing's plan by one SQP
-            iteration), so a run is reproducible.
-        min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
-        extend_radius: A swing whose horizon runs out with the hand this close to its
-            grasp point [m] is extended by ``extend_time`` (a short horizon from the
-            state, at most ``max_extensions`` times in a row) rather than planned again
-            from scratch: the arrival missed the capture circle by a little.
-        extend_time: Duration [s] of an extension.
-        max_extensions: Extensions in a row before the swing is planned again.
-        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs.
-        active_set_max: Most active constraints of a swing QP that the dual active-set
-            method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
-            the chain's default is 10).
-        arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
-            w of straight down, so that the next root starts inside its angle bounds
-            (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
-        keep_turns: Plan from the motor joints' angles as they are, so that one turn round
-            is out of the limits and the recovery turns it back; False (the default)
-            wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
-            round is then planned from and not undone (the run records the unwrapped
-            angles; ``docs/line.md`` third session compares the two).
-        recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
-            planned (:func:`~controllers.recovery.brake_and_return`).
-        recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
-        recover_inset: How far inside its bound [rad] the recovery pushes such a joint back:
-            more than the plan's ``q_margin``, so that it does not settle on the edge of
-            what :func:`~controllers.recovery.plannable` accepts.
-        recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
-            whether a plan is worth trying (:func:`~controllers.recovery.plannable`) and
-            in the plan's last knot (:class:`~controllers.arrival.StoppableArrival`).
-        brake_guess: Start a cold plan (after a miss, or once the recovery lets one be
-            tried) from the recovery's brake along its own rollout
-            (:func:`~controllers.recovery.brake_guess`) rather than from zero torques.
-        ahead_brake_guess: Start the next swing's plan (:mod:`controllers.swing_ahead`) from the
-            same brake, along its rollout from the predicted catch, rather than from zero torques.
-    """
-
-    nmpc: NMPCSettings = None  # type: ignore[assignment]
-    swing_time: float = 1.0
-    tracking_iterations: int = 2
-    plan_iterations: int = 3
-    plan_ahead: bool = True
-    ahead_share: float = 0.5
-    ahead_max_qps: int = 1
-    ahead_min_iterations: int = 10
-    real_time: bool = False
-    min_horizon: int = 3
-    extend_radius: float = 0.15
-    extend_time: float = 0.2
-    max_extensions: int = 3
-    qp_max_iter: int = 100
-    active_set_max: int = 100
-    arrival_width: float | None = 1.3
-    keep_turns: bool = False
-    recover_gain: float = 10.0
-    recover_stiffness: float = 60.0
-    recover_inset: float = 0.2
-    recover_deceleration: float = 20.0
-    brake_guess: bool = True
-    ahead_brake_guess: bool = False
-
-    def __post_init__(self) -> None:
-        if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
-            raise ParamsError("ahead_share", self.ahead_share, "must be in (0, 1]")
-        if self.nmpc is None:
-            object.__setattr__(self, "nmpc", _swing_settings())
-        if not isinstance(self.nmpc, NMPCSettings):
-            raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
-        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ParamsError(name, value, f"must be a finite number >= 0 [{unit}]")
-        if not (isinstance(self.recover_deceleration, (int, float)) and math.isfinite(self.recover_deceleration)
-                and self.recover_deceleration > 0):  # fmt: skip
-            raise ParamsError("recover_deceleration", self.recover_deceleration, "must be > 0 [rad/s²]")
-        if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
-            raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
-        if self.swing_time < 2 * self.nmpc.dt:
-            raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
-        for name in ("extend_radius", "extend_time"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ParamsError(name, value, "must be a finite number >= 0")
-        if self.arrival_width is not None:
-            ArrivalPosture(self.arrival_width)  # validates it
-        if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
-            raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
-        if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
-            raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
-        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
-                     "ahead_min_iterations"):  # fmt: skip
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ParamsError(name, value, "must be an integer >= 1")
-
-    @property
-    def knots(self) -> int:
-        """Knots of a whole swing, N = swing_time / dt."""
-        return max(int(round(self.swing_time / self.nmpc.dt)), 2)
+from .under_line import HandUnderLine
 
 
 class Brachiate(Controller):
@@ -229,11 +81,13 @@ class Brachiate(Controller):
         self._plan_now = True
         self._info: dict[str, Any] = {}
         s = self.settings
-        brake = (s.recover_inset, s.recover_stiffness, s.recover_gain) if s.ahead_brake_guess else None
-        self.ahead = SwingAhead(line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration), brake)
+        self.ahead = SwingAhead(
+            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration), s.under_line_skip
+        )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
         self._moved = False  # no call yet: the first plan starts at rest
+        self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -242,6 +96,7 @@ class Brachiate(Controller):
         self._plan_now = True
         self._arrival, self._timed = None, False
         self._moved = False  # no call yet: the first plan starts at rest
+        self._failures, self._replan = 0, False
         self.ahead.forget()
 
     def on_grip(self, grip) -> None:
@@ -254,7 +109,7 @@ class Brachiate(Controller):
             self.nmpc.robot = grip.robot
         self._us = self.ahead.take(grip.grasp + 1)
         self._arrival = None
-        self._extended = 0
+        self._extended = self._failures = 0
         self._plan_now = True
 
     @property
@@ -363,6 +218,8 @@ class Brachiate(Controller):
         self.nmpc.settings = settings
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
+        if self.settings.under_line_skip is not None:  # the line's height in the grip's frame (the grip is up to the capture radius off it)
+            self.nmpc.problem.constraints.append(HandUnderLine(self.line.y - float(self.grip.position[1]), self.settings.under_line_skip))
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)
@@ -377,10 +234,23 @@ class Brachiate(Controller):
                 self._info["horizon"] = horizon
                 return u
             us, status, cost, qps, soft = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations, 0
+            self._failures += 1
+            if phase == "plan" or self._failures >= self.settings.replan_after:
+                # The plan made ahead does not fit the measured catch, or the tracking has failed
+                # replan_after times in a row: this call applies the plan so far, the next plans
+                # the swing cold from the state (seed 1 tracked a failed plan for 0.5 s, then
+                # missed: docs/line.md fourth session).
+                self._replan = True
+        else:
+            self._failures = 0
         lo, hi = self.nmpc.problem.control_bounds()
         u = np.clip(us[0], lo[: us.shape[1]], hi[: us.shape[1]])
         shift = settings.shift
         self._us = us[shift:] if us.shape[0] > shift else us[:0]
+        if self._replan:
+            self._replan, self._failures = False, 0
+            self._plan_now, self._us, self._arrival = True, None, None
+            self.ahead.forget()
         self._info = {
             "phase": phase, "status": status, "cost": cost, "horizon": horizon, "retries": self.retries,
             "fallback": status.startswith("fallback"), "qps": qps, "soft_qps": soft,

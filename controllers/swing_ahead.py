@@ -29,7 +29,7 @@ from brachio.travel import other_root
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
-from .recovery import brake_guess
+from .under_line import HandUnderLine
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
@@ -93,8 +93,8 @@ class SwingAhead:
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
         arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
-        brake: (inset [rad], k_p [N·m/rad], k_d [N·m·s/rad]) of the recovery's brake, whose torques along
-            its own rollout (:func:`controllers.recovery.brake_guess`) start the plan; None: zero torques.
+        under_line: The first knots left free of the hand's bound under the line
+            (:class:`controllers.under_line.HandUnderLine`, the line at the predicted grip's height); None for no such bound.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -109,10 +109,10 @@ class SwingAhead:
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None] = (None, None), brake: tuple[float, float, float] | None = None,
+        arrival: tuple[float | None, float | None] = (None, None), under_line: int | None = None,
     ) -> None:  # fmt: skip
-        self.line, self.settings, self.knots = line, settings, knots
-        self.qp_max_iter, self.active_set_max, self.arrival, self.brake = qp_max_iter, active_set_max, arrival, brake
+        self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
+        self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
         self.failed = self.skipped = 0  # failed refinements, and refinements skipped after one, in the run
@@ -175,8 +175,6 @@ class SwingAhead:
             self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
-        if self.us is None and self.brake is not None:
-            self.us = brake_guess(other, self.x0, self.knots, self.settings.dt, *self.brake)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
@@ -196,6 +194,8 @@ class SwingAhead:
     def _add_arrival(self) -> None:
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
+        if self.under_line is not None:  # the predicted grip is the grasp point itself, on the line
+            self.nmpc.problem.constraints.append(HandUnderLine(0.0, self.under_line))
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

@@ -109,19 +109,6 @@ def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
     assert gait.retries == 1 and info["phase"] == "plan" and not info["from_ahead"]
 
 
-@pytest.mark.parametrize(
-    "field, value",
-    [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
-     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
-     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
-     ("recover_inset", -0.1), ("arrival_width", 2.0)],
-)
-def test_bad_gait_settings_are_refused_by_name(field, value):
-    """Each setting is checked, and the error names it and its value."""
-    with pytest.raises(ParamsError, match=field):
-        BrachiateSettings(**{field: value})
-
-
 def test_without_planning_ahead_each_swing_is_planned_to_convergence_at_its_first_call():
     """plan_ahead=False, real_time=False: the old gait, every swing's first call an untimed converged SQP."""
     settings = BrachiateSettings(plan_ahead=False, real_time=False)
@@ -213,3 +200,36 @@ def test_the_next_swing_is_refined_on_heavy_calls_only_when_the_swing_would_end_
     # 9 knots left after the first call; owed 4: calls refine once 4 or fewer knots are left (the 6th call on).
     assert iterations[:4] == [0, 0, 0, 0]
     assert iterations[-1] >= 4
+
+
+def _failing(gait, fail):
+    """Make the gait's NMPC solve raise while ``fail()`` is true; returns the list of solve calls made."""
+    from brachio.exceptions import SolveFailed
+
+    solve, calls = gait.nmpc.solve, []
+
+    def wrapped(*args, **kwargs):
+        calls.append(1)
+        if fail():
+            raise SolveFailed("QP not solved: primal_infeasible")
+        return solve(*args, **kwargs)
+
+    gait.nmpc.solve = wrapped
+    return calls
+
+
+def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_call_plans_cold():
+    """The plan made ahead does not fit the catch: its first torque now, a cold plan from the state at the next call."""
+    gait, plant = _gait(UNHURRIED)
+    gait.ahead.grasp, gait.ahead.us = 2, np.full((50, 2), 1.5)  # as made during the previous swing
+    gait.on_grip(plant.grip())
+    calls = _failing(gait, lambda: len(calls) == 1)
+    x = start_state(PARAMS, LINE)
+    np.testing.assert_allclose(gait(0.0, x), [1.5, 1.5])
+    info = gait.step_info()
+    assert info["phase"] == "plan" and info["fallback"] and info["from_ahead"]
+    gait(0.02, x)
+    info = gait.step_info()
+    assert info["phase"] == "plan" and not info["fallback"] and not info["from_ahead"] and info["horizon"] == 50
+    assert gait.retries == 0  # not a missed swing
+

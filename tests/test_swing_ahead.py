@@ -68,27 +68,3 @@ def test_a_failed_refinement_backs_off_and_a_second_failure_in_a_row_restarts_th
     ahead.refine(ROBOT, arrival, 2)
     assert ahead.failures == 0 and ahead.us is not None
 
-
-def test_with_a_brake_the_plan_starts_from_the_brake_along_the_predicted_catch():
-    """A brake given: the first refinement's guess is brake_guess from the predicted state after the catch."""
-    from brachio.controllers.recovery import brake_guess
-
-    settings = BrachiateSettings()
-    arrival = np.array([-np.pi / 3, 2 * np.pi / 3, -np.pi / 6, 1.0, -2.0, 3.0])
-    brake = (0.2, 60.0, 10.0)
-    ahead = SwingAhead(LINE, settings.nmpc, settings.knots, settings.qp_max_iter, settings.active_set_max, brake=brake)
-    seen = []
-    solve = None
-
-    def spy(x0, us, **kwargs):
-        seen.append(None if us is None else np.array(us))
-        return solve(x0, us, **kwargs)
-
-    ahead.refine(ROBOT, arrival, 2)  # builds the NMPC
-    ahead.forget()
-    ahead.grasp = 3
-    solve = ahead.nmpc.solve
-    ahead.nmpc.solve = spy
-    ahead.refine(ROBOT, arrival, 2)
-    other = ahead._models(ROBOT)[1]
-    np.testing.assert_allclose(seen[0], brake_guess(other, ahead.x0, settings.knots, settings.nmpc.dt, *brake))

@@ -1,0 +1,176 @@
+r"""Settings of the gait layer (:class:`controllers.brachiate.Brachiate`): the swing's NMPC, the plan
+made ahead, the recovery, the arrival and the hand's bound under the line.
+
+Each is checked at construction and refused by name (:class:`brachio.ParamsError`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from brachio.exceptions import ParamsError
+
+from .arrival import ArrivalPosture
+from .nmpc import NMPCSettings
+
+
+def _swing_settings() -> NMPCSettings:
+    """The swing's NMPC: RK4 prediction at 20 ms, terminal weights on the hand, converged SQP."""
+    return replace(
+        NMPCSettings.reach(),
+        Q=(1e-3, 1e-3),
+        R=(1e-3, 1e-3),
+        S=1e-3,
+        Q_terminal=(1000.0, 1000.0),
+        R_terminal=(30.0, 30.0),
+        mode="sqp",
+        max_iterations=30,
+        # Keep the plan 0.05 rad inside the angle limits: the 2.5 ms plant departs from the
+        # 20 ms prediction, and a plan on the bound (the reach preset's 2 mrad) let the
+        # body pass it at the arrival (seed 1, docs/line.md third session).
+        q_margin=0.05,
+        # A failed plan is met by the recovery and a new plan (below), not by the elastic QP:
+        # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
+        # row on the irregular lines.
+        soft_limits=False,
+    )
+
+
+@dataclass(frozen=True)
+class BrachiateSettings:
+    """Settings of the gait layer.
+
+    Attributes:
+        nmpc: The swing's NMPC settings; its horizon and target are set here.
+        swing_time: Duration [s] of a planned swing, from its first call to the arrival.
+        tracking_iterations: SQP iterations of each call after the swing's first.
+        plan_iterations: SQP iterations of a swing's first call when it starts from the
+            plan made ahead (:mod:`controllers.swing_ahead`).
+        plan_ahead: Plan the next swing during the current one; False plans each swing
+            to convergence at its first call, which is not a real-time call.
+        ahead_share: With ``real_time``, the part of a call's time budget, tracking
+            included, that it may fill with refining the next swing's plan; the rest is
+            left free, so that calls stay well under the budget.
+        ahead_max_qps: Without ``real_time``, the next swing's plan is refined only on tracking
+            and open-loop calls whose own solve took at most this many QPs (open-loop calls
+            take none), never on a swing's first call: the calls that take both are the
+            slowest (docs/line.md, third and fourth sessions).
+        ahead_min_iterations: SQP iterations the next swing's plan gets in any case: once the
+            calls left in the swing are no more than the iterations it still lacks, every call
+            refines it, whatever its own QPs.
+        real_time: Hold every call after the run's first plan to the NMPC's time budget
+            (``nmpc.budget``, CPU time by default): the SQP stops with the iterate it has,
+            and the next swing's plan gets what is left of ``ahead_share``. Off by
+            default: on the irregular lines it cost catches (seeds 1, 4 and 7 fell short
+            of 20 in a row with it, made 23 without; ``docs/line.md``). Off, no decision
+            reads a clock (each call refines the next swing's plan by one SQP
+            iteration), so a run is reproducible.
+        min_horizon: Fewest knots re-solved; below it the plan's torques are applied as they are.
+        extend_radius: A swing whose horizon runs out with the hand this close to its
+            grasp point [m] is extended by ``extend_time`` (a short horizon from the
+            state, at most ``max_extensions`` times in a row) rather than planned again
+            from scratch: the arrival missed the capture circle by a little.
+        extend_time: Duration [s] of an extension.
+        max_extensions: Extensions in a row before the swing is planned again.
+        qp_max_iter: ProxSuite's (outer) iteration limit on the swing's QPs.
+        active_set_max: Most active constraints of a swing QP that the dual active-set
+            method solves before ProxSuite takes it (:func:`~controllers.swing_ahead.limit_qps`;
+            the chain's default is 10).
+        arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
+            w of straight down, so that the next root starts inside its angle bounds
+            (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
+        keep_turns: Plan from the motor joints' angles as they are, so that one turn round
+            is out of the limits and the recovery turns it back; False (the default)
+            wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
+            round is then planned from and not undone (the run records the unwrapped
+            angles; ``docs/line.md`` third session compares the two).
+        recover_gain: k_d [N·m·s/rad] of the recovery's brake while no swing can be
+            planned (:func:`~controllers.recovery.brake_and_return`).
+        recover_stiffness: k_p [N·m/rad] pushing an actuated joint past its limit back inside.
+        recover_inset: How far inside its bound [rad] the recovery pushes such a joint back:
+            more than the plan's ``q_margin``, so that it does not settle on the edge of
+            what :func:`~controllers.recovery.plannable` accepts.
+        recover_deceleration: a [rad/s²] of an actuated joint braking, in the test of
+            whether a plan is worth trying (:func:`~controllers.recovery.plannable`) and
+            in the plan's last knot (:class:`~controllers.arrival.StoppableArrival`).
+        brake_guess: Start a cold plan (after a miss, or once the recovery lets one be
+            tried) from the recovery's brake along its own rollout
+            (:func:`~controllers.recovery.brake_guess`) rather than from zero torques. (The next
+            swing's plan starts from zero torques: from the brake, line-regular made 9 catches,
+            docs/line.md fourth session.)
+        replan_after: Failed tracking solves in a row (each met by the plan so far) after which
+            the next call plans the swing again cold; a failed first call of a swing (from the
+            plan made ahead) is met so at once.
+        under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
+            first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None for no such bound.
+    """
+
+    nmpc: NMPCSettings = None  # type: ignore[assignment]
+    swing_time: float = 1.0
+    tracking_iterations: int = 2
+    plan_iterations: int = 3
+    plan_ahead: bool = True
+    ahead_share: float = 0.5
+    ahead_max_qps: int = 1
+    ahead_min_iterations: int = 10
+    real_time: bool = False
+    min_horizon: int = 3
+    extend_radius: float = 0.15
+    extend_time: float = 0.2
+    max_extensions: int = 3
+    qp_max_iter: int = 100
+    active_set_max: int = 100
+    arrival_width: float | None = 1.3
+    keep_turns: bool = False
+    recover_gain: float = 10.0
+    recover_stiffness: float = 60.0
+    recover_inset: float = 0.2
+    recover_deceleration: float = 20.0
+    brake_guess: bool = True
+    under_line_skip: int | None = 3
+    replan_after: int = 3
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
+            raise ParamsError("ahead_share", self.ahead_share, "must be in (0, 1]")
+        if self.nmpc is None:
+            object.__setattr__(self, "nmpc", _swing_settings())
+        if not isinstance(self.nmpc, NMPCSettings):
+            raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, f"must be a finite number >= 0 [{unit}]")
+        if not (isinstance(self.recover_deceleration, (int, float)) and math.isfinite(self.recover_deceleration)
+                and self.recover_deceleration > 0):  # fmt: skip
+            raise ParamsError("recover_deceleration", self.recover_deceleration, "must be > 0 [rad/s²]")
+        if not (isinstance(self.swing_time, (int, float)) and math.isfinite(self.swing_time) and self.swing_time > 0):
+            raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
+        if self.swing_time < 2 * self.nmpc.dt:
+            raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
+        for name in ("extend_radius", "extend_time"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ParamsError(name, value, "must be a finite number >= 0")
+        if self.arrival_width is not None:
+            ArrivalPosture(self.arrival_width)  # validates it
+        if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
+            raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
+        if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
+            raise ParamsError("under_line_skip", self.under_line_skip, "must be an integer >= 0 or None")
+        if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
+            raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
+        for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
+                     "ahead_min_iterations", "replan_after"):  # fmt: skip
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ParamsError(name, value, "must be an integer >= 1")
+
+    @property
+    def knots(self) -> int:
+        """Knots of a whole swing, N = swing_time / dt."""
+        return max(int(round(self.swing_time / self.nmpc.dt)), 2)
+
+
+__all__ = ["BrachiateSettings"]

@@ -1,0 +1,24 @@
+"""Specification of brachio.controllers.brachiate_settings: the gait layer's settings, checked by name."""
+
+import pytest
+
+from brachio import ParamsError
+from brachio.controllers.brachiate_settings import BrachiateSettings
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
+     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
+     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
+     ("recover_inset", -0.1), ("arrival_width", 2.0), ("under_line_skip", -1), ("replan_after", 0)],
+)
+def test_bad_gait_settings_are_refused_by_name(field, value):
+    """Each setting is checked, and the error names it and its value."""
+    with pytest.raises(ParamsError, match=field):
+        BrachiateSettings(**{field: value})
+
+
+def test_the_defaults_plan_a_one_second_swing_of_fifty_knots_with_the_hand_kept_under_the_line():
+    settings = BrachiateSettings()
+    assert settings.knots == 50 and settings.under_line_skip == 3 and settings.replan_after == 3 and settings.brake_guess
