@@ -235,7 +235,7 @@ class Brachiate(Controller):
                 return u
             us, status, cost, qps, soft = guess, f"fallback: {str(failure)[:80]}", math.nan, self.settings.tracking_iterations, 0
             self._failures += 1
-            if phase == "plan" or self._failures >= self.settings.replan_after:
+            if self.settings.replan_after is not None and (phase == "plan" or self._failures >= self.settings.replan_after):
                 # The plan made ahead does not fit the measured catch, or the tracking has failed
                 # replan_after times in a row: this call applies the plan so far, the next plans
                 # the swing cold from the state (seed 1 tracked a failed plan for 0.5 s, then

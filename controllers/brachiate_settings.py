@@ -101,9 +101,12 @@ class BrachiateSettings:
             docs/line.md fourth session.)
         replan_after: Failed tracking solves in a row (each met by the plan so far) after which
             the next call plans the swing again cold; a failed first call of a swing (from the
-            plan made ahead) is met so at once.
+            plan made ahead) is then met so at once. None (the default): the plan so far until
+            the swing runs out. With 3 and ``under_line_skip`` = 3, 7 of the 14 line runs made
+            20 in a row where 11 did without (``docs/line.md``, fourth session).
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
-            first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None for no such bound.
+            first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None (the default) for
+            no such bound (see ``replan_after``).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -128,8 +131,8 @@ class BrachiateSettings:
     recover_inset: float = 0.2
     recover_deceleration: float = 20.0
     brake_guess: bool = True
-    under_line_skip: int | None = 3
-    replan_after: int = 3
+    under_line_skip: int | None = None
+    replan_after: int | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -159,10 +162,12 @@ class BrachiateSettings:
             raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
             raise ParamsError("under_line_skip", self.under_line_skip, "must be an integer >= 0 or None")
+        if self.replan_after is not None and not (isinstance(self.replan_after, int) and self.replan_after >= 1):
+            raise ParamsError("replan_after", self.replan_after, "must be an integer >= 1 or None")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
         for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
-                     "ahead_min_iterations", "replan_after"):  # fmt: skip
+                     "ahead_min_iterations"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")

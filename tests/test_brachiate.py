@@ -219,8 +219,8 @@ def _failing(gait, fail):
 
 
 def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_call_plans_cold():
-    """The plan made ahead does not fit the catch: its first torque now, a cold plan from the state at the next call."""
-    gait, plant = _gait(UNHURRIED)
+    """With replan_after: the plan made ahead does not fit the catch, its first torque now, a cold plan at the next call."""
+    gait, plant = _gait(replace(UNHURRIED, replan_after=3))
     gait.ahead.grasp, gait.ahead.us = 2, np.full((50, 2), 1.5)  # as made during the previous swing
     gait.on_grip(plant.grip())
     calls = _failing(gait, lambda: len(calls) == 1)
