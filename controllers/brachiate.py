@@ -19,18 +19,23 @@ support arm at θ2 = −π (``docs/line.md``); a horizon that ends at the arriva
 whole swing.
 
 That first call would be an SQP solved to convergence (some 10–30 QPs, several control
-intervals): so it is made ahead. During each swing, each call adds one SQP iteration to
-the plan of the next swing from the catch the current plan predicts
-(:class:`~controllers.swing_ahead.SwingAhead`); the first call after the catch starts
-from it and corrects it in a few iterations. With ``real_time``, every call after the
-run's first plan (made at rest, before the robot moves) is held to the NMPC's time
-budget, and the next swing's iteration to what is left of its share; without, no
+intervals): so it is made ahead. During each swing, the light calls (tracking or open
+loop, at most ``ahead_max_qps`` QPs of their own, never the swing's first) add one SQP
+iteration each to the plan of the next swing from the catch the current plan predicts
+(:class:`~controllers.swing_ahead.SwingAhead`), and every call does once the swing's
+calls left are fewer than the iterations the plan still lacks; the first call after the
+catch starts from it and corrects it in a few iterations. With ``real_time``, every call
+after the run's first plan (made at rest, before the robot moves) is held to the NMPC's
+time budget, and the next swing's iteration to what is left of its share; without, no
 decision reads a clock and a run is reproducible.
 
 When the horizon has run out without a catch the swing is planned again from where the
-robot is (it swings back and tries again), for ever, and the retries are counted. When
-no plan can be found (the state outside the prediction's bounds), joint damping slows
-the robot until one is. Past the last grasp point the layer applies no torque.
+robot is (it swings back and tries again), for ever, and the retries are counted; such a
+cold plan from a moving state starts from the recovery's brake along its own rollout
+(:func:`~controllers.recovery.brake_guess`). When no plan can be found (the state outside
+the prediction's bounds), the motors brake and push back until one is. Past the last
+grasp point the layer applies no torque. Options: the hand kept under the line
+(``under_line_skip``) and a cold re-plan after a failed plan (``replan_after``).
 """
 
 from __future__ import annotations
