@@ -6,7 +6,7 @@ But the state it starts from is known, up to the tracking error, long before the
 the current swing's plan ends at the next grasp point, and the catch that ends it is an
 impact map of that predicted arrival state (:meth:`brachio.impact.FloatingRobot.catch`),
 re-rooted at the new grip. :class:`SwingAhead` solves the next swing's horizon from that
-predicted state a little at a time: each control call of the current swing adds one SQP
+predicted state a little at a time: each light control call of the current swing adds one SQP
 iteration of it (each warm-started from the last, as the predicted state moves with the
 tracking), or, under a deadline, as much as is left of its share of the time budget. At the catch, the first call of
 the new swing starts from this plan and only corrects it for the difference between the
