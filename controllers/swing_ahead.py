@@ -6,7 +6,7 @@ But the state it starts from is known, up to the tracking error, long before the
 the current swing's plan ends at the next grasp point, and the catch that ends it is an
 impact map of that predicted arrival state (:meth:`brachio.impact.FloatingRobot.catch`),
 re-rooted at the new grip. :class:`SwingAhead` solves the next swing's horizon from that
-predicted state a little at a time: each control call of the current swing adds one SQP
+predicted state a little at a time: each light control call of the current swing adds one SQP
 iteration of it (each warm-started from the last, as the predicted state moves with the
 tracking), or, under a deadline, as much as is left of its share of the time budget. At the catch, the first call of
 the new swing starts from this plan and only corrects it for the difference between the
@@ -29,8 +29,12 @@ from brachio.travel import other_root
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .under_line import HandUnderLine
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
+
+BACKOFF = 4
+"""Most calls a failed refinement of the next swing's plan waits before it is tried again."""
 
 
 def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -> None:
@@ -89,22 +93,29 @@ class SwingAhead:
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
         arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
+        under_line: The first knots left free of the hand's bound under the line
+            (:class:`controllers.under_line.HandUnderLine`, the line at the predicted grip's height); None for no such bound.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
         us: The plan's torques (knots, nu) [N·m], or None before its first iteration.
         x0: The predicted state after the catch, in the new root's coordinates.
         iterations: SQP iterations spent on this plan so far.
+        failures: Refinements of this plan that failed in a row; after one, the next
+            ``min(failures, BACKOFF)`` refinements are skipped, and after two the plan restarts
+            from zero torques.
+        failed, skipped: Failed refinements, and refinements skipped after a failure, in the run.
     """
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None] = (None, None),
+        arrival: tuple[float | None, float | None] = (None, None), under_line: int | None = None,
     ) -> None:  # fmt: skip
-        self.line, self.settings, self.knots = line, settings, knots
+        self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
+        self.failed = self.skipped = 0  # failed refinements, and refinements skipped after one, in the run
         self.forget()
 
     def forget(self) -> None:
@@ -113,6 +124,8 @@ class SwingAhead:
         self.us: np.ndarray | None = None
         self.x0: np.ndarray | None = None
         self.iterations = 0
+        self.failures = 0  # failed refinements in a row
+        self._wait = 0  # refinements to skip after a failure
 
     def _models(self, robot: Robot) -> tuple[FloatingRobot, Robot]:
         """The floating model of ``robot`` (for the impact) and the robot rooted at its other hand."""
@@ -137,6 +150,10 @@ class SwingAhead:
         if self.grasp != target_grasp:
             self.forget()
             self.grasp = target_grasp
+        if self._wait > 0:  # backing off after a failure
+            self._wait -= 1
+            self.skipped += 1
+            return
         floating, other = self._models(robot)
         x0 = floating.catch(arrival[:3], arrival[3:]).x_after
         self.x0 = np.concatenate([wrap(x0[:3]), x0[3:]])
@@ -159,15 +176,26 @@ class SwingAhead:
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
         try:
-            plan = self.nmpc.solve(self.x0, self.us, deadline=deadline)
+            plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
-            return  # kept as it was: the next call tries again
+            # Kept as it was, and tried again after ``failures`` calls (at most BACKOFF): a failed
+            # QP costs as much as several solved ones (robot-0 retried one at 36-62 ms a call for a
+            # whole swing, docs/line.md fourth session); a second failure in a row restarts it cold.
+            self.failures += 1
+            self.failed += 1
+            self._wait = min(self.failures, BACKOFF)
+            if self.failures >= 2:
+                self.us = None
+            return
+        self.failures = 0
         self.us = plan.us
         self.iterations += plan.iterations
 
     def _add_arrival(self) -> None:
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
+        if self.under_line is not None:  # the predicted grip is the grasp point itself, on the line
+            self.nmpc.problem.constraints.append(HandUnderLine(0.0, self.under_line))
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

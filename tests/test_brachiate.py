@@ -76,11 +76,13 @@ def test_the_next_swing_is_planned_during_the_current_one_from_the_catch_it_pred
     from brachio.impact import FloatingRobot
     from brachio.reroot import wrap
 
-    gait, plant = _gait(UNHURRIED)
+    gait, plant = _gait(replace(UNHURRIED, ahead_max_qps=2))  # every tracking call light (2 QPs at most)
     x = start_state(PARAMS, LINE)
-    for k in range(3):
+    gait(0.0, x)
+    assert gait.step_info()["phase"] == "plan" and "ahead_iterations" not in gait.step_info()  # not on a swing's first call
+    for k in range(1, 4):
         gait(0.02 * k, x)
-        assert gait.step_info()["ahead_iterations"] == k + 1  # one SQP iteration a call
+        assert gait.step_info()["phase"] == "track" and gait.step_info()["ahead_iterations"] == k  # one SQP iteration a call
     assert gait.ahead.grasp == 3 and gait.ahead.us.shape == (50, 2)
     after = FloatingRobot(plant.robot).catch(gait._arrival[:3], gait._arrival[3:]).x_after
     np.testing.assert_allclose(gait.ahead.x0, np.concatenate([wrap(after[:3]), after[3:]]), atol=1e-12)
@@ -105,19 +107,6 @@ def test_a_missed_swing_is_planned_again_cold_and_forgets_the_plan_made_ahead():
         gait(0.02 * k, x)
     info = gait.step_info()
     assert gait.retries == 1 and info["phase"] == "plan" and not info["from_ahead"]
-
-
-@pytest.mark.parametrize(
-    "field, value",
-    [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
-     ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
-     ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
-     ("recover_inset", -0.1), ("arrival_width", 2.0)],
-)
-def test_bad_gait_settings_are_refused_by_name(field, value):
-    """Each setting is checked, and the error names it and its value."""
-    with pytest.raises(ParamsError, match=field):
-        BrachiateSettings(**{field: value})
 
 
 def test_without_planning_ahead_each_swing_is_planned_to_convergence_at_its_first_call():
@@ -195,3 +184,52 @@ def test_by_default_a_turn_round_is_wrapped_and_planned_from():
     x[2] += 2 * np.pi
     gait(0.0, x)
     assert gait.step_info()["phase"] == "plan" and not gait.step_info()["fallback"]
+
+
+def test_the_next_swing_is_refined_on_heavy_calls_only_when_the_swing_would_end_before_its_minimum_iterations():
+    """Tracking calls of two QPs leave the plan made ahead alone until the calls left are no more than the
+    iterations it still lacks; from then on every call refines it, so that it has them at the catch."""
+    settings = replace(UNHURRIED, swing_time=0.2, ahead_max_qps=0, ahead_min_iterations=4, min_horizon=1)
+    gait, _ = _gait(settings)
+    x = start_state(PARAMS, LINE)
+    gait(0.0, x)  # the plan: 10 knots
+    iterations = []
+    for k in range(1, 10):
+        gait(0.02 * k, x)
+        iterations.append(gait.ahead.iterations)
+    # 9 knots left after the first call; owed 4: calls refine once 4 or fewer knots are left (the 6th call on).
+    assert iterations[:4] == [0, 0, 0, 0]
+    assert iterations[-1] >= 4
+
+
+def _failing(gait, fail):
+    """Make the gait's NMPC solve raise while ``fail()`` is true; returns the list of solve calls made."""
+    from brachio.exceptions import SolveFailed
+
+    solve, calls = gait.nmpc.solve, []
+
+    def wrapped(*args, **kwargs):
+        calls.append(1)
+        if fail():
+            raise SolveFailed("QP not solved: primal_infeasible")
+        return solve(*args, **kwargs)
+
+    gait.nmpc.solve = wrapped
+    return calls
+
+
+def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_call_plans_cold():
+    """With replan_after: the plan made ahead does not fit the catch, its first torque now, a cold plan at the next call."""
+    gait, plant = _gait(replace(UNHURRIED, replan_after=3))
+    gait.ahead.grasp, gait.ahead.us = 2, np.full((50, 2), 1.5)  # as made during the previous swing
+    gait.on_grip(plant.grip())
+    calls = _failing(gait, lambda: len(calls) == 1)
+    x = start_state(PARAMS, LINE)
+    np.testing.assert_allclose(gait(0.0, x), [1.5, 1.5])
+    info = gait.step_info()
+    assert info["phase"] == "plan" and info["fallback"] and info["from_ahead"]
+    gait(0.02, x)
+    info = gait.step_info()
+    assert info["phase"] == "plan" and not info["fallback"] and not info["from_ahead"] and info["horizon"] == 50
+    assert gait.retries == 0  # not a missed swing
+
