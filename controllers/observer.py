@@ -16,6 +16,14 @@ to the controller, :meth:`StateObserver.expect_delay`):
 with :math:`h = s - s_{prev}` [s]. The angles are taken as measured (encoders), the speeds
 mostly from the angles through the model (:math:`L_v` small), and :math:`\hat d` [N·m]
 integrates the joint torque the model misses (friction, a slow actuator, a push).
+With exact angles the angle term is dead-beat on the previous estimate's speed error
+:math:`e`: :math:`\theta - \theta^{pred} = h e + \tfrac{h^2}{2}\Delta a + O(h^3)`, so
+:math:`\hat{\dot\theta} - \dot\theta = -(1 - L_v)\tfrac{h}{2}\Delta a + L_v n` to first
+order (:math:`\Delta a` the model's acceleration error, :math:`n` the speed noise): a
+weight :math:`L_v > 0` only passes noise. The first estimate fuses the measured speeds
+with the prior :math:`x_0` given to :meth:`StateObserver.reset` (when the measured angles
+are still those of :math:`x_0`), :math:`\hat{\dot\theta} = \dot\theta_0 + L_v(\dot\theta
+- \dot\theta_0)`; without a prior it takes the measurement.
 The estimate at :math:`s` is then carried over the delay to the present :math:`t` with
 the torques already sent, and the inner controller gets that. With ``cancel`` the
 actuated part of :math:`\hat d` is taken off the command, :math:`u = u_{inner} -
@@ -105,6 +113,7 @@ class StateObserver(ControllerWrapper):
         self._torques: list[np.ndarray] = []
         self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
         self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
+        self._prior: np.ndarray | None = None  # the state given to reset, before any measurement
 
     def expect_delay(self, delay: float) -> None:
         """Tell the observer that measurements arrive ``delay`` [s] late (≥ 0)."""
@@ -113,7 +122,9 @@ class StateObserver(ControllerWrapper):
         self.delay = float(delay)
 
     def reset(self, x0: np.ndarray) -> None:
+        """Forget the run; ``x0`` is the prior of the first estimate (:meth:`estimate`)."""
         self._clear()
+        self._prior = np.array(x0, dtype=float)
         super().reset(x0)
 
     def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
@@ -143,6 +154,10 @@ class StateObserver(ControllerWrapper):
         h = s - self._s
         if self._x is None:
             estimate = y.copy()
+            prior = self._prior
+            if prior is not None and prior.shape == y.shape and np.allclose(prior[:nq], y[:nq], rtol=0.0, atol=1e-9):
+                # the robot has not moved since reset: fuse the measured speeds into the prior's
+                estimate[nq:] = prior[nq:] + gains.speed * (y[nq:] - prior[nq:])
         elif h <= 0.0:
             estimate = self._x.copy()
         else:

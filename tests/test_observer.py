@@ -5,7 +5,7 @@ import pytest
 
 from brachio import ParamsError, Robot, simulate
 from brachio.controllers.observer import ObserverGains, StateObserver
-from brachio.robustness.wrappers import DelayedState
+from brachio.robustness.wrappers import DelayedState, NoisyVelocity
 
 ROBOT = Robot()
 HANGING = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])  # both arms and the body straight down: at rest
@@ -47,6 +47,55 @@ def test_speed_noise_is_cut_to_a_tenth_at_rest():
     seen = np.array(inner.x[20:])
     np.testing.assert_array_equal(seen[:, :3], np.tile(HANGING[:3], (len(seen), 1)))
     assert seen[:, 3:].std() < 0.05
+
+
+def _seen_while_swinging(gains, sigma, seed=1, duration=2.0):
+    """The swinging robot under a constant torque, its speeds measured with noise σ: what the controller saw, the truth."""
+    inner = Seen((0.5, -0.3))
+    sensor = NoisyVelocity(StateObserver(inner, ROBOT, gains), sigma, ROBOT.nq, np.random.default_rng(seed))
+    trajectory = simulate(ROBOT.copy(), SWINGING, sensor, duration, dt=0.01, control_interval=0.02)  # 4 RK4 substeps
+    seen = np.array(inner.x)
+    return seen, trajectory.x[::2][: len(seen)]
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.05])
+def test_noise_free_the_estimate_is_the_true_state(speed):
+    """No noise, the model's RK4 step that of the plant (2.5 ms): the controller sees the true state to 1e-12."""
+    seen, truth = _seen_while_swinging(ObserverGains(speed=speed, max_step=0.0025), 0.0)
+    assert np.abs(truth[:, 3:]).max() > 1.0  # it does swing
+    np.testing.assert_allclose(seen, truth, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.05, 0.2])
+def test_speed_noise_reaches_the_controller_with_the_weight_squared(speed):
+    """Exact angles, σ = 0.5 rad/s while swinging: the speed error's variance is L_v² σ² (dead-beat angle term).
+
+    Measured 2026-12-16: 0.00217 σ² at L_v = 0.05 (0.0025 expected), 3e-12 at L_v = 0 (the
+    10 ms model step against the plant's 2.5 ms).
+    """
+    sigma = 0.5
+    seen, truth = _seen_while_swinging(ObserverGains(speed=speed), sigma, duration=4.0)
+    np.testing.assert_array_equal(seen[:, :3], truth[:, :3])
+    factor = float(np.mean((seen[1:, 3:] - truth[1:, 3:]) ** 2)) / sigma**2
+    assert factor == pytest.approx(speed**2, rel=0.3, abs=1e-8)
+
+
+def test_the_first_estimate_fuses_the_measurement_with_the_reset_state():
+    """The first call's speeds: the prior's plus L_v times the innovation; the measurement when the angles moved."""
+    x0 = SWINGING.copy()
+    measured = x0 + np.array([0, 0, 0, 0.4, -0.2, 0.1])
+    for speed in (0.0, 0.25, 1.0):
+        inner = Seen()
+        observer = StateObserver(inner, ROBOT, ObserverGains(speed=speed))
+        observer.reset(x0)
+        observer(0.0, measured)
+        np.testing.assert_allclose(inner.x[-1], x0 + speed * (measured - x0), atol=1e-15)
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0))
+    observer.reset(x0)
+    moved = measured + np.array([0.01, 0, 0, 0, 0, 0])
+    observer(0.0, moved)
+    np.testing.assert_array_equal(inner.x[-1], moved)
 
 
 def _seen_against_truth(delay, gains, tau_ext=None, u=(0.0, 0.0), duration=1.0):

@@ -72,3 +72,24 @@ def test_a_reach_task_refuses_robust_settings_of_another_kind():
 
     with pytest.raises(ParamsError, match="robust"):
         ReachTask(robust="constant")
+
+
+def test_reachs_observer_gives_its_nmpc_the_same_state_whatever_the_speed_noise():
+    """``reach`` takes its speeds from the exact angles through the model: noise on the measured speeds changes nothing it sees."""
+    seen = {}
+    for sigma in (0.0, 0.5):
+        observer = get_task("reach").controller(ROBOT, "reach")
+        states = []
+        observer.inner = lambda t, x, states=states: (states.append(np.array(x)), np.array([1.0, -0.5]))[1]
+        rng = np.random.default_rng(3)
+        x = np.array([-2.0, 0.5, 1.0, 0.0, 0.0, 0.0])
+        observer.reset(x)
+        for k in range(10):
+            measured = x.copy()
+            measured[3:] += sigma * rng.standard_normal(3)
+            u = observer(0.02 * k, measured)
+            for _ in range(8):
+                x = ROBOT.rk4_step(x, u, 0.0025)
+        seen[sigma] = np.array(states)
+    np.testing.assert_allclose(seen[0.5], seen[0.0], rtol=0.0, atol=1e-12)
+    assert np.abs(seen[0.0][-1, 3:]).max() > 0.1  # it moved

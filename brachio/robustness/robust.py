@@ -67,8 +67,18 @@ PUSHES_END = 1.5
 """How long before the end of a task the pushes' window closes [s] (:func:`brachio.robustness.robustness_axes`)."""
 
 
+REACH_GAINS = ObserverGains(speed=0.0, actuator=True)
+"""The ``reach`` task's observer: the speeds from the exact angles through the model alone.
+
+The angles are exact (the benchmarks' axes noise the speeds only), and the angle term of
+:class:`~brachio.controllers.observer.StateObserver` is dead-beat on a speed error, so a
+weight on the measured speeds only lets their noise through (the observer's docstring).
+With ``speed=0.05`` noise of σ = 0.05–0.1 rad/s already sent 1–3 of 20 runs into
+QPs ProxSuite ground on (``docs/robustness.md``)."""
+
+
 def reach_robust(duration: float) -> RobustSettings:
-    """The ``reach`` task's settings for a task of ``duration`` [s]: the observer, and θ held off the limits.
+    """The ``reach`` task's settings for a task of ``duration`` [s]: the observer (:data:`REACH_GAINS`), and θ held off the limits.
 
     The joint angle bounds are tightened by 0.2 rad until 1.4 s before the end, then by
     a margin narrowing to the preset's (2 mrad) over 0.2 s: the pushes come until 1.5 s
@@ -76,7 +86,8 @@ def reach_robust(duration: float) -> RobustSettings:
     arm moved θ2 by up to 0.22 rad (``docs/robustness.md``, the margins measured).
     """
     release = max(0.0, float(duration) - (PUSHES_END - 0.1))
-    return RobustSettings(schedule=MarginSchedule(hold=0.2, end=0.0, release=release, fold=round(release + 0.2, 9)))
+    schedule = MarginSchedule(hold=0.2, end=0.0, release=release, fold=round(release + 0.2, 9))
+    return RobustSettings(gains=REACH_GAINS, schedule=schedule)
 
 
 def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None = None) -> Any:
@@ -91,4 +102,4 @@ def robust_controller(robot: Robot, preset: str, settings: RobustSettings | None
     return StateObserver(inner, robot, settings.gains)
 
 
-__all__ = ["PUSHES_END", "RobustSettings", "reach_robust", "robust_controller"]
+__all__ = ["PUSHES_END", "REACH_GAINS", "RobustSettings", "reach_robust", "robust_controller"]
