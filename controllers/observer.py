@@ -127,6 +127,26 @@ class StateObserver(ControllerWrapper):
         self._prior = np.array(x0, dtype=float)
         super().reset(x0)
 
+    def on_grip(self, grip: Any) -> None:
+        """A catch (:func:`brachio.travel.travel`): the plant is re-rooted at the new grip through an impact.
+
+        The state's coordinates and speeds jump there, so the estimate restarts from the
+        next measurement, on ``grip.robot`` (the controller's nominal robot of the holding
+        hand: put the observer inside :class:`~brachio.robustness.line_task.NominalGrip`);
+        the actuator gain learnt so far is kept, its last torque reading dropped. The grip
+        told before the first call keeps the prior of :meth:`reset`.
+        """
+        robot = getattr(grip, "robot", None)
+        if isinstance(robot, Robot) and robot.params != self.robot.params:
+            self.robot = robot.copy()
+        if self._x is not None:
+            actuator = self.actuator
+            self._clear()
+            if actuator is not None:
+                actuator.skip()
+                self.actuator = actuator
+        super().on_grip(grip)
+
     def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
         """The model's state at ``end`` [s] from ``x`` at ``start``, under the torques sent and :math:`\\hat d`.
 

@@ -158,3 +158,27 @@ def test_a_negative_delay_is_refused():
     """expect_delay refuses a negative delay, naming it."""
     with pytest.raises(ParamsError, match="delay"):
         StateObserver(Seen(), ROBOT).expect_delay(-0.01)
+
+
+def test_a_catch_restarts_the_estimate_on_the_grips_robot():
+    """on_grip before the first call keeps the reset prior; after calls the next estimate is the measurement, on grip.robot."""
+    from types import SimpleNamespace
+
+    from brachio.params import RobotParams
+
+    paper = RobotParams.paper()
+    other = Robot(paper.replace_link(1, mass=1.1 * paper.links[1].mass))
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0, actuator=True))
+    observer.reset(SWINGING)
+    observer.on_grip(SimpleNamespace(robot=ROBOT, hand=0))
+    noisy = SWINGING + np.array([0, 0, 0, 0.3, 0.3, 0.3])
+    observer(0.0, noisy)
+    np.testing.assert_array_equal(inner.x[-1], SWINGING)  # the prior survived the first grip
+    observer(0.02, noisy)
+    assert np.abs(inner.x[-1][3:] - noisy[3:]).max() > 0.1  # from the model, not the measurement
+    observer.on_grip(SimpleNamespace(robot=other, hand=1))
+    jumped = SWINGING + np.array([0.5, -0.5, 0.2, 1.0, -1.0, 2.0])
+    observer(0.04, jumped)
+    np.testing.assert_array_equal(inner.x[-1], jumped)
+    assert observer.robot.params == other.params and observer.robot is not other

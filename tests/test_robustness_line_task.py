@@ -59,7 +59,22 @@ def test_a_run_succeeds_with_its_catches_and_fails_without_them():
     assert not outcome.success and "0 catches in a row" in outcome.reason
 
 
-@pytest.mark.parametrize("field, kwargs", [("catches", dict(catches=0)), ("catches", dict(catches=30)), ("catches", dict(catches=True))])
+def test_line_observer_puts_the_observer_inside_the_nominal_grip():
+    """``line-observer``: the gait layer behind reach's observer, which NominalGrip tells of each grip with the nominal robot."""
+    from brachio.controllers.observer import StateObserver
+
+    controller = get_task("line-observer").controller(ROBOT, LINE_PRESET)
+    assert isinstance(controller, NominalGrip) and isinstance(controller.inner, StateObserver)
+    assert isinstance(controller.inner.inner, Brachiate) and controller.inner.gains.speed == 0.0
+    heavy = LinkScale(1, "mass", 1.25).plant(ROBOT)
+    controller.on_grip(Grip(heavy, 1, 3, np.zeros(2), get_task("line").line))
+    assert controller.inner.robot.params == ROBOT.params != heavy.params
+
+
+@pytest.mark.parametrize(
+    "field, kwargs",
+    [("catches", dict(catches=0)), ("catches", dict(catches=30)), ("catches", dict(catches=True)), ("observer", dict(observer=0.5))],
+)
 def test_bad_settings_are_refused_by_name(field, kwargs):
     """Zero catches, more than the line holds or a non-integer raise a ParamsError naming the field."""
     with pytest.raises(ParamsError, match=field):

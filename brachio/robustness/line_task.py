@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from brachio.controllers.brachiate import Brachiate, BrachiateSettings
+from brachio.controllers.observer import ObserverGains, StateObserver
 from brachio.controllers.wrapper import ControllerWrapper
 from brachio.exceptions import ParamsError
 from brachio.line_metrics import summarize_travel
@@ -67,17 +68,21 @@ class LineTask(Task):
     preset = LINE_PRESET
     control_interval = 0.02
 
-    def __init__(self, scenario: str = "line-regular", catches: int = 10, name: str = "line") -> None:
+    def __init__(
+        self, scenario: str = "line-regular", catches: int = 10, name: str = "line", observer: ObserverGains | None = None
+    ) -> None:
         if isinstance(catches, bool) or not isinstance(catches, int) or catches < 1:
             raise ParamsError("catches", catches, "must be an integer >= 1")
-        self.scenario, self.catches, self.name = scenario, catches, name
+        if observer is not None and not isinstance(observer, ObserverGains):
+            raise ParamsError("observer", observer, "must be an ObserverGains or None")
+        self.scenario, self.catches, self.name, self.observer = scenario, catches, name, observer
         self.line = line_run(scenario).line
         if catches > self.line.count - 2:
             raise ParamsError("catches", catches, f"must leave the line's {self.line.count} grasps room (<= {self.line.count - 2})")
         self.duration = 1.5 * catches + 2.0
 
     def __repr__(self) -> str:
-        return f"LineTask(scenario={self.scenario!r}, catches={self.catches!r}, name={self.name!r})"
+        return f"LineTask(scenario={self.scenario!r}, catches={self.catches!r}, name={self.name!r}, observer={self.observer!r})"
 
     def starts(self) -> dict[str, np.ndarray]:
         from brachio.params import RobotParams
@@ -85,10 +90,15 @@ class LineTask(Task):
         return {self.scenario: start_state(RobotParams.paper(), self.line)}
 
     def controller(self, robot: Robot, preset: str) -> Any:
-        """The gait layer (``preset`` must be :data:`LINE_PRESET`) on the nominal ``robot``."""
+        """The gait layer (``preset`` must be :data:`LINE_PRESET`) on the nominal ``robot``, behind ``observer`` when set.
+
+        The observer sits inside :class:`NominalGrip`, so that it too gets the nominal
+        robot of the holding hand at each catch (where its estimate restarts).
+        """
         if preset != LINE_PRESET:
             raise ParamsError("preset", preset, f"the line task has one controller, {LINE_PRESET!r}")
-        return NominalGrip(Brachiate(self.line, BrachiateSettings()), robot)
+        gait = Brachiate(self.line, BrachiateSettings())
+        return NominalGrip(gait if self.observer is None else StateObserver(gait, robot, self.observer), robot)
 
     def run(
         self, plant: Robot, controller: Any, x0: np.ndarray, disturbance: Disturbance | None, duration: float | None = None
@@ -126,5 +136,6 @@ class LineTask(Task):
 
 
 register_task(LineTask())
+register_task(LineTask(name="line-observer", observer=ObserverGains(speed=0.0, actuator=True)))  # reach's observer in front
 
 __all__ = ["LINE_PRESET", "LineTask", "NominalGrip"]
