@@ -103,6 +103,7 @@ class StateObserver(ControllerWrapper):
         self.delay = 0.0
         self.expect_delay(delay)
         self._clear()
+        self._restart()
 
     def _clear(self) -> None:
         self._x: np.ndarray | None = None
@@ -115,6 +116,11 @@ class StateObserver(ControllerWrapper):
         self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
         self._prior: np.ndarray | None = None  # the state given to reset, before any measurement
 
+    def _restart(self) -> None:
+        self._called = False  # a call has been made since reset
+        self._caught = False  # a catch since the last call
+        self._catch_time: float | None = None  # the first call after the last catch [s]
+
     def expect_delay(self, delay: float) -> None:
         """Tell the observer that measurements arrive ``delay`` [s] late (≥ 0)."""
         if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not (math.isfinite(delay) and delay >= 0):
@@ -124,28 +130,38 @@ class StateObserver(ControllerWrapper):
     def reset(self, x0: np.ndarray) -> None:
         """Forget the run; ``x0`` is the prior of the first estimate (:meth:`estimate`)."""
         self._clear()
+        self._restart()
         self._prior = np.array(x0, dtype=float)
         super().reset(x0)
 
     def on_grip(self, grip: Any) -> None:
         """A catch (:func:`brachio.travel.travel`): the plant is re-rooted at the new grip through an impact.
 
-        The state's coordinates and speeds jump there, so the estimate restarts from the
-        next measurement, on ``grip.robot`` (the controller's nominal robot of the holding
-        hand: put the observer inside :class:`~brachio.robustness.line_task.NominalGrip`);
-        the actuator gain learnt so far is kept, its last torque reading dropped. The grip
-        told before the first call keeps the prior of :meth:`reset`.
+        The state's coordinates and speeds jump there, so the estimate restarts, on
+        ``grip.robot`` (the controller's nominal robot of the holding hand: put the
+        observer inside :class:`~brachio.robustness.line_task.NominalGrip`), from the
+        first measurement taken after the catch: with a delay δ, the measurements of the
+        calls in the δ after the first call :math:`t_c` that follows the catch are from
+        before it (or across it) and pass through as they are; from :math:`t - δ \ge t_c`
+        on, the estimate restarts from the measurement at :math:`t - δ` and is carried over
+        the delay with the torques sent since :math:`t_c`. The actuator gain learnt so far
+        is kept, its last torque reading dropped. The grip told before the first call
+        keeps the prior of :meth:`reset`.
         """
         robot = getattr(grip, "robot", None)
         if isinstance(robot, Robot) and robot.params != self.robot.params:
             self.robot = robot.copy()
-        if self._x is not None:
-            actuator = self.actuator
-            self._clear()
-            if actuator is not None:
-                actuator.skip()
-                self.actuator = actuator
+        self._caught = self._caught or self._called
         super().on_grip(grip)
+
+    def _after_catch(self, t: float) -> None:
+        """At the first call after a catch: forget the estimate and the torques sent (in the old root's coordinates)."""
+        actuator = self.actuator
+        self._clear()
+        if actuator is not None:
+            actuator.skip()
+            self.actuator = actuator
+        self._caught, self._catch_time, self._t0 = False, t, t
 
     def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
         """The model's state at ``end`` [s] from ``x`` at ``start``, under the torques sent and :math:`\\hat d`.
@@ -168,7 +184,12 @@ class StateObserver(ControllerWrapper):
         """Update the estimate with the measurement ``y`` seen at ``t`` (taken at ``t - delay``); the state at ``t``."""
         y = np.asarray(y, dtype=float)
         nq, gains = self.robot.nq, self.gains
-        if self._x is None:
+        self._called = True
+        if self._caught:
+            self._after_catch(t)
+        if self._catch_time is not None and self._x is None and t - self.delay < self._catch_time - 1e-12:
+            return y.copy()  # a measurement from before the catch (on_grip)
+        if self._x is None and self._catch_time is None:
             self._t0 = t
         s = max(t - self.delay, self._t0)  # before the first call the robot was held at rest
         h = s - self._s

@@ -182,3 +182,26 @@ def test_a_catch_restarts_the_estimate_on_the_grips_robot():
     observer(0.04, jumped)
     np.testing.assert_array_equal(inner.x[-1], jumped)
     assert observer.robot.params == other.params and observer.robot is not other
+
+
+def test_after_a_catch_a_late_measurement_passes_until_it_is_from_after_the_catch():
+    """With a 40 ms delay the measurements of the first 40 ms after a catch pass as they are; then the estimate
+    restarts from the measurement and is carried over the delay with the torques sent since the catch."""
+    from types import SimpleNamespace
+
+    inner = Seen((0.5, -0.3))
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0), delay=0.04)
+    observer.reset(SWINGING)
+    for k in range(3):
+        observer(0.02 * k, SWINGING)
+    observer.on_grip(SimpleNamespace(robot=ROBOT, hand=1))
+    late = SWINGING + np.array([0.1, -0.1, 0.1, 2.0, -1.0, 1.5])
+    for t in (0.06, 0.08):
+        observer(t, late)
+        np.testing.assert_array_equal(inner.x[-1], late)
+    observer(0.10, late)
+    carried = late
+    for _ in range(4):
+        carried = ROBOT.rk4_step(carried, np.array([0.5, -0.3]), 0.01)
+    np.testing.assert_allclose(inner.x[-1], carried, rtol=0.0, atol=1e-12)
+    assert np.abs(carried - late).max() > 0.05

@@ -55,6 +55,12 @@ class NominalGrip(ControllerWrapper):
     def on_grip(self, grip: Any) -> None:
         super().on_grip(dataclasses.replace(grip, robot=self.roots[grip.hand]))
 
+    def expect_delay(self, delay: float) -> None:
+        """Tell ``inner`` the sensor delay [s] when it can predict over it (a StateObserver); else nothing."""
+        expect_delay = getattr(self.inner, "expect_delay", None)
+        if callable(expect_delay):
+            expect_delay(delay)
+
 
 class LineTask(Task):
     """``line``: ``catches`` consecutive catches along a line scenario (``line-regular``).
