@@ -142,7 +142,7 @@ class StateObserver(ControllerWrapper):
         observer inside :class:`~brachio.robustness.line_task.NominalGrip`), from the
         first measurement taken after the catch: with a delay δ, the measurements of the
         calls in the δ after the first call :math:`t_c` that follows the catch are from
-        before it (or across it) and pass through as they are; from :math:`t - δ \ge t_c`
+        before it (or across it) and pass through as they are; from :math:`t - δ ≥ t_c`
         on, the estimate restarts from the measurement at :math:`t - δ` and is carried over
         the delay with the torques sent since :math:`t_c`. The actuator gain learnt so far
         is kept, its last torque reading dropped. The grip told before the first call
