@@ -15,11 +15,11 @@ ROBOT = Robot()
 
 
 def test_line_is_registered_for_ten_catches_on_line_regular():
-    """``line``: one start (line-regular's), 17 s of travel (1.5 s a swing and 2 s), the gait layer."""
+    """``line``: one start (line-regular's), 17 s of travel (1.5 s a swing and 2 s); ``line-gait`` the gait layer alone."""
     task = get_task("line")
     assert isinstance(task, LineTask) and list(task.starts()) == ["line-regular"]
     assert task.catches == 10 and task.duration == 17.0
-    controller = task.controller(ROBOT, task.preset)
+    controller = get_task("line-gait").controller(ROBOT, task.preset)
     assert isinstance(controller, NominalGrip) and isinstance(controller.inner, Brachiate)
 
 
@@ -59,11 +59,11 @@ def test_a_run_succeeds_with_its_catches_and_fails_without_them():
     assert not outcome.success and "0 catches in a row" in outcome.reason
 
 
-def test_line_observer_puts_the_observer_inside_the_nominal_grip():
-    """``line-observer``: the gait layer behind reach's observer, which NominalGrip tells of each grip with the nominal robot."""
+def test_line_puts_the_observer_inside_the_nominal_grip():
+    """``line``: the gait layer behind reach's observer, which NominalGrip tells of each grip with the nominal robot."""
     from brachio.controllers.observer import StateObserver
 
-    controller = get_task("line-observer").controller(ROBOT, LINE_PRESET)
+    controller = get_task("line").controller(ROBOT, LINE_PRESET)
     assert isinstance(controller, NominalGrip) and isinstance(controller.inner, StateObserver)
     assert isinstance(controller.inner.inner, Brachiate) and controller.inner.gains.speed == 0.0
     heavy = LinkScale(1, "mass", 1.25).plant(ROBOT)

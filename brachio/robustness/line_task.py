@@ -8,7 +8,9 @@ parameters (model error), the wrappers between controller and plant (noise, a sl
 actuator, a delay; they carry their state over a catch, :mod:`brachio.robustness.wrappers`),
 and the disturbance hook (friction, pushes). The controller keeps the nominal model:
 :class:`NominalGrip` gives it the nominal robot of the holding hand at every grip,
-where :func:`~brachio.travel.travel` tells it the plant's.
+where :func:`~brachio.travel.travel` tells it the plant's. The registered ``line`` puts
+reach's state observer (:data:`LINE_GAINS`) inside :class:`NominalGrip`, in front of the
+gait layer; ``line-gait`` is the gait layer alone (``docs/robustness.md``).
 
 Success: at least ``catches`` catches with no miss between
 (:func:`brachio.line_metrics.summarize_travel`'s ``consecutive_catches``), no torque
@@ -141,7 +143,10 @@ class LineTask(Task):
         return Outcome(not reason, reason, figures)
 
 
-register_task(LineTask())
-register_task(LineTask(name="line-observer", observer=ObserverGains(speed=0.0, actuator=True)))  # reach's observer in front
+LINE_GAINS = ObserverGains(speed=0.0, actuator=True)
+"""The ``line`` task's observer: reach's (speeds from the exact angles through the model, the actuator estimate)."""
 
-__all__ = ["LINE_PRESET", "LineTask", "NominalGrip"]
+register_task(LineTask(observer=LINE_GAINS))
+register_task(LineTask(name="line-gait"))  # the gait layer alone, to measure what the observer adds
+
+__all__ = ["LINE_GAINS", "LINE_PRESET", "LineTask", "NominalGrip"]
