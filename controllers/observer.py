@@ -16,6 +16,14 @@ to the controller, :meth:`StateObserver.expect_delay`):
 with :math:`h = s - s_{prev}` [s]. The angles are taken as measured (encoders), the speeds
 mostly from the angles through the model (:math:`L_v` small), and :math:`\hat d` [N·m]
 integrates the joint torque the model misses (friction, a slow actuator, a push).
+With exact angles the angle term is dead-beat on the previous estimate's speed error
+:math:`e`: :math:`\theta - \theta^{pred} = h e + \tfrac{h^2}{2}\Delta a + O(h^3)`, so
+:math:`\hat{\dot\theta} - \dot\theta = -(1 - L_v)\tfrac{h}{2}\Delta a + L_v n` to first
+order (:math:`\Delta a` the model's acceleration error, :math:`n` the speed noise): a
+weight :math:`L_v > 0` only passes noise. The first estimate fuses the measured speeds
+with the prior :math:`x_0` given to :meth:`StateObserver.reset` (when the measured angles
+are still those of :math:`x_0`), :math:`\hat{\dot\theta} = \dot\theta_0 + L_v(\dot\theta
+- \dot\theta_0)`; without a prior it takes the measurement.
 The estimate at :math:`s` is then carried over the delay to the present :math:`t` with
 the torques already sent, and the inner controller gets that. With ``cancel`` the
 actuated part of :math:`\hat d` is taken off the command, :math:`u = u_{inner} -
@@ -95,6 +103,7 @@ class StateObserver(ControllerWrapper):
         self.delay = 0.0
         self.expect_delay(delay)
         self._clear()
+        self._restart()
 
     def _clear(self) -> None:
         self._x: np.ndarray | None = None
@@ -105,6 +114,12 @@ class StateObserver(ControllerWrapper):
         self._torques: list[np.ndarray] = []
         self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
         self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
+        self._prior: np.ndarray | None = None  # the state given to reset, before any measurement
+
+    def _restart(self) -> None:
+        self._called = False  # a call has been made since reset
+        self._caught = False  # a catch since the last call
+        self._catch_time: float | None = None  # the first call after the last catch [s]
 
     def expect_delay(self, delay: float) -> None:
         """Tell the observer that measurements arrive ``delay`` [s] late (≥ 0)."""
@@ -113,8 +128,40 @@ class StateObserver(ControllerWrapper):
         self.delay = float(delay)
 
     def reset(self, x0: np.ndarray) -> None:
+        """Forget the run; ``x0`` is the prior of the first estimate (:meth:`estimate`)."""
         self._clear()
+        self._restart()
+        self._prior = np.array(x0, dtype=float)
         super().reset(x0)
+
+    def on_grip(self, grip: Any) -> None:
+        """A catch (:func:`brachio.travel.travel`): the plant is re-rooted at the new grip through an impact.
+
+        The state's coordinates and speeds jump there, so the estimate restarts, on
+        ``grip.robot`` (the controller's nominal robot of the holding hand: put the
+        observer inside :class:`~brachio.robustness.line_task.NominalGrip`), from the
+        first measurement taken after the catch: with a delay δ, the measurements of the
+        calls in the δ after the first call :math:`t_c` that follows the catch are from
+        before it (or across it) and pass through as they are; from :math:`t - δ ≥ t_c`
+        on, the estimate restarts from the measurement at :math:`t - δ` and is carried over
+        the delay with the torques sent since :math:`t_c`. The actuator gain learnt so far
+        is kept, its last torque reading dropped. The grip told before the first call
+        keeps the prior of :meth:`reset`.
+        """
+        robot = getattr(grip, "robot", None)
+        if isinstance(robot, Robot) and robot.params != self.robot.params:
+            self.robot = robot.copy()
+        self._caught = self._caught or self._called
+        super().on_grip(grip)
+
+    def _after_catch(self, t: float) -> None:
+        """At the first call after a catch: forget the estimate and the torques sent (in the old root's coordinates)."""
+        actuator = self.actuator
+        self._clear()
+        if actuator is not None:
+            actuator.skip()
+            self.actuator = actuator
+        self._caught, self._catch_time, self._t0 = False, t, t
 
     def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
         """The model's state at ``end`` [s] from ``x`` at ``start``, under the torques sent and :math:`\\hat d`.
@@ -137,12 +184,21 @@ class StateObserver(ControllerWrapper):
         """Update the estimate with the measurement ``y`` seen at ``t`` (taken at ``t - delay``); the state at ``t``."""
         y = np.asarray(y, dtype=float)
         nq, gains = self.robot.nq, self.gains
-        if self._x is None:
+        self._called = True
+        if self._caught:
+            self._after_catch(t)
+        if self._catch_time is not None and self._x is None and t - self.delay < self._catch_time - 1e-12:
+            return y.copy()  # a measurement from before the catch (on_grip)
+        if self._x is None and self._catch_time is None:
             self._t0 = t
         s = max(t - self.delay, self._t0)  # before the first call the robot was held at rest
         h = s - self._s
         if self._x is None:
             estimate = y.copy()
+            prior = self._prior
+            if prior is not None and prior.shape == y.shape and np.allclose(prior[:nq], y[:nq], rtol=0.0, atol=1e-9):
+                # the robot has not moved since reset: fuse the measured speeds into the prior's
+                estimate[nq:] = prior[nq:] + gains.speed * (y[nq:] - prior[nq:])
         elif h <= 0.0:
             estimate = self._x.copy()
         else:

@@ -5,7 +5,7 @@ import pytest
 
 from brachio import ParamsError, Robot, simulate
 from brachio.controllers.observer import ObserverGains, StateObserver
-from brachio.robustness.wrappers import DelayedState
+from brachio.robustness.wrappers import DelayedState, NoisyVelocity
 
 ROBOT = Robot()
 HANGING = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])  # both arms and the body straight down: at rest
@@ -47,6 +47,55 @@ def test_speed_noise_is_cut_to_a_tenth_at_rest():
     seen = np.array(inner.x[20:])
     np.testing.assert_array_equal(seen[:, :3], np.tile(HANGING[:3], (len(seen), 1)))
     assert seen[:, 3:].std() < 0.05
+
+
+def _seen_while_swinging(gains, sigma, seed=1, duration=2.0):
+    """The swinging robot under a constant torque, its speeds measured with noise σ: what the controller saw, the truth."""
+    inner = Seen((0.5, -0.3))
+    sensor = NoisyVelocity(StateObserver(inner, ROBOT, gains), sigma, ROBOT.nq, np.random.default_rng(seed))
+    trajectory = simulate(ROBOT.copy(), SWINGING, sensor, duration, dt=0.01, control_interval=0.02)  # 4 RK4 substeps
+    seen = np.array(inner.x)
+    return seen, trajectory.x[::2][: len(seen)]
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.05])
+def test_noise_free_the_estimate_is_the_true_state(speed):
+    """No noise, the model's RK4 step that of the plant (2.5 ms): the controller sees the true state to 1e-12."""
+    seen, truth = _seen_while_swinging(ObserverGains(speed=speed, max_step=0.0025), 0.0)
+    assert np.abs(truth[:, 3:]).max() > 1.0  # it does swing
+    np.testing.assert_allclose(seen, truth, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.05, 0.2])
+def test_speed_noise_reaches_the_controller_with_the_weight_squared(speed):
+    """Exact angles, σ = 0.5 rad/s while swinging: the speed error's variance is L_v² σ² (dead-beat angle term).
+
+    Measured 2026-12-16: 0.00217 σ² at L_v = 0.05 (0.0025 expected), 3e-12 at L_v = 0 (the
+    10 ms model step against the plant's 2.5 ms).
+    """
+    sigma = 0.5
+    seen, truth = _seen_while_swinging(ObserverGains(speed=speed), sigma, duration=4.0)
+    np.testing.assert_array_equal(seen[:, :3], truth[:, :3])
+    factor = float(np.mean((seen[1:, 3:] - truth[1:, 3:]) ** 2)) / sigma**2
+    assert factor == pytest.approx(speed**2, rel=0.3, abs=1e-8)
+
+
+def test_the_first_estimate_fuses_the_measurement_with_the_reset_state():
+    """The first call's speeds: the prior's plus L_v times the innovation; the measurement when the angles moved."""
+    x0 = SWINGING.copy()
+    measured = x0 + np.array([0, 0, 0, 0.4, -0.2, 0.1])
+    for speed in (0.0, 0.25, 1.0):
+        inner = Seen()
+        observer = StateObserver(inner, ROBOT, ObserverGains(speed=speed))
+        observer.reset(x0)
+        observer(0.0, measured)
+        np.testing.assert_allclose(inner.x[-1], x0 + speed * (measured - x0), atol=1e-15)
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0))
+    observer.reset(x0)
+    moved = measured + np.array([0.01, 0, 0, 0, 0, 0])
+    observer(0.0, moved)
+    np.testing.assert_array_equal(inner.x[-1], moved)
 
 
 def _seen_against_truth(delay, gains, tau_ext=None, u=(0.0, 0.0), duration=1.0):
@@ -109,3 +158,50 @@ def test_a_negative_delay_is_refused():
     """expect_delay refuses a negative delay, naming it."""
     with pytest.raises(ParamsError, match="delay"):
         StateObserver(Seen(), ROBOT).expect_delay(-0.01)
+
+
+def test_a_catch_restarts_the_estimate_on_the_grips_robot():
+    """on_grip before the first call keeps the reset prior; after calls the next estimate is the measurement, on grip.robot."""
+    from types import SimpleNamespace
+
+    from brachio.params import RobotParams
+
+    paper = RobotParams.paper()
+    other = Robot(paper.replace_link(1, mass=1.1 * paper.links[1].mass))
+    inner = Seen()
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0, actuator=True))
+    observer.reset(SWINGING)
+    observer.on_grip(SimpleNamespace(robot=ROBOT, hand=0))
+    noisy = SWINGING + np.array([0, 0, 0, 0.3, 0.3, 0.3])
+    observer(0.0, noisy)
+    np.testing.assert_array_equal(inner.x[-1], SWINGING)  # the prior survived the first grip
+    observer(0.02, noisy)
+    assert np.abs(inner.x[-1][3:] - noisy[3:]).max() > 0.1  # from the model, not the measurement
+    observer.on_grip(SimpleNamespace(robot=other, hand=1))
+    jumped = SWINGING + np.array([0.5, -0.5, 0.2, 1.0, -1.0, 2.0])
+    observer(0.04, jumped)
+    np.testing.assert_array_equal(inner.x[-1], jumped)
+    assert observer.robot.params == other.params and observer.robot is not other
+
+
+def test_after_a_catch_a_late_measurement_passes_until_it_is_from_after_the_catch():
+    """With a 40 ms delay the measurements of the first 40 ms after a catch pass as they are; then the estimate
+    restarts from the measurement and is carried over the delay with the torques sent since the catch."""
+    from types import SimpleNamespace
+
+    inner = Seen((0.5, -0.3))
+    observer = StateObserver(inner, ROBOT, ObserverGains(speed=0.0), delay=0.04)
+    observer.reset(SWINGING)
+    for k in range(3):
+        observer(0.02 * k, SWINGING)
+    observer.on_grip(SimpleNamespace(robot=ROBOT, hand=1))
+    late = SWINGING + np.array([0.1, -0.1, 0.1, 2.0, -1.0, 1.5])
+    for t in (0.06, 0.08):
+        observer(t, late)
+        np.testing.assert_array_equal(inner.x[-1], late)
+    observer(0.10, late)
+    carried = late
+    for _ in range(4):
+        carried = ROBOT.rk4_step(carried, np.array([0.5, -0.3]), 0.01)
+    np.testing.assert_allclose(inner.x[-1], carried, rtol=0.0, atol=1e-12)
+    assert np.abs(carried - late).max() > 0.05

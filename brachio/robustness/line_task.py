@@ -8,7 +8,9 @@ parameters (model error), the wrappers between controller and plant (noise, a sl
 actuator, a delay; they carry their state over a catch, :mod:`brachio.robustness.wrappers`),
 and the disturbance hook (friction, pushes). The controller keeps the nominal model:
 :class:`NominalGrip` gives it the nominal robot of the holding hand at every grip,
-where :func:`~brachio.travel.travel` tells it the plant's.
+where :func:`~brachio.travel.travel` tells it the plant's. The registered ``line`` puts
+reach's state observer (:data:`LINE_GAINS`) inside :class:`NominalGrip`, in front of the
+gait layer; ``line-gait`` is the gait layer alone (``docs/robustness.md``).
 
 Success: at least ``catches`` catches with no miss between
 (:func:`brachio.line_metrics.summarize_travel`'s ``consecutive_catches``), no torque
@@ -24,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from brachio.controllers.brachiate import Brachiate, BrachiateSettings
+from brachio.controllers.observer import ObserverGains, StateObserver
 from brachio.controllers.wrapper import ControllerWrapper
 from brachio.exceptions import ParamsError
 from brachio.line_metrics import summarize_travel
@@ -54,6 +57,12 @@ class NominalGrip(ControllerWrapper):
     def on_grip(self, grip: Any) -> None:
         super().on_grip(dataclasses.replace(grip, robot=self.roots[grip.hand]))
 
+    def expect_delay(self, delay: float) -> None:
+        """Tell ``inner`` the sensor delay [s] when it can predict over it (a StateObserver); else nothing."""
+        expect_delay = getattr(self.inner, "expect_delay", None)
+        if callable(expect_delay):
+            expect_delay(delay)
+
 
 class LineTask(Task):
     """``line``: ``catches`` consecutive catches along a line scenario (``line-regular``).
@@ -67,17 +76,21 @@ class LineTask(Task):
     preset = LINE_PRESET
     control_interval = 0.02
 
-    def __init__(self, scenario: str = "line-regular", catches: int = 10, name: str = "line") -> None:
+    def __init__(
+        self, scenario: str = "line-regular", catches: int = 10, name: str = "line", observer: ObserverGains | None = None
+    ) -> None:
         if isinstance(catches, bool) or not isinstance(catches, int) or catches < 1:
             raise ParamsError("catches", catches, "must be an integer >= 1")
-        self.scenario, self.catches, self.name = scenario, catches, name
+        if observer is not None and not isinstance(observer, ObserverGains):
+            raise ParamsError("observer", observer, "must be an ObserverGains or None")
+        self.scenario, self.catches, self.name, self.observer = scenario, catches, name, observer
         self.line = line_run(scenario).line
         if catches > self.line.count - 2:
             raise ParamsError("catches", catches, f"must leave the line's {self.line.count} grasps room (<= {self.line.count - 2})")
         self.duration = 1.5 * catches + 2.0
 
     def __repr__(self) -> str:
-        return f"LineTask(scenario={self.scenario!r}, catches={self.catches!r}, name={self.name!r})"
+        return f"LineTask(scenario={self.scenario!r}, catches={self.catches!r}, name={self.name!r}, observer={self.observer!r})"
 
     def starts(self) -> dict[str, np.ndarray]:
         from brachio.params import RobotParams
@@ -85,10 +98,15 @@ class LineTask(Task):
         return {self.scenario: start_state(RobotParams.paper(), self.line)}
 
     def controller(self, robot: Robot, preset: str) -> Any:
-        """The gait layer (``preset`` must be :data:`LINE_PRESET`) on the nominal ``robot``."""
+        """The gait layer (``preset`` must be :data:`LINE_PRESET`) on the nominal ``robot``, behind ``observer`` when set.
+
+        The observer sits inside :class:`NominalGrip`, so that it too gets the nominal
+        robot of the holding hand at each catch (where its estimate restarts).
+        """
         if preset != LINE_PRESET:
             raise ParamsError("preset", preset, f"the line task has one controller, {LINE_PRESET!r}")
-        return NominalGrip(Brachiate(self.line, BrachiateSettings()), robot)
+        gait = Brachiate(self.line, BrachiateSettings())
+        return NominalGrip(gait if self.observer is None else StateObserver(gait, robot, self.observer), robot)
 
     def run(
         self, plant: Robot, controller: Any, x0: np.ndarray, disturbance: Disturbance | None, duration: float | None = None
@@ -125,6 +143,10 @@ class LineTask(Task):
         return Outcome(not reason, reason, figures)
 
 
-register_task(LineTask())
+LINE_GAINS = ObserverGains(speed=0.0, actuator=True)
+"""The ``line`` task's observer: reach's (speeds from the exact angles through the model, the actuator estimate)."""
 
-__all__ = ["LINE_PRESET", "LineTask", "NominalGrip"]
+register_task(LineTask(observer=LINE_GAINS))
+register_task(LineTask(name="line-gait"))  # the gait layer alone, to measure what the observer adds
+
+__all__ = ["LINE_GAINS", "LINE_PRESET", "LineTask", "NominalGrip"]
