@@ -101,17 +101,16 @@ class HorizonProblem:
     def layout(self) -> Layout:
         """Where each term's rows lie in the horizon's blocks (:class:`~controllers.terms.Layout`).
 
-        Terms are immutable, so it is rebuilt only when the lists of terms or the
-        horizon change (a few comparisons, as it is asked for at every evaluation).
+        Terms are immutable, so it is rebuilt only when the lists of terms, the horizon
+        or the robot change (a few comparisons, as it is asked for at every evaluation).
         """
-        key = (self.horizon, self.nu)
         cached = self.__dict__.get("_layout")
-        if cached is not None and cached[0] == key and cached[1] == self.costs and cached[2] == self.constraints:
-            return cached[3]
         robot = self.robot
+        if cached is not None and cached[0] is robot and cached[1] == self.horizon and cached[2] == self.costs and cached[3] == self.constraints:
+            return cached[4]
         layout = Layout.of(self.costs, self.rows_order(), self.horizon, robot.nq + robot.nv, self.nu)
         # Shallow copies of the lists: an appended or removed term shows as a difference.
-        self.__dict__["_layout"] = (key, list(self.costs), list(self.constraints), layout)
+        self.__dict__["_layout"] = (robot, self.horizon, list(self.costs), list(self.constraints), layout)
         return layout
 
     def rows_order(self) -> list[Constraint]:
@@ -299,10 +298,10 @@ class HorizonProblem:
         asked for at every linearisation.
         """
         cached = self.__dict__.get("_control_bounds_cache")
-        if cached is not None and cached[0] == self.nu and cached[1] == self.constraints:
+        if cached is not None and cached[0] is self.robot and cached[1] == self.constraints:
             return cached[2]
         bounds = self._control_bounds()
-        self.__dict__["_control_bounds_cache"] = (self.nu, list(self.constraints), bounds)
+        self.__dict__["_control_bounds_cache"] = (self.robot, list(self.constraints), bounds)
         return bounds
 
     def _control_bounds(self) -> tuple[np.ndarray, np.ndarray]:
