@@ -73,6 +73,10 @@ def _swing_settings() -> NMPCSettings:
         # at N = 50 that QP has some 400 variables and took seconds, for many calls in a
         # row on the irregular lines.
         soft_limits=False,
+        # A link at 5 m/s covers 10 cm between two knots 20 ms apart: the clearance is bounded
+        # half a step back from each knot too (line-spheres seed 1 came to 0.81 cm between knots
+        # that kept 1.25 cm, docs/obstacles.md).
+        clearance_between_knots=True,
     )
 
 

@@ -93,7 +93,8 @@ def build_problem(robot: Robot, settings: NMPCSettings) -> HorizonProblem:
     if np.any(np.isfinite(robot.v_max)):
         constraints.append(JointVelocityLimit(np.maximum(robot.v_max - settings.v_margin, 1e-6)))
     if settings.obstacles:
-        constraints.append(ClearanceLimit(robot, settings.obstacles, settings.clearance_margin))
+        half_step = settings.dt / 2 if settings.clearance_between_knots else 0.0
+        constraints.append(ClearanceLimit(robot, settings.obstacles, settings.clearance_margin, half_step))
     return HorizonProblem(
         robot=robot,
         horizon=settings.horizon,

@@ -52,7 +52,7 @@ class Plan:
         iterations: SQP iterations (QPs solved).
         qp_status: Status of the last QP.
         w, w_box: Last QP's multipliers, for warm starts.
-        soft_qps: QPs of the call solved in their soft (elastic) form, or whose clearance rows kept a slack.
+        soft_qps: QPs of the call solved in their soft (elastic) form, or (with clearance rows) whose violated rows kept a slack.
         slack: Largest slack of those [rad or rad/s; m for a clearance]: how far the plan let a limit go.
         prepared: RTI only: the next call's linearisation point, the plan shifted by
             one control interval and integrated with its derivatives from the state it

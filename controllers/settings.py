@@ -58,6 +58,9 @@ class NMPCSettings:
             that every link keeps ``clearance_margin`` [m] from, at every knot
             (:class:`~brachio.controllers.clearance.ClearanceLimit`); give only those near.
         clearance_margin: :math:`d_{min}` of the clearance rows [m].
+        clearance_between_knots: Also bound the clearance half a knot interval back from
+            each knot (:class:`~brachio.controllers.clearance.ClearanceLimit`'s ``half_step``,
+            dt/2): a link can pass nearer a sphere between two knots than at either.
         time_budget: Wall time a control call may take [s]; None (the default) is the
             control interval, ``math.inf`` no limit. The SQP stops at it with the plan
             it has (status ``"time_budget"``), or meets it with the fallback; a QP
@@ -111,6 +114,7 @@ class NMPCSettings:
     qp_active_set_first: InitVar[Any] = None
     obstacles: tuple = ()
     clearance_margin: float = 0.02
+    clearance_between_knots: bool = False
     time_budget: Optional[float] = None
     budget_clock: str = "cpu"
     soft_limits: bool = True

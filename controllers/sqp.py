@@ -156,8 +156,8 @@ class SQP:
             # the machine's load refused its size for the rest of a run (docs/sparse.md).
             clock = CLOCKS[settings.budget_clock] if sparse else time.perf_counter
             qp_start = clock()
-            # A point inside a clearance margin can make the QP infeasible: the rows it violates get
-            # exact-penalty slacks then (controllers/clearance.py); from outside, the QP is the hard one.
+            # With clearance rows, a point inside a margin or past a bound can make the QP infeasible: the
+            # rows it violates get exact-penalty slacks then (controllers/clearance.py); else the QP is the hard one.
             soft_rows = _NO_ROWS if softener is None else softener.violated(violation)
             soften = soft_rows.size > 0
             solved = softener.soften(qp, soft_rows) if soften else qp
@@ -166,10 +166,10 @@ class SQP:
                 result = solver.solve(solved, softener.warm(warm, soft_rows.size) if soften else warm)
             else:
                 result = solver.solve(solved)
-            short = 0.0  # how far the step's linearised clearance rows fall short of their margin [m]
+            short = 0.0  # the largest slack the step keeps on a softened row [m or rad]
             if soften:
-                result = softener.harden(result, qp)
-                short = result.extras.get("clearance_slack", 0.0)
+                result = softener.harden(result, qp, soft_rows)
+                short = result.extras.get("slack", 0.0)
                 if short > settings.qp_eps_abs:
                     soft_qps += 1
                     slack = max(slack, short)
@@ -214,7 +214,7 @@ class SQP:
             mu = max(mu, 1.1 * largest + 1e-6)
             merit = cost + mu * v1
             # The step removes the linearised violation, but for what the clearance slack leaves.
-            left = 0.0 if short <= settings.qp_eps_abs else float(np.maximum(qp.l[soft_rows] - qp.C[soft_rows] @ delta, 0.0).sum())
+            left = 0.0 if short <= settings.qp_eps_abs else softener.shortfall(qp, soft_rows, delta)
             slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * (v1 - left)
             alpha = 1.0
             out_of_time = False

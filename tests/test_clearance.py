@@ -24,15 +24,23 @@ def robot():
     return brachio.Robot()
 
 
-def test_jacobians_meet_finite_differences_of_the_clearances(robot):
-    """The term's own ∂d/∂x_j is the central difference of its clearances in the angles (and zero in the speeds)."""
+@pytest.mark.parametrize("half_step", [0.0, 0.01])
+def test_jacobians_meet_finite_differences_of_the_clearances(robot, half_step):
+    """The term's own ∂d/∂x_j is the central difference of its clearances in the angles and the speeds (zero
+    in the speeds at the knots); the half-step rows are the clearances at θ_j − h·θ̇_j."""
     problem = build_problem(robot, NMPCSettings(horizon=4))
-    limit = ClearanceLimit(robot, [SPHERE, Sphere(0.5, -1.5, 0.3)], margin=0.02)
+    spheres = [SPHERE, Sphere(0.5, -1.5, 0.3)]
+    limit = ClearanceLimit(robot, spheres, margin=0.02, half_step=half_step)
     data = problem.rollout(PAPER_2, np.random.default_rng(1).normal(0.0, 3.0, (4, 2)), derivatives=True)
     value, jx, ju = limit.blocks(data)
-    assert value.shape == (4, limit.size) and np.all(ju == 0.0) and np.all(jx[:, :, 3:] == 0.0)
+    r = Clearance(robot, spheres).size
+    assert limit.size == (2 * r if half_step else r)
+    assert value.shape == (4, limit.size) and np.all(ju == 0.0) and np.all(jx[:, :r, 3:] == 0.0)
+    if half_step:
+        back = [Clearance(robot, spheres).distances(x[:3] - half_step * x[3:]) for x in data.xs[1:]]
+        np.testing.assert_allclose(value[:, r:], back, atol=1e-12)
     h = 1e-6
-    for k in range(3):
+    for k in range(6 if half_step else 3):
         moved = []
         for sign in (1.0, -1.0):
             xs = data.xs.copy()
@@ -41,11 +49,12 @@ def test_jacobians_meet_finite_differences_of_the_clearances(robot):
         np.testing.assert_allclose(jx[:, :, k], (moved[0] - moved[1]) / (2 * h), atol=1e-7, err_msg=f"∂d/∂θ{k + 1}")
 
 
-def test_rows_meet_finite_differences_of_the_rollout_on_the_path_of_every_term(robot):
+@pytest.mark.parametrize("half_step", [0.0, 0.01])
+def test_rows_meet_finite_differences_of_the_rollout_on_the_path_of_every_term(robot, half_step):
     """Appended to a problem, the clearance is laid out with the built-in terms and its QP rows, from the one
-    compiled condensing, are the derivative of its values in the controls."""
+    compiled condensing, are the derivative of its values in the controls (half-step rows included)."""
     problem = build_problem(robot, NMPCSettings(horizon=8))
-    limit = ClearanceLimit(robot, [SPHERE, Sphere(0.5, -1.5, 0.3)], margin=0.02)
+    limit = ClearanceLimit(robot, [SPHERE, Sphere(0.5, -1.5, 0.3)], margin=0.02, half_step=half_step)
     problem.constraints.append(limit)
     layout = problem.layout()
     assert layout.constraints[-1] is limit and len(layout.constraints) == 3  # after the angle and speed limits
@@ -56,7 +65,8 @@ def test_rows_meet_finite_differences_of_the_rollout_on_the_path_of_every_term(r
     rows = slice(qp.n_in - 8 * limit.size, qp.n_in)
     G, lower, upper = qp.C[rows], qp.l[rows], qp.u[rows]
     value = limit.value(data).reshape(-1)
-    knot_1 = np.arange(value.size) < limit.size  # under Euler the angles at knot 1 are constants: free rows
+    # Under Euler the angles at knot 1 are constants: free rows (not its half-step rows, which read θ̇₁).
+    knot_1 = np.arange(value.size) < limit.clearance.size
     assert np.all(np.isinf(lower[knot_1])) and np.all(data.free_rows[rows][knot_1]) and not data.free_rows[rows][~knot_1].any()
     np.testing.assert_allclose(lower[~knot_1], 0.02 - value[~knot_1])
     assert np.all(np.isinf(upper))
@@ -118,7 +128,7 @@ def test_the_slack_form_is_exact_where_the_clearance_rows_can_be_met():
     slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
     hard = ProxSuiteSolver(infeasibility_solving=False).solve(qp)
     rows = np.array([0, 1])
-    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp)
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp, rows)
     assert hard.found and soft.found
     np.testing.assert_allclose(soft.z, [1.5, 0.0], atol=1e-8)
     np.testing.assert_allclose(soft.z, hard.z, atol=1e-8)
@@ -134,7 +144,7 @@ def test_the_slack_form_solves_a_qp_the_clearance_rows_make_infeasible():
     assert not ProxSuiteSolver(infeasibility_solving=False, max_iter=200).solve(qp).found
     rows = slack.violated(np.array([1.0, 1.0, 0.0]))  # the rows' violations at Δ = 0
     np.testing.assert_array_equal(rows, [0, 1])
-    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp)
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(slack.soften(qp, rows)), qp, rows)
     assert soft.found and soft.z.shape == (2,)
     # Any z₁ in [−1, 1] falls 2 short in all (s₀ = 1 − z₁, s₁ = 1 + z₁); the rest of the objective,
     # ½z₁² − z₁ + ½ε(s₀² + s₁²), is least at z₁ = 1/(1 + 2ε).
@@ -154,9 +164,30 @@ def test_only_the_violated_clearance_rows_get_a_slack():
     np.testing.assert_array_equal(rows, [0])
     soft_qp = slack.soften(qp, rows)
     assert soft_qp.n == 3 and soft_qp.C[0, 2] == 1.0 and soft_qp.C[1, 2] == 0.0
-    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(soft_qp), qp)
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(soft_qp), qp, rows)
     np.testing.assert_allclose(soft.z, [1.0, 0.0], atol=1e-7)
     assert soft.extras["clearance_slack"] < 1e-7
+
+
+def test_a_bound_the_point_overshoots_gets_a_slack_toward_it_beside_a_met_clearance_row():
+    """Any row the point z = 0 violates is softened, toward its violated bound: the clearance row z₁ ≥ 1.5
+    (below) and the bound z₂ ≤ −1 (above), which the box z₂ ≥ −0.5 makes infeasible. The step meets the
+    clearance row, takes z₂ to −0.5, the bound's slack 0.5; the clearance rows' largest slack (0) is apart."""
+    C = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])
+    qp = QP(np.eye(2), np.array([-1.0, 0.0]), C, np.array([1.5, -4.0, -np.inf]), np.array([np.inf, np.inf, -1.0]),
+            np.array([-5.0, -0.5]), np.full(2, 5.0))  # fmt: skip
+    slack = ClearanceSlack(np.array([0, 1]), penalty=100.0)
+    assert not ProxSuiteSolver(infeasibility_solving=False, max_iter=200).solve(qp).found
+    rows = slack.violated(np.array([1.5, 0.0, 1.0]))  # row 0 below its bound by 1.5, row 2 above by 1
+    np.testing.assert_array_equal(rows, [0, 2])
+    soft_qp = slack.soften(qp, rows)
+    assert soft_qp.C[0, 2] == 1.0 and soft_qp.C[2, 3] == -1.0 and soft_qp.C[1, 2:].tolist() == [0.0, 0.0]
+    soft = slack.harden(ProxSuiteSolver(infeasibility_solving=False).solve(soft_qp), qp, rows)
+    assert soft.found
+    np.testing.assert_allclose(soft.z, [1.5, -0.5], atol=1e-6)
+    np.testing.assert_allclose(soft.extras["slack"], 0.5, atol=1e-6)
+    assert soft.extras["clearance_slack"] < 1e-6
+    np.testing.assert_allclose(slack.shortfall(qp, rows, soft.z), 0.5, atol=1e-6)
 
 
 def test_clearance_rows_are_where_the_layout_puts_the_clearance_limit(robot):
