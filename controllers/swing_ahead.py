@@ -74,10 +74,13 @@ def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -
 def near_obstacles(line: Line, grip: np.ndarray, robot: Robot) -> tuple[Sphere, ...]:
     """The line's spheres within ``robot``'s reach of the world point ``grip`` [m], in the frame rooted there.
 
-    Only these enter a swing's QP, as clearance rows (``NMPCSettings.obstacles``).
+    Only these enter a swing's QP, as clearance rows (``NMPCSettings.obstacles``). The reach is the
+    support arm's length and the longest link hung from the shoulder (swing arm or body), with the
+    capsules' radius: the arms' 2 m alone missed Table 1's 1.5 m body, which went 0.14 m into a
+    sphere 2.78 m from the grip (line-spheres seed 0, ``docs/obstacles.md``).
     """
     params = robot.params
-    reach = sum(link.length for link in params.links[:2]) + max(link.radius for link in params.links)
+    reach = params.links[0].length + max(link.length for link in params.links[1:]) + max(link.radius for link in params.links)
     near = []
     for sphere in line.obstacles:
         centre = np.asarray(sphere.center, dtype=float) - grip

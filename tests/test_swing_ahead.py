@@ -6,8 +6,8 @@ from brachio import RobotParams
 from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
 from brachio.controllers.soft import QP_ITERATION_LIMITS
-from brachio.controllers.swing_ahead import SwingAhead, limit_qps
-from brachio.line import Line
+from brachio.controllers.swing_ahead import SwingAhead, limit_qps, near_obstacles
+from brachio.line import Line, Sphere
 from brachio.robot import Robot
 
 LINE = Line.regular(1.0, 4)
@@ -37,3 +37,14 @@ def test_without_a_deadline_each_refine_is_one_sqp_iteration_and_the_same_every_
             assert ahead.iterations == k + 1 and ahead.grasp == 3
         plans.append(ahead.us.copy())
     np.testing.assert_array_equal(plans[0], plans[1])
+
+
+def test_the_spheres_near_are_those_the_body_can_reach_in_the_grips_frame():
+    """Table 1's body (1.5 m) hangs from the shoulder 1 m from the grip: with 3 cm capsules a point of the robot
+    reaches 2.53 m. A 0.3 m sphere 2.7 m ahead is near (the arms' 2 m would miss it), one 2.9 m ahead is not;
+    the near one is given in the grip's frame."""
+    robot = Robot(RobotParams.paper())
+    line = Line((0.0, 1.0, 2.0, 4.0), obstacles=(Sphere(3.2, 0.0, 0.3), Sphere(7.4, 0.0, 0.3)))
+    (near,) = near_obstacles(line, np.array([0.5, 0.0]), robot)
+    assert (near.x, near.y, near.radius) == (2.7, 0.0, 0.3)
+    assert near_obstacles(line, np.array([0.3, 0.0]), robot) == ()
