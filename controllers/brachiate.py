@@ -50,7 +50,7 @@ from .arrival import ArrivalPosture, add_arrival
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC, NMPCSettings
-from .recovery import brake_and_return, clear_guess, plannable, wrap_passive
+from .recovery import brake_and_return, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 
 
@@ -306,10 +306,8 @@ class Brachiate(Controller):
                     return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
             self._plan_now = False
-            if braked := self._clear_guess(x):  # the guess would go through a sphere: from the brake's, cold
-                warm, iterations = False, self.settings.nmpc.max_iterations
             u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline)
-            self._info.update(from_ahead=warm, braked_guess=braked)
+            self._info["from_ahead"] = warm
             return u
         remaining = self._us.shape[0]
         if remaining < self.settings.min_horizon:
@@ -365,15 +363,6 @@ class Brachiate(Controller):
     def near_obstacles(self) -> tuple[Sphere, ...]:
         """The line's spheres within the robot's reach of the grip, in the robot's local frame [m]."""
         return near_obstacles(self.line, self.grip.position, self.grip.robot)
-
-    def _clear_guess(self, x: np.ndarray) -> bool:
-        """The swing's first guess replaced by the brake's if it would go through a sphere (:func:`~controllers.recovery.clear_guess`)."""
-        s, spheres, us = self.settings, self.near_obstacles(), self._us
-        brake = (s.recover_inset, s.recover_stiffness, s.recover_gain)
-        braked = clear_guess(self.nmpc.problem, x, us if us is not None and len(us) == s.knots else None, s.knots,
-                             spheres, s.nmpc.clearance_margin, brake) if spheres else None  # fmt: skip
-        self._us = self._us if braked is None else braked
-        return braked is not None
 
     def _plannable(self, x: np.ndarray) -> bool:
         """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`)."""

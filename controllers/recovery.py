@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from brachio.collision import Clearance
 from brachio.reroot import wrap
 from brachio.robot import Robot
 
@@ -89,49 +88,4 @@ def brake_and_return(robot: Robot, x: np.ndarray, q_margin: float, stiffness: fl
     return np.clip(u, -robot.tau_max, robot.tau_max)
 
 
-def brake_rollout(problem, x: np.ndarray, knots: int, q_margin: float, stiffness: float, gain: float) -> tuple[np.ndarray, np.ndarray]:
-    """The torques (knots, nu) [N·m] of :func:`brake_and_return` along the horizon ``problem``'s own
-    prediction from ``x``, knot by knot, and the states it predicts (knots + 1, nx).
-
-    A plan's guess that stops the motion (:class:`~controllers.brachiate.Brachiate` starts a swing from it
-    when the plan made ahead would go through a sphere).
-    """
-    robot = problem.robot
-    us = np.zeros((knots, robot.nu))
-    xs = np.empty((knots + 1, x.shape[0]))
-    xs[0] = x
-    for k in range(knots):
-        us[k] = brake_and_return(robot, xs[k], q_margin, stiffness, gain)
-        xs[k + 1] = problem.rollout(xs[k], us[k : k + 1]).xs[-1]
-    return us, xs
-
-
-def clear_guess(problem, x: np.ndarray, guess: np.ndarray | None, knots: int, spheres, margin: float,
-                brake: tuple[float, float, float]) -> np.ndarray | None:  # fmt: skip
-    """The brake's torques as a swing plan's first guess when ``guess`` (None: no torque) would take a link
-    within ``margin`` [m] of a sphere and the brake keeps every link clearer; else None.
-
-    After the catch beyond a sphere on line-spheres seed 2 the body, turning at 3.9 rad/s, went on into
-    the sphere under the plan made ahead, whose QPs were infeasible; the brake kept it 3.6 cm off, and the
-    plan from there reached the grasp 1.25 cm clear (``docs/obstacles.md``).
-
-    Args:
-        problem: The swing's horizon problem (its prediction model).
-        x: The state the plan starts from.
-        guess: The torques the plan would start from, (knots, nu), or None.
-        knots: N of the plan.
-        spheres: The spheres near, in the robot's frame.
-        margin: The clearance the plan keeps [m].
-        brake: (inset [rad], k_p [N·m/rad], k_d [N·m·s/rad]) of :func:`brake_and_return`.
-    """
-    robot = problem.robot
-    clearance = Clearance(robot, spheres)
-    us = np.zeros((knots, robot.nu)) if guess is None else guess
-    nearest = clearance.batch(problem.rollout(x, us).xs[1:, : robot.nq])[0].min()
-    if nearest >= margin:
-        return None
-    braked, xs = brake_rollout(problem, x, knots, *brake)
-    return braked if clearance.batch(xs[1:, : robot.nq])[0].min() > nearest else None
-
-
-__all__ = ["brake_and_return", "brake_rollout", "clear_guess", "plannable", "stopping_angles", "wrap_passive"]
+__all__ = ["brake_and_return", "plannable", "stopping_angles", "wrap_passive"]

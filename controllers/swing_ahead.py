@@ -33,10 +33,6 @@ from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
 
-OBSTACLE_QP_MAX_ITER = 300
-"""ProxSuite's (outer) iteration limit on a swing's QPs with spheres near, at least."""
-
-
 def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -> None:
     """Bound a swing NMPC's QPs: ProxSuite's iteration limit, no closest-feasible search, and
     the dual active-set method's share of them.
@@ -51,10 +47,7 @@ def limit_qps(nmpc: NMPC, qp_max_iter: int, active_set_max: int | None = None) -
     (``docs/line.md``, 2026-12-16 third session). Applied again after each change of
     settings, which may rebuild the solver.
     """
-    # With spheres, the softened QPs (controllers/clearance.py) take more ProxSuite iterations:
-    # the first plan after the catch beyond a sphere on line-spheres seed 2 took 582, and failed
-    # at 100 (docs/obstacles.md).
-    nmpc.solver.max_iter = max(qp_max_iter, OBSTACLE_QP_MAX_ITER) if nmpc.settings.obstacles else qp_max_iter
+    nmpc.solver.max_iter = qp_max_iter
     active_set = getattr(nmpc.solver, "active_set", None)
     if active_set is not None and active_set_max is not None:
         active_set.max_active = active_set_max
@@ -186,4 +179,4 @@ class SwingAhead:
         return us
 
 
-__all__ = ["OBSTACLE_QP_MAX_ITER", "SwingAhead", "limit_qps", "near_obstacles"]
+__all__ = ["SwingAhead", "limit_qps", "near_obstacles"]

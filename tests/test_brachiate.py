@@ -6,11 +6,9 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, RobotParams
-from brachio.collision import Clearance
 from brachio.controllers.brachiate import Brachiate, BrachiateSettings
-from brachio.line import Gripper, Line, Sphere
-from brachio.robot import Robot
-from brachio.travel import Grip, _Plant, start_state, travel
+from brachio.line import Gripper, Line
+from brachio.travel import _Plant, start_state, travel
 
 LINE = Line.regular(1.0, 4)
 PARAMS = RobotParams.paper()
@@ -197,23 +195,3 @@ def test_by_default_a_turn_round_is_wrapped_and_planned_from():
     x[2] += 2 * np.pi
     gait(0.0, x)
     assert gait.step_info()["phase"] == "plan" and not gait.step_info()["fallback"]
-
-
-def test_a_first_guess_through_a_sphere_is_replaced_by_the_brake_and_the_plan_keeps_clear():
-    """line-spheres seed 2 after the catch beyond its first sphere (the state rounded): the body turns at
-    3.9 rad/s toward the sphere behind, and the plan made ahead (as its torques were applied) takes it in.
-    The swing then starts cold from the brake's torques: a plan found, every link at least the margin off
-    the sphere at its knots, the hand at the grasp; from the plan made ahead it went 0.37 m in."""
-    line = Line((0.0, 1.414, 2.711), obstacles=(Sphere(0.707, 0.0, 0.394),))
-    robot = Robot(RobotParams.paper())
-    x0 = np.array([-2.35, -1.58, -0.28, 0.1, -0.3, -3.9])
-    settings = BrachiateSettings(plan_ahead=False)
-    gait = Brachiate(line, replace(settings, nmpc=replace(settings.nmpc, clearance_margin=0.0125)))
-    gait.on_grip(Grip(robot, 0, 1, np.array([1.414, 0.0]), line))
-    gait._us = np.tile([-2.0, -8.0], (settings.knots, 1))  # the plan made ahead
-    u = gait(0.0, x0)
-    info = gait.step_info()
-    assert info["phase"] == "plan" and info["braked_guess"] and not info["fallback"]
-    xs = gait.nmpc.problem.rollout(x0, np.vstack([u[None], gait._us])).xs
-    assert Clearance(robot, gait.near_obstacles()).batch(xs[1:, :3])[0].min() >= 0.0125 - 1e-6
-    assert np.hypot(*(robot.end_effector(xs[-1, :3]) - gait.grip.target(2))) < 0.05

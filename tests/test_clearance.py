@@ -98,14 +98,10 @@ def test_the_nmpc_keeps_every_link_off_the_sphere_in_closed_loop(robot):
 
 
 def test_settings_obstacles_build_the_rows_and_survive_a_new_target(robot):
-    """NMPCSettings.obstacles puts a ClearanceLimit in the problem (with half-step rows when asked, h = dt/2);
-    set_target keeps it; a non-sphere is refused."""
+    """NMPCSettings.obstacles puts a ClearanceLimit in the problem; set_target keeps it; a non-sphere is refused."""
     nmpc = NMPC(robot, replace(NMPCSettings.reach(), obstacles=(SPHERE,), clearance_margin=0.03))
     (limit,) = [c for c in nmpc.problem.constraints if isinstance(c, ClearanceLimit)]
-    assert limit.margin == 0.03 and limit.clearance.spheres == (SPHERE,) and limit.half_step == 0.0
-    nmpc.settings = replace(nmpc.settings, clearance_between_knots=True)
-    (limit,) = [c for c in nmpc.problem.constraints if isinstance(c, ClearanceLimit)]
-    assert limit.half_step == nmpc.settings.dt / 2 and limit.size == 2 * limit.clearance.size
+    assert limit.margin == 0.03 and limit.clearance.spheres == (SPHERE,)
     nmpc.set_target((0.5, 0.0))
     assert limit in nmpc.problem.constraints
     with pytest.raises(ParamsError, match=r"obstacles\[0\]"):

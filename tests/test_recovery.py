@@ -3,8 +3,7 @@
 import numpy as np
 
 from brachio import RobotParams
-from brachio.controllers import NMPCSettings, build_problem
-from brachio.controllers.recovery import brake_and_return, brake_rollout, plannable, stopping_angles, wrap_passive
+from brachio.controllers.recovery import brake_and_return, plannable, stopping_angles, wrap_passive
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -48,17 +47,3 @@ def test_only_the_grip_angle_is_wrapped():
     """The passive joint one turn round is the same pose; the motors' joints keep their turns."""
     x = _state([-np.pi / 2 + 2 * np.pi, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1.0, 2.0, 3.0])
     np.testing.assert_allclose(wrap_passive(ROBOT, x), _state([-np.pi / 2, 0.3 + 2 * np.pi, -0.2 - 2 * np.pi], [1, 2, 3]))
-
-
-def test_the_brake_rollout_applies_the_brake_law_at_each_predicted_state_and_slows_the_robot():
-    """Each knot's torque is brake_and_return at the state the prediction reaches under the torques before it,
-    and the actuated joints spinning at 4 rad/s are slowed within the 1 s horizon."""
-    robot = Robot(RobotParams.paper())
-    problem = build_problem(robot, NMPCSettings(horizon=50, dt=0.02, integrator="rk4"))
-    x = np.array([-2.35, -1.58, -0.28, 0.1, 4.0, -4.0])
-    us, xs = brake_rollout(problem, x, 50, 0.2, 60.0, 10.0)
-    assert us.shape == (50, 2) and xs.shape == (51, 6)
-    np.testing.assert_allclose(problem.rollout(x, us).xs, xs, atol=1e-12)
-    for k in (0, 10, 49):
-        np.testing.assert_array_equal(us[k], brake_and_return(robot, xs[k], 0.2, 60.0, 10.0))
-    assert np.all(np.abs(xs[-1, 4:]) < 1.0)
