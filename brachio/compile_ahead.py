@@ -3,7 +3,8 @@
 The condensed linearisation (:func:`brachio.controllers.condensing.linearization`, with the
 kernels it calls) is about two fifths of the kernels' compile time of a first run, and
 the dual active-set kernel with the KKT residuals a fifth (``docs/first-run.md``).
-When the linearisation is not in numba's cache and a core is free, :func:`start`
+When the linearisation is not in numba's cache and a core is free (no other task
+runnable now, :func:`runnable`), :func:`start`
 compiles it in a child process (``python -m brachio.compile_ahead``: one linearisation
 of the paper's horizon at a made-up point, with the argument types of the NMPC's), while
 this process compiles the rollouts and the terms' rows. Before its first linearisation,
@@ -15,6 +16,7 @@ the child fails, this process compiles the kernels itself at their first call.
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -32,11 +34,30 @@ def cached(kernel) -> bool:
         return True
 
 
+def runnable() -> int:
+    """Tasks running or ready to run now, this one included: the least of three looks at ``/proc/loadavg``, 5 ms apart.
+
+    The load average lags by a minute: right after ``pip install`` it says 1 on an idle
+    machine, where the tasks runnable now say whether another job holds a core. Without
+    ``/proc`` (not Linux), the load average rounded up.
+    """
+    counts = []
+    for look in range(3):
+        try:
+            with open("/proc/loadavg") as f:
+                counts.append(int(f.read().split()[3].split("/")[0]))
+        except (OSError, ValueError, IndexError):
+            return 1 + math.ceil(os.getloadavg()[0])
+        if look < 2:
+            time.sleep(0.005)
+    return min(counts)
+
+
 def start(kernel) -> bool:
     """Start the child when ``kernel`` (the condensed linearisation's dispatcher) is not cached and a core is free; True when started."""
     global _child
     cores = os.cpu_count() or 1
-    if _child is not None or cores < 2 or os.getloadavg()[0] > cores - 1 or cached(kernel):
+    if _child is not None or cores < 2 or cached(kernel) or runnable() > cores - 1:
         return False
     _child = subprocess.Popen(
         [sys.executable, "-m", "brachio.compile_ahead"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL

@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -66,3 +67,15 @@ def test_the_qp_kernel_compiled_ahead_solves():
     assert compile_ahead.cached(dual_active_set)
     x = np.array([-np.pi, 0.0, np.pi / 2, 0.0, 0.0, 0.0])
     assert np.all(np.isfinite(NMPC(brachio.Robot(), NMPCSettings.paper())(0.0, x)))
+
+
+def test_a_busy_process_holds_a_core_at_once_where_the_load_average_lags():
+    """runnable() counts this task and a busy one started a moment ago (the 1-minute load average would not yet)."""
+    assert compile_ahead.runnable() >= 1
+    busy = subprocess.Popen([sys.executable, "-c", "import time\nend = time.time() + 3\nwhile time.time() < end: pass"])
+    try:
+        time.sleep(0.3)
+        assert compile_ahead.runnable() >= 2
+    finally:
+        busy.kill()
+        busy.wait()
