@@ -61,9 +61,9 @@ class ClearanceLimit(FixedBounds):
     two: it can pass nearer a sphere between knots than at either (line-spheres seed 1:
     0.81 cm over the plant's steps where the knots kept 1.25 cm, ``docs/obstacles.md``).
     With ``half_step`` h > 0 (half the knot interval) each knot j also bounds the
-    clearance at the angles half a step back, :math:`	heta_j - h\dot	heta_j`, a
+    clearance at the angles half a step back, :math:`\theta_j - h\dot\theta_j`, a
     first-order estimate of the angles midway from knot j − 1, with
-    :math:`\partial d/\partial\dot	heta_j = -h\,\partial d/\partial	heta`: a row of knot
+    :math:`\partial d/\partial\dot\theta_j = -h\,\partial d/\partial\theta`: a row of knot
     j alone, like the others. The rows are then knot-major: the r knot rows, then the r
     half-step rows.
 
@@ -116,12 +116,8 @@ SLACK_CURVATURE = 1.0
 
 
 @lru_cache(maxsize=16)  # asked at every solve; a layout is immutable (and hashed by identity)
-@lru_cache(maxsize=8)
 def clearance_rows(layout) -> np.ndarray:
-    """Indices of the QP rows of every :class:`ClearanceLimit` of a horizon's :class:`~controllers.terms.Layout` (read-only).
-
-    Kept per layout (immutable, hashed by identity): the SQP asks at every call.
-    """
+    """Indices of the QP rows of every :class:`ClearanceLimit` of a horizon's :class:`~controllers.terms.Layout` (read-only)."""
     first = layout.index[0, layout.n_costs]
     rows = [
         np.arange(layout.index[0, layout.n_costs + c], layout.index[0, layout.n_costs + c + 1]) - first
