@@ -102,8 +102,7 @@ def brake_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, q_margin: fl
     state = np.array(x, dtype=float)
     for k in range(knots):
         us[k] = brake_and_return(robot, state, q_margin, stiffness, gain)
-        xs = robot.rk4_rollout(state, us[k : k + 1], dt)[0]
-        state = xs[-1]
+        state = robot.rk4_step(state, us[k], dt)
         if not np.all(np.isfinite(state)):
             us[k + 1 :] = 0.0
             break
