@@ -36,6 +36,7 @@ from brachio.trajectory import Trajectory
 from brachio.travel import other_root, start_state, travel
 
 from .departures import Disturbance
+from .robust import REACH_GAINS
 from .tasks import Outcome, Task, register_task
 
 LINE_PRESET = "brachiate"
@@ -143,7 +144,7 @@ class LineTask(Task):
         return Outcome(not reason, reason, figures)
 
 
-LINE_GAINS = ObserverGains(speed=0.0, actuator=True)
+LINE_GAINS = REACH_GAINS
 """The ``line`` task's observer: reach's (speeds from the exact angles through the model, the actuator estimate)."""
 
 register_task(LineTask(observer=LINE_GAINS))
