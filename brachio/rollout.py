@@ -94,21 +94,25 @@ def frame_ids(robot: "Robot", frames: Sequence[str | int] | None) -> tuple[int, 
     return tuple(robot.frame_id(frame) for frame in frames)
 
 
-_view, _FLOAT = np.ndarray, np.dtype(float)
-
-
 @lru_cache(maxsize=64)
-def _fields(N: int, nq: int, nu: int, F: int, single: bool) -> tuple[tuple, int]:
-    """The (start, stop, shape) of each field of :data:`brachio.kernels.FIELDS`, and the buffer's size.
+def _fields(N: int, nq: int, nu: int, F: int, single: bool) -> tuple[np.dtype, int]:
+    """The fields of :data:`brachio.kernels.FIELDS` as one structured dtype over the work buffer, and the buffer's size.
 
-    With ``single`` (one frame), the frames' fields are viewed without their frame axis.
+    Each field is a float sub-array at its offset of :func:`brachio.kernels.layout`, so
+    that a view of the whole buffer as one record gives every field's array by name
+    (0.1 µs each; an ``np.ndarray`` over the buffer at an offset costs 0.5 µs, and a
+    rollout makes 4–11 of them). With ``single`` (one frame), the frames' fields have no
+    frame axis.
     """
     offsets = kernels.layout(N, nq, nu, F)
     nx = 2 * nq
     frame = (N, 2) if single else (N, F, 2)
     shapes = ((N + 1, nx), (N, nx, nx), (N, nx, nu), (N, nq), (nq,), (nq,), (nq,),
               frame, frame, (*frame, nq), (*frame, nq))  # fmt: skip
-    return tuple(zip(offsets[:-1], offsets[1:], shapes)), offsets[-1]
+    record = np.dtype(
+        {"names": kernels.FIELDS, "formats": [(float, shape) for shape in shapes], "offsets": [8 * a for a in offsets[:-1]], "itemsize": 8 * offsets[-1]}
+    )
+    return record, offsets[-1]
 
 
 def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool = False, fields: int = 11) -> tuple[np.ndarray, tuple]:
@@ -120,12 +124,15 @@ def buffers(robot: "Robot", x0: np.ndarray, us: np.ndarray, F: int, single: bool
     derivatives needs 7); with ``single`` (F = 1) the frames' views have no frame axis.
     """
     us = np.asarray(us, dtype=float)
-    layout, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
+    record, size = _fields(us.shape[0], robot.nq, robot.nu, F, single)
     work = np.empty(size)
-    # A view made in one call (a slice and its reshape are two): the views are a rollout's fixed cost.
-    views = tuple([_view(shape, _FLOAT, work, 8 * a) for a, _, shape in layout[:fields]])
+    whole = np.ndarray((), record, work)
+    views = tuple([whole[name] for name in _NAMES[fields]])
     kernels.euler_start(np.asarray(x0, dtype=float).reshape(-1), us, robot.actuated, robot._knot_consts, work)
     return work, views
+
+
+_NAMES = [kernels.FIELDS[:count] for count in range(len(kernels.FIELDS) + 1)]
 
 
 def euler(robot: "Robot", x0: np.ndarray, us: np.ndarray, dt: float, frames: tuple[int, ...]):
