@@ -303,8 +303,9 @@ def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g,
     (e.g. size 0, for the KKT test, which keeps none) is replaced by one of its own.
 
     Returns:
-        ``(finite, stationarity, primal, complementarity)``; ``finite``: with ``check``,
-        True when H, g and C are finite (True without ``check``).
+        ``(finite, stationarity, primal, complementarity, cost)``; ``finite``: with ``check``,
+        True when H, g and C are finite (True without ``check``); ``cost``: :func:`cost_value`
+        of Y, the point's Φ (the SQP's first merit needs it, and the rows are at hand).
     """
     N, nx, nu = B.shape
     n, m = N * nu, lower.shape[0]
@@ -325,7 +326,7 @@ def linearization(index, n_costs, L, lower, upper, Y, A, B, us, lo, hi, S, H, g,
     violation(n_costs, index, lower, upper, Y, free, out)
     finite = not check or (all_finite(H, g) and all_finite(C, g))
     stat, primal, comp = kkt_residuals(H, g, C, l, u, lb, ub, np.empty(0), w, w_box)
-    return finite, stat, primal, comp
+    return finite, stat, primal, comp, cost_value(index, n_costs, L, Y)
 
 
 __all__ = [

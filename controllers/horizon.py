@@ -40,6 +40,7 @@ This module builds QPs; it never calls a solver.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -236,7 +237,7 @@ class HorizonProblem:
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, evaluate(layout, data), data.A, data.B,
             data.us, lo, hi, _EMPTY_3, _EMPTY_2, _EMPTY, _EMPTY_2, _EMPTY, _EMPTY, _NO_ROWS, _EMPTY, _EMPTY, _EMPTY, False,
             _EMPTY if w is None else w, _EMPTY if w_box is None else w_box,
-        )[1:]  # fmt: skip
+        )[1:4]  # fmt: skip
 
     # Linearisation ------------------------------------------------------------------
 
@@ -255,8 +256,8 @@ class HorizonProblem:
         where :math:`g = \nabla\Phi(z)` exactly and :math:`H` is Gauss–Newton, from
         every term's blocks by the compiled condensing, in one call
         (:func:`controllers.condensing.linearization`). Also fills
-        ``data.sensitivity``, ``data.free_rows`` and ``data.violation`` (the rows'
-        violations there).
+        ``data.sensitivity``, ``data.free_rows``, ``data.violation`` (the rows'
+        violations there) and ``data.cost`` (:meth:`cost`, from the same blocks).
         """
         N, nu = self.horizon, self.nu
         if not data.derivatives:
@@ -273,11 +274,11 @@ class HorizonProblem:
         C, l, u = np.empty((m, n)), np.empty(m), np.empty(m)
         free, violation = np.empty(m, dtype=np.bool_), np.empty(m)
         compile_ahead.wait()  # a first run: the kernel may be compiling in a second process
-        finite = condensing.linearization(
+        finite, *_, cost = condensing.linearization(
             layout.index, layout.n_costs, layout.L, layout.lower, layout.upper, Y, data.A, data.B, data.us, lo, hi,
             S, H, g, C, l, u, free, lb, ub, violation, True, _EMPTY, _EMPTY,
-        )[0]  # fmt: skip
-        data.sensitivity, data.free_rows, data.violation, data.linearized = S, free, violation, True
+        )  # fmt: skip
+        data.sensitivity, data.free_rows, data.violation, data.linearized, data.cost = S, free, violation, True, cost
         return QP._of_shapes_known(H, g, C, l, u, lb, ub, finite)
 
     def linearize_stages(self, data: HorizonData) -> "StageQP":
@@ -315,18 +316,35 @@ class HorizonProblem:
         return lo, hi
 
     def shift_duals(self, w: np.ndarray, shift: int) -> np.ndarray:
-        """Multipliers of the rows of C for a plan shifted by ``shift`` knots (zeros appended)."""
+        """Multipliers of the rows of C for a plan shifted by ``shift`` knots (zeros appended).
+
+        Each constraint's block of K knots moves up by ``shift`` knots: one gather of
+        the rows kept (:func:`_dual_shift`, kept per layout and shift).
+        """
         out = np.zeros_like(w)
-        start = 0
-        N = self.horizon
-        for constraint in self.rows_order():
-            K = constraint.knots(N)
-            size = K * constraint.size
-            block = w[start : start + size].reshape(K, -1)
-            if 0 <= shift < K:
-                out[start : start + size].reshape(K, -1)[: K - shift] = block[shift:]
-            start += size
+        source, target = _dual_shift(self.layout(), shift)
+        out[target] = w[source]
         return out
+
+
+@lru_cache(maxsize=64)
+def _dual_shift(layout: Layout, shift: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of C that :meth:`HorizonProblem.shift_duals` keeps (``source``) and where they go (``target``).
+
+    A constraint of K knots of m rows keeps its knots ``shift``..K − 1 (none unless
+    0 ≤ shift < K), moved to knots 0..K − 1 − shift of its block.
+    """
+    source, target = [], []
+    first_row = layout.index[0, layout.n_costs]
+    for t in range(layout.n_costs, layout.index.shape[1] - 1):
+        start, m = int(layout.index[0, t] - first_row), int(layout.index[2, t])
+        K = int(layout.index[0, t + 1] - layout.index[0, t]) // m if m else 0
+        if 0 <= shift < K:
+            kept = np.arange(start + shift * m, start + K * m)
+            source.append(kept)
+            target.append(kept - shift * m)
+    none = np.zeros(0, dtype=np.int64)
+    return (np.concatenate(source), np.concatenate(target)) if source else (none, none)
 
 
 __all__ = ["HorizonData", "HorizonProblem", "INTEGRATORS"]

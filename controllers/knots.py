@@ -55,6 +55,8 @@ class HorizonData:
         violation: Violations of the QP's rows at this point, in their order, 0 on
             the free rows (as :meth:`HorizonProblem.violation` gives them), (m,).
         linearized: True once the derivatives are filled.
+        cost: :math:`\\Phi` at this point, from its linearisation (:meth:`HorizonProblem.linearize`);
+            None before.
         blocks: The terms' per-knot blocks at this point (:func:`controllers.terms.evaluate`),
             kept so that the cost, the KKT test and the QP at one point evaluate the
             terms once.
@@ -73,6 +75,7 @@ class HorizonData:
     free_rows: Optional[np.ndarray] = None
     violation: Optional[np.ndarray] = None
     linearized: bool = False
+    cost: Optional[float] = None
     blocks: Optional[tuple] = None
 
     @property

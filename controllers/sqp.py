@@ -105,8 +105,9 @@ class SQP:
             us = np.zeros((N, nu)) if us is None else np.minimum(np.maximum(np.asarray(us, dtype=float).reshape(N, nu), lo), hi)
             # The first linearisation needs the derivatives: integrate with them at once.
             data = problem.rollout(x0, us, derivatives=True)
-        cost = problem.cost(data)
-        if not math.isfinite(cost):
+        # The condensed path's first QP brings the point's cost (HorizonProblem.linearize); the sparse one's does not.
+        cost = problem.cost(data) if sparse else math.nan
+        if sparse and not math.isfinite(cost):
             raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
         mu = 0.0
         status = "max_iter"
@@ -141,6 +142,10 @@ class SQP:
                     break
             if qp is None:
                 qp = problem.linearize_stages(data) if sparse else problem.linearize(data)
+            if iterations == 0 and not sparse:
+                cost = data.cost
+                if not math.isfinite(cost):
+                    raise SolveFailed(f"the rollout from x0 = {x0.tolist()} is not finite")
             if not qp.finite():
                 raise SolveFailed("the linearised QP is not finite", qp=qp)
             violation = data.violation

@@ -199,6 +199,24 @@ def test_shift_duals_moves_knots_forward():
     np.testing.assert_array_equal(shifted[block - 6 : block], 0.0)
 
 
+@pytest.mark.parametrize("shift", [0, 1, 3, 5, 6, -1])
+def test_shift_duals_moves_each_block_by_its_own_knots(shift):
+    """With a terminal constraint (one knot) after per-knot ones, each block moves by ``shift`` of its own knots."""
+    from brachio.controllers.arrival import ArrivalPosture
+
+    problem = _problem(horizon=5)
+    problem.constraints = list(problem.constraints) + [ArrivalPosture(1.0)]
+    rows = problem.rows_order()
+    w = np.arange(1.0, 1.0 + sum(c.knots(problem.horizon) * c.size for c in rows))
+    expected, start = np.zeros_like(w), 0
+    for constraint in rows:  # the definition, block by block
+        K, m = constraint.knots(problem.horizon), constraint.size
+        if 0 <= shift < K:
+            expected[start : start + (K - shift) * m] = w[start + shift * m : start + K * m]
+        start += K * m
+    np.testing.assert_array_equal(problem.shift_duals(w, shift), expected)
+
+
 @pytest.mark.parametrize("field,value", [("horizon", 0), ("dt", -0.01), ("integrator", "midpoint")])
 def test_bad_settings_are_refused_naming_the_field(field, value):
     """A non-positive horizon or step, or an unknown integrator, raises ParamsError naming it."""
