@@ -232,7 +232,7 @@ class SQP:
             merit = cost + mu * v1
             # The step removes the linearised violation, but for what the clearance slack leaves.
             left = 0.0 if short <= settings.qp_eps_abs else softener.shortfall(qp, soft_rows, delta)
-            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g @ delta)) - mu * (v1 - left)
+            slope = (qp.gradient_dot(dX, delta) if sparse else float(qp.g.dot(delta))) - mu * (v1 - left)  # .dot: half the cost of @ on a short vector
             alpha = 1.0
             out_of_time = False
             while True:
