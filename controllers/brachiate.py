@@ -58,7 +58,7 @@ from .controller import Controller
 from .nmpc import NMPC
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
-from .under_line import HandUnderLine
+from .under_line import HandUnderLine, support_length
 
 
 class Brachiate(Controller):
@@ -87,7 +87,8 @@ class Brachiate(Controller):
         self._info: dict[str, Any] = {}
         s = self.settings
         self.ahead = SwingAhead(
-            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration), s.under_line_skip
+            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
+            None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder),
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
@@ -224,7 +225,11 @@ class Brachiate(Controller):
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
         if self.settings.under_line_skip is not None:  # the line's height in the grip's frame (the grip is up to the capture radius off it)
-            self.nmpc.problem.constraints.append(HandUnderLine(self.line.y - float(self.grip.position[1]), self.settings.under_line_skip))
+            s = self.settings  # the depth's ramps in the swing's knots; none in an extension past the arrival
+            depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
+            height = self.line.y - float(self.grip.position[1])
+            shoulder = support_length(self.grip.robot) if s.under_line_shoulder else None
+            self.nmpc.problem.constraints.append(HandUnderLine(height, s.under_line_skip, depth, s.under_line_ramp, elapsed, shoulder))
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)

@@ -111,6 +111,13 @@ class BrachiateSettings:
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
             first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None (the default) for
             no such bound (see ``replan_after``).
+        under_line_depth: d [m]: with ``under_line_skip``, mid-swing the hand keeps at least d under the
+            line, a depth ramped from 0 at the swing's start and to 0 at its arrival over
+            ``under_line_ramp`` knots each (:meth:`~controllers.under_line.HandUnderLine.depths`), so that
+            it does not skim the line, and the capture circles on it, at speed.
+        under_line_ramp: Knots of each ramp of ``under_line_depth``.
+        under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
+            arm not over the cable), at the same knots.
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -136,6 +143,9 @@ class BrachiateSettings:
     recover_deceleration: float = 20.0
     brake_guess: bool = True
     under_line_skip: int | None = None
+    under_line_depth: float = 0.0
+    under_line_ramp: int = 10
+    under_line_shoulder: bool = False
     replan_after: int | None = None
 
     def __post_init__(self) -> None:
@@ -166,12 +176,16 @@ class BrachiateSettings:
             raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
             raise ParamsError("under_line_skip", self.under_line_skip, "must be an integer >= 0 or None")
+        if not isinstance(self.under_line_shoulder, bool):
+            raise ParamsError("under_line_shoulder", self.under_line_shoulder, "must be True or False")
+        if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):
+            raise ParamsError("under_line_depth", self.under_line_depth, "must be a finite number >= 0 [m]")
         if self.replan_after is not None and not (isinstance(self.replan_after, int) and self.replan_after >= 1):
             raise ParamsError("replan_after", self.replan_after, "must be an integer >= 1 or None")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):
             raise ParamsError("max_extensions", self.max_extensions, "must be an integer >= 0")
         for name in ("tracking_iterations", "plan_iterations", "min_horizon", "qp_max_iter", "active_set_max",
-                     "ahead_min_iterations"):  # fmt: skip
+                     "ahead_min_iterations", "under_line_ramp"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ParamsError(name, value, "must be an integer >= 1")

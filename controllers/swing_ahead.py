@@ -29,7 +29,7 @@ from brachio.travel import other_root
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
-from .under_line import HandUnderLine
+from .under_line import HandUnderLine, support_length
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
@@ -96,8 +96,9 @@ class SwingAhead:
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
         arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
-        under_line: The first knots left free of the hand's bound under the line
-            (:class:`controllers.under_line.HandUnderLine`, the line at the predicted grip's height); None for no such bound.
+        under_line: The hand's bound under the line (:class:`controllers.under_line.HandUnderLine`, the line
+            at the predicted grip's height): the first knots left free, the depth [m], its ramp [knots] and
+            whether the shoulder is bounded too; None for no such bound.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -112,7 +113,7 @@ class SwingAhead:
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None] = (None, None), under_line: int | None = None,
+        arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool] | None = None,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
@@ -198,7 +199,9 @@ class SwingAhead:
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
         if self.under_line is not None:  # the predicted grip is the grasp point itself, on the line
-            self.nmpc.problem.constraints.append(HandUnderLine(0.0, self.under_line))
+            skip, depth, ramp, shoulder = self.under_line
+            shoulder = support_length(self.nmpc.robot) if shoulder else None
+            self.nmpc.problem.constraints.append(HandUnderLine(0.0, skip, depth, ramp, 0, shoulder))
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

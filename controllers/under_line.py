@@ -1,4 +1,4 @@
-r"""The swing hand stays under the line: its height at most the line's, at every knot but the first few.
+r"""The swing hand stays under the line, by a depth mid-swing (and the shoulder with it), at every knot but the first few.
 
 The line is a cable at the grip's height (:math:`y = 0` in the frame rooted at the
 grip). A swing plan that takes the free hand over it crosses the cable, which the
@@ -11,7 +11,21 @@ height :math:`y_j` [m], as a clearance below the line :math:`h`:
 
 .. math::
 
-    h - y_j \ge 0, \qquad j = s + 1, \dots, N .
+    h - d_j - y_j \ge 0, \qquad j = s + 1, \dots, N .
+
+Touching the line is not enough: bounded by :math:`d_j = 0`, the plans skimmed the line,
+and the capture circles on it, at 6–8 m/s (line-irregular seeds 4, 6, 7, 8 and 9 missed
+that way, ``docs/line.md`` fifth session). So mid-swing the hand keeps a depth :math:`d`
+under it, ramped in from the swing's start and out to its arrival over :math:`r` knots
+each, at the swing's knot :math:`a` (of :math:`T`; a tracking call's knot :math:`j` is
+:math:`a = a_0 + j`):
+
+.. math::
+
+    d_j = d \, \mathrm{clip}\big(\min(a, T - a) / r,\ 0,\ 1\big) .
+
+With ``shoulder`` = :math:`l_1` the shoulder is bounded too, :math:`h - l_1 \sin\theta_{1,j} \ge 0`
+(the support arm not over the line), at the same knots.
 
 The first :math:`s` knots are left free: the hand starts on the line (the grasp it
 lets go), and a tracking call's first knots are too close to change. Their rows are
@@ -37,43 +51,74 @@ from brachio.exceptions import ParamsError
 from .constraints import FixedBounds
 
 if TYPE_CHECKING:  # pragma: no cover
+    from brachio.robot import Robot
+
     from .knots import HorizonData
 
 HEIGHT = 1
 """Index of the hand's height y in its position (x, y)."""
 
 
+def support_length(robot: "Robot") -> float:
+    """l1 [m]: the grip-to-shoulder distance of ``robot`` (its ``joint2`` frame at θ = 0)."""
+    return float(np.linalg.norm(robot.frame_position(np.zeros(robot.nq), "joint2")))
+
+
 class HandUnderLine(FixedBounds):
-    r"""The hand's clearance under the line, :math:`h - y_j \ge 0`, at the knots after the first ``skip``.
+    r"""The hand's clearance under the line, :math:`h - d_j - y_j \ge 0`, at the knots after the first ``skip``.
 
     Args:
         height: h [m], the line's height in the horizon's frame (0 at the grip).
         skip: s, the first knots left free (an integer >= 0).
+        depth: d [m], the depth mid-swing (module docstring); 0 for the line itself.
+        ramp: r, the knots of each of its ramps (an integer >= 1).
+        elapsed: a_0, the swing's knots before this horizon's first (a tracking call's).
+        shoulder: l1 [m], the support arm's length: the shoulder kept under the line too; None for not.
     """
 
     name = "hand_under_line"
     size = 1
 
-    def __init__(self, height: float = 0.0, skip: int = 3) -> None:
+    def __init__(
+        self, height: float = 0.0, skip: int = 3, depth: float = 0.0, ramp: int = 10, elapsed: int = 0, shoulder: float | None = None
+    ) -> None:
         if isinstance(height, bool) or not isinstance(height, (int, float)) or not math.isfinite(height):
             raise ParamsError("hand_under_line.height", height, "must be a finite number [m]")
-        if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
-            raise ParamsError("hand_under_line.skip", skip, "must be an integer >= 0")
+        if isinstance(depth, bool) or not isinstance(depth, (int, float)) or not (math.isfinite(depth) and depth >= 0):
+            raise ParamsError("hand_under_line.depth", depth, "must be a finite number >= 0 [m]")
+        for name, value, least in (("skip", skip, 0), ("ramp", ramp, 1), ("elapsed", elapsed, 0)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ParamsError(f"hand_under_line.{name}", value, f"must be an integer >= {least}")
         self.height, self.skip = float(height), skip
-        self._lower = np.array([0.0])
-        self._upper = np.array([np.inf])
+        if shoulder is not None and (isinstance(shoulder, bool) or not isinstance(shoulder, (int, float)) or not (math.isfinite(shoulder) and shoulder > 0)):
+            raise ParamsError("hand_under_line.shoulder", shoulder, "must be a support arm's length > 0 [m] or None")
+        self.depth, self.ramp, self.elapsed = float(depth), ramp, elapsed
+        self.shoulder = None if shoulder is None else float(shoulder)
+        self.size = 1 if shoulder is None else 2
+        self._lower = np.zeros(self.size)
+        self._upper = np.full(self.size, np.inf)
         for bound in (self._lower, self._upper):
             bound.setflags(write=False)
 
+    def depths(self, horizon: int) -> np.ndarray:
+        r"""d_j [m] at knots j = 1..``horizon``: ``depth`` × min(a, T − a)/``ramp`` clipped to [0, 1], a = elapsed + j, T = elapsed + horizon."""
+        a = self.elapsed + np.arange(1, horizon + 1)
+        return self.depth * np.clip(np.minimum(a, self.elapsed + horizon - a) / self.ramp, 0.0, 1.0)
+
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
-        """h − y at knots 1..N (1 on the first ``skip``) and, with ``jacobians``, −∂y/∂θ (zero in θ̇ and u)."""
+        """h − d_j − y_j (and h − l1 sin θ1_j with ``shoulder``) at knots 1..N, 1 on the first ``skip``; with
+        ``jacobians``, −∂y/∂θ (−l1 cos θ1 in θ1), zero in θ̇ and u."""
         N, nq, s = data.horizon, data.nq, min(self.skip, data.horizon)
-        rows = out[start : start + N]
-        rows[:, 0] = self.height - data.X[:, HEIGHT]
-        rows[:s, 0] = 1.0
+        rows = out[start : start + N * self.size].reshape(N, self.size, -1)
+        rows[:, 0, 0] = self.height - self.depths(N) - data.X[:, HEIGHT]
+        if self.shoulder is not None:  # the shoulder at l1 (cos θ1, sin θ1) from the grip
+            rows[:, 1, 0] = self.height - self.shoulder * np.sin(data.xs[1:, 0])
+        rows[:s, :, 0] = 1.0
         if jacobians:
-            rows[:, 1:] = 0.0
-            rows[s:, 1 : 1 + nq] = -data.J[s:, HEIGHT, :]
+            rows[:, :, 1:] = 0.0
+            rows[s:, 0, 1 : 1 + nq] = -data.J[s:, HEIGHT, :]
+            if self.shoulder is not None:
+                rows[s:, 1, 1] = -self.shoulder * np.cos(data.xs[1 + s :, 0])
 
 
-__all__ = ["HandUnderLine"]
+__all__ = ["HandUnderLine", "support_length"]

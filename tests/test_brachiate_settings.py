@@ -11,7 +11,8 @@ from brachio.controllers.brachiate_settings import BrachiateSettings
     [("plan_iterations", 0), ("ahead_share", 0.0), ("ahead_share", 1.5), ("tracking_iterations", 1.5),
      ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
      ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
-     ("recover_inset", -0.1), ("arrival_width", 2.0), ("under_line_skip", -1), ("replan_after", 0)],
+     ("recover_inset", -0.1), ("arrival_width", 2.0), ("under_line_skip", -1), ("replan_after", 0),
+     ("under_line_depth", -0.01), ("under_line_depth", float("nan")), ("under_line_ramp", 0), ("under_line_shoulder", 1)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""

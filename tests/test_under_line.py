@@ -10,7 +10,7 @@ from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
 from brachio.controllers.arrival import add_arrival
 from brachio.controllers.swing_ahead import limit_qps
-from brachio.controllers.under_line import HandUnderLine
+from brachio.controllers.under_line import HandUnderLine, support_length
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -42,6 +42,44 @@ def test_the_rows_are_the_hands_height_after_the_first_knots_with_its_gradient_i
     np.testing.assert_array_equal(values[:, 0], rows[:, 0])
 
 
+def test_the_shoulder_rows_are_the_shoulders_height_under_the_line_with_its_gradient():
+    """With ``shoulder`` = l1, a second row a knot: h − y_shoulder (the joint2 frame's height) and −∂y/∂θ by differences."""
+    l1 = support_length(ROBOT)
+    assert l1 == pytest.approx(RobotParams.paper().links[0].length)
+    term = HandUnderLine(0.02, skip=2, shoulder=l1)
+    assert term.size == 2 and term.lower.shape == (2,)
+    _, data = _data()
+    rows = np.full((20, 9), np.nan)
+    term.fill(data, rows, 0, True)
+    rows = rows.reshape(10, 2, 9)
+    np.testing.assert_array_equal(rows[:2, :, 0], 1.0)
+    np.testing.assert_array_equal(rows[:2, :, 1:], 0.0)
+    hand = np.full((10, 9), np.nan)
+    HandUnderLine(0.02, skip=2).fill(data, hand, 0, True)
+    np.testing.assert_array_equal(rows[:, 0, :], hand)  # the hand's rows as without the shoulder
+    for j in (2, 9):
+        q = data.xs[j + 1][:3]
+        np.testing.assert_allclose(rows[j, 1, 0], 0.02 - ROBOT.frame_position(q, "joint2")[1], atol=1e-12)
+        step = 1e-7
+        numeric = [(ROBOT.frame_position(q - step * e, "joint2")[1] - ROBOT.frame_position(q + step * e, "joint2")[1]) / (2 * step)
+                   for e in np.eye(3)]  # fmt: skip
+        np.testing.assert_allclose(rows[j, 1, 1:4], numeric, atol=1e-7)
+        np.testing.assert_array_equal(rows[j, 1, 4:], 0.0)
+
+
+def test_the_depth_ramps_from_the_swings_start_and_to_its_arrival_and_lowers_the_bound():
+    """d_j = depth · min(a, T − a)/ramp in [0, 1] at the swing's knot a = elapsed + j; the rows are h − d_j − y_j."""
+    term = HandUnderLine(0.0, skip=0, depth=0.1, ramp=4, elapsed=2)
+    depths = term.depths(10)  # knots a = 3..12 of a swing of T = 12
+    np.testing.assert_allclose(depths, 0.1 * np.array([0.75, 1, 1, 1, 1, 1, 0.75, 0.5, 0.25, 0.0]), atol=1e-15)
+    assert depths[0] == pytest.approx(0.075) and depths[-1] == 0.0 and depths[4] == pytest.approx(0.1)
+    _, data = _data()
+    rows, flat = np.zeros((10, 9)), np.zeros((10, 9))
+    term.fill(data, rows, 0, False)
+    HandUnderLine(0.0, skip=0).fill(data, flat, 0, False)
+    np.testing.assert_allclose(flat[:, 0] - rows[:, 0], depths, atol=1e-15)
+
+
 def test_a_plan_with_the_bound_keeps_the_hand_under_the_line_where_one_without_goes_over():
     """From the catch state where the whole-swing plan went 0.55 m over the line (line-irregular seed 1, docs/line.md)."""
     x0 = np.array([-2.374, -1.539, -0.498, 0.104, -0.31, -0.249])
@@ -60,4 +98,11 @@ def test_a_plan_with_the_bound_keeps_the_hand_under_the_line_where_one_without_g
 def test_a_bad_height_or_skip_is_refused_by_name(field, height, skip):
     with pytest.raises(ParamsError, match=f"hand_under_line.{field}"):
         HandUnderLine(height, skip)
+
+
+@pytest.mark.parametrize(("field", "kwargs"), [("depth", {"depth": -0.1}), ("depth", {"depth": float("inf")}), ("ramp", {"ramp": 0}),
+                                               ("elapsed", {"elapsed": -1}), ("shoulder", {"shoulder": 0.0})])  # fmt: skip
+def test_a_bad_depth_ramp_or_elapsed_is_refused_by_name(field, kwargs):
+    with pytest.raises(ParamsError, match=f"hand_under_line.{field}"):
+        HandUnderLine(0.0, 3, **kwargs)
 
