@@ -34,8 +34,9 @@ robot is (it swings back and tries again), for ever, and the retries are counted
 cold plan from a moving state starts from the recovery's brake along its own rollout
 (:func:`~controllers.recovery.brake_guess`). When no plan can be found (the state outside
 the prediction's bounds), the motors brake and push back until one is. Past the last
-grasp point the layer applies no torque. Options: the hand kept under the line
-(``under_line_skip``) and a cold re-plan after a failed plan (``replan_after``).
+grasp point the layer applies no torque. Every swing plan keeps the hand under the line, by a
+depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`); an
+option re-plans cold after a failed plan (``replan_after``).
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ class Brachiate(Controller):
         s = self.settings
         self.ahead = SwingAhead(
             line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
-            None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder),
+            None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
@@ -229,7 +230,9 @@ class Brachiate(Controller):
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])
             shoulder = support_length(self.grip.robot) if s.under_line_shoulder else None
-            self.nmpc.problem.constraints.append(HandUnderLine(height, s.under_line_skip, depth, s.under_line_ramp, elapsed, shoulder))
+            grasps = None if s.under_line_window is None else np.delete(self.line.grasps, self.grip.grasp) - float(self.grip.position[0])
+            self.nmpc.problem.constraints.append(HandUnderLine(
+                height, s.under_line_skip, depth, s.under_line_ramp, elapsed, shoulder, grasps, s.under_line_window or 1.0))  # fmt: skip
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)

@@ -106,16 +106,21 @@ class BrachiateSettings:
         replan_after: Failed tracking solves in a row (each met by the plan so far) after which
             the next call plans the swing again cold; a failed first call of a swing (from the
             plan made ahead) is then met so at once. None (the default): the plan so far until
-            the swing runs out. With 3 and ``under_line_skip`` = 3, 7 of the 14 line runs made
+            the swing runs out. With 3 and ``under_line_skip`` = 3 (no depth), 7 of the 14 line runs made
             20 in a row where 11 did without (``docs/line.md``, fourth session).
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
-            first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None (the default) for
-            no such bound (see ``replan_after``).
+            first ``under_line_skip`` (3, the default; :class:`~controllers.under_line.HandUnderLine`);
+            None for no such bound.
         under_line_depth: d [m]: with ``under_line_skip``, mid-swing the hand keeps at least d under the
             line, a depth ramped from 0 at the swing's start and to 0 at its arrival over
             ``under_line_ramp`` knots each (:meth:`~controllers.under_line.HandUnderLine.depths`), so that
-            it does not skim the line, and the capture circles on it, at speed.
+            it does not skim the line, and the capture circles on it, at speed. The default 0.1 m: the
+            bound with d = 0 cost six irregular seeds a miss each at 5.6-7.5 m/s; with 0.1 m those made
+            20-23 in a row with no miss, robot-0 (a 0.46 m spacing for arms of 1.04 and 0.88 m) 2
+            (``docs/line.md``, fifth session). The window and the shoulder below were tried and are off.
         under_line_ramp: Knots of each ramp of ``under_line_depth``.
+        under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
+            exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
             arm not over the cable), at the same knots.
     """
@@ -142,10 +147,11 @@ class BrachiateSettings:
     recover_inset: float = 0.2
     recover_deceleration: float = 20.0
     brake_guess: bool = True
-    under_line_skip: int | None = None
-    under_line_depth: float = 0.0
+    under_line_skip: int | None = 3
+    under_line_depth: float = 0.1
     under_line_ramp: int = 10
     under_line_shoulder: bool = False
+    under_line_window: float | None = None
     replan_after: int | None = None
 
     def __post_init__(self) -> None:
@@ -176,6 +182,9 @@ class BrachiateSettings:
             raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
             raise ParamsError("under_line_skip", self.under_line_skip, "must be an integer >= 0 or None")
+        if self.under_line_window is not None and not (isinstance(self.under_line_window, (int, float))
+                                                       and math.isfinite(self.under_line_window) and self.under_line_window > 0):  # fmt: skip
+            raise ParamsError("under_line_window", self.under_line_window, "must be a number > 0 [m] or None")
         if not isinstance(self.under_line_shoulder, bool):
             raise ParamsError("under_line_shoulder", self.under_line_shoulder, "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):

@@ -97,8 +97,9 @@ class SwingAhead:
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
         arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
         under_line: The hand's bound under the line (:class:`controllers.under_line.HandUnderLine`, the line
-            at the predicted grip's height): the first knots left free, the depth [m], its ramp [knots] and
-            whether the shoulder is bounded too; None for no such bound.
+            at the predicted grip's height): the first knots left free, the depth [m], its ramp [knots],
+            whether the shoulder is bounded too and the depth's window [m] round the grasps (None: everywhere);
+            None for no such bound.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -113,12 +114,13 @@ class SwingAhead:
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool] | None = None,
+        arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
+        self._built: int | None = None
         self.failed = self.skipped = 0  # failed refinements, and refinements skipped after one, in the run
         self.forget()
 
@@ -173,7 +175,7 @@ class SwingAhead:
             self.nmpc = NMPC(other, settings)
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
-        elif self.nmpc.robot is not other or self.nmpc.settings != settings:  # each rebuilds the problem
+        elif self.nmpc.robot is not other or self.nmpc.settings != settings or self._built != catch_grasp:  # each rebuilds the problem
             if self.nmpc.robot is not other:
                 self.nmpc.robot = other
             self.nmpc.settings = settings
@@ -196,12 +198,15 @@ class SwingAhead:
         self.iterations += plan.iterations
 
     def _add_arrival(self) -> None:
+        self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
         if self.under_line is not None:  # the predicted grip is the grasp point itself, on the line
-            skip, depth, ramp, shoulder = self.under_line
+            skip, depth, ramp, shoulder, window = self.under_line
             shoulder = support_length(self.nmpc.robot) if shoulder else None
-            self.nmpc.problem.constraints.append(HandUnderLine(0.0, skip, depth, ramp, 0, shoulder))
+            grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing
+            grasps = None if window is None else np.delete(self.line.grasps, self.grasp - 1) - grip
+            self.nmpc.problem.constraints.append(HandUnderLine(0.0, skip, depth, ramp, 0, shoulder, grasps, window or 1.0))
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

@@ -58,6 +58,9 @@ if TYPE_CHECKING:  # pragma: no cover
 HEIGHT = 1
 """Index of the hand's height y in its position (x, y)."""
 
+WIDTH = 0.1
+"""σ [m] of the depth's window round each grasp point (module docstring)."""
+
 
 def support_length(robot: "Robot") -> float:
     """l1 [m]: the grip-to-shoulder distance of ``robot`` (its ``joint2`` frame at θ = 0)."""
@@ -80,8 +83,9 @@ class HandUnderLine(FixedBounds):
     size = 1
 
     def __init__(
-        self, height: float = 0.0, skip: int = 3, depth: float = 0.0, ramp: int = 10, elapsed: int = 0, shoulder: float | None = None
-    ) -> None:
+        self, height: float = 0.0, skip: int = 3, depth: float = 0.0, ramp: int = 10, elapsed: int = 0,
+        shoulder: float | None = None, grasps: "np.ndarray | None" = None, width: float = WIDTH,
+    ) -> None:  # fmt: skip
         if isinstance(height, bool) or not isinstance(height, (int, float)) or not math.isfinite(height):
             raise ParamsError("hand_under_line.height", height, "must be a finite number [m]")
         if isinstance(depth, bool) or not isinstance(depth, (int, float)) or not (math.isfinite(depth) and depth >= 0):
@@ -94,6 +98,12 @@ class HandUnderLine(FixedBounds):
             raise ParamsError("hand_under_line.shoulder", shoulder, "must be a support arm's length > 0 [m] or None")
         self.depth, self.ramp, self.elapsed = float(depth), ramp, elapsed
         self.shoulder = None if shoulder is None else float(shoulder)
+        self.grasps = None if grasps is None else np.asarray(grasps, dtype=float).reshape(-1)
+        if self.grasps is not None and not np.all(np.isfinite(self.grasps)):
+            raise ParamsError("hand_under_line.grasps", self.grasps.tolist(), "must be finite [m]")
+        if isinstance(width, bool) or not isinstance(width, (int, float)) or not (math.isfinite(width) and width > 0):
+            raise ParamsError("hand_under_line.width", width, "must be a finite number > 0 [m]")
+        self.width = float(width)
         self.size = 1 if shoulder is None else 2
         self._lower = np.zeros(self.size)
         self._upper = np.full(self.size, np.inf)
@@ -105,18 +115,28 @@ class HandUnderLine(FixedBounds):
         a = self.elapsed + np.arange(1, horizon + 1)
         return self.depth * np.clip(np.minimum(a, self.elapsed + horizon - a) / self.ramp, 0.0, 1.0)
 
+    def windows(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""w(x) = Σ_i exp(−((x − g_i)/σ)²) at the hand's x [m] and dw/dx [1/m]; 1 and 0 without ``grasps``."""
+        if self.grasps is None:
+            return np.ones_like(x), np.zeros_like(x)
+        u = (x[:, None] - self.grasps[None, :]) / self.width
+        bumps = np.exp(-(u**2))
+        return bumps.sum(axis=1), (-2.0 * u * bumps).sum(axis=1) / self.width
+
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         """h − d_j − y_j (and h − l1 sin θ1_j with ``shoulder``) at knots 1..N, 1 on the first ``skip``; with
         ``jacobians``, −∂y/∂θ (−l1 cos θ1 in θ1), zero in θ̇ and u."""
         N, nq, s = data.horizon, data.nq, min(self.skip, data.horizon)
         rows = out[start : start + N * self.size].reshape(N, self.size, -1)
-        rows[:, 0, 0] = self.height - self.depths(N) - data.X[:, HEIGHT]
+        depths = self.depths(N)
+        window, slope = self.windows(data.X[:, 0])
+        rows[:, 0, 0] = self.height - depths * window - data.X[:, HEIGHT]
         if self.shoulder is not None:  # the shoulder at l1 (cos θ1, sin θ1) from the grip
             rows[:, 1, 0] = self.height - self.shoulder * np.sin(data.xs[1:, 0])
         rows[:s, :, 0] = 1.0
         if jacobians:
             rows[:, :, 1:] = 0.0
-            rows[s:, 0, 1 : 1 + nq] = -data.J[s:, HEIGHT, :]
+            rows[s:, 0, 1 : 1 + nq] = -data.J[s:, HEIGHT, :] - (depths * slope)[s:, None] * data.J[s:, 0, :]
             if self.shoulder is not None:
                 rows[s:, 1, 1] = -self.shoulder * np.cos(data.xs[1 + s :, 0])
 

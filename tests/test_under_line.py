@@ -80,6 +80,29 @@ def test_the_depth_ramps_from_the_swings_start_and_to_its_arrival_and_lowers_the
     np.testing.assert_allclose(flat[:, 0] - rows[:, 0], depths, atol=1e-15)
 
 
+def test_with_grasps_the_depth_is_windowed_round_them_and_the_gradient_follows_the_hands_x():
+    """Rows h − d_j Σ exp(−((x_j − g)/σ)²) − y_j; their θ-gradient checked by differences of the whole row."""
+    grasps, width = np.array([0.3, 1.0]), 0.2
+    term = HandUnderLine(0.0, skip=1, depth=0.1, ramp=2, grasps=grasps, width=width)
+    window, slope = term.windows(np.array([0.3, 0.65, 5.0]))
+    np.testing.assert_allclose(window, [1 + np.exp(-(0.7 / width) ** 2), 2 * np.exp(-(0.35 / width) ** 2), 0.0], atol=1e-15)
+    assert slope[1] == pytest.approx(0.0, abs=1e-12) and slope[2] == pytest.approx(0.0, abs=1e-100)
+    _, data = _data()
+    rows = np.full((10, 9), np.nan)
+    term.fill(data, rows, 0, True)
+    depths = term.depths(10)
+
+    def row(q):
+        hand = ROBOT.end_effector(q)
+        return -depths[j] * np.exp(-(((hand[0] - grasps) / width) ** 2)).sum() - hand[1]
+
+    for j in (1, 4, 9):
+        q, step = data.xs[j + 1][:3], 1e-7
+        assert rows[j, 0] == pytest.approx(row(q), abs=1e-12)
+        numeric = [(row(q + step * e) - row(q - step * e)) / (2 * step) for e in np.eye(3)]
+        np.testing.assert_allclose(rows[j, 1:4], numeric, atol=1e-6)
+
+
 def test_a_plan_with_the_bound_keeps_the_hand_under_the_line_where_one_without_goes_over():
     """From the catch state where the whole-swing plan went 0.55 m over the line (line-irregular seed 1, docs/line.md)."""
     x0 = np.array([-2.374, -1.539, -0.498, 0.104, -0.31, -0.249])
@@ -101,7 +124,8 @@ def test_a_bad_height_or_skip_is_refused_by_name(field, height, skip):
 
 
 @pytest.mark.parametrize(("field", "kwargs"), [("depth", {"depth": -0.1}), ("depth", {"depth": float("inf")}), ("ramp", {"ramp": 0}),
-                                               ("elapsed", {"elapsed": -1}), ("shoulder", {"shoulder": 0.0})])  # fmt: skip
+                                               ("elapsed", {"elapsed": -1}), ("shoulder", {"shoulder": 0.0}),
+                                               ("grasps", {"grasps": [0.0, float("nan")]}), ("width", {"width": 0.0})])  # fmt: skip
 def test_a_bad_depth_ramp_or_elapsed_is_refused_by_name(field, kwargs):
     with pytest.raises(ParamsError, match=f"hand_under_line.{field}"):
         HandUnderLine(0.0, 3, **kwargs)
