@@ -225,7 +225,10 @@ class Brachiate(Controller):
         self.nmpc.settings = settings
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
         add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
-        if self.settings.under_line_skip is not None:  # the line's height in the grip's frame (the grip is up to the capture radius off it)
+        # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
+        # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
+        # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session).
+        if self.settings.under_line_skip is not None and not self.line.obstacles:
             s = self.settings  # the depth's ramps in the swing's knots; none in an extension past the arrival
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])

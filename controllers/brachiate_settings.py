@@ -110,7 +110,8 @@ class BrachiateSettings:
             20 in a row where 11 did without (``docs/line.md``, fourth session).
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
             first ``under_line_skip`` (3, the default; :class:`~controllers.under_line.HandUnderLine`);
-            None for no such bound.
+            None for no such bound. Not on a line with spheres (line-sphere's hand went 0.48 m into its
+            sphere with it, ``docs/line.md`` fifth session).
         under_line_depth: d [m]: with ``under_line_skip``, mid-swing the hand keeps at least d under the
             line, a depth ramped from 0 at the swing's start and to 0 at its arrival over
             ``under_line_ramp`` knots each (:meth:`~controllers.under_line.HandUnderLine.depths`), so that

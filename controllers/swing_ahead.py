@@ -201,7 +201,8 @@ class SwingAhead:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
-        if self.under_line is not None:  # the predicted grip is the grasp point itself, on the line
+        # The predicted grip is the grasp point itself, on the line; no bound on a line with spheres (Brachiate).
+        if self.under_line is not None and not self.line.obstacles:
             skip, depth, ramp, shoulder, window = self.under_line
             shoulder = support_length(self.nmpc.robot) if shoulder else None
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing

@@ -233,3 +233,19 @@ def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_ca
     assert info["phase"] == "plan" and not info["fallback"] and not info["from_ahead"] and info["horizon"] == 50
     assert gait.retries == 0  # not a missed swing
 
+
+
+def test_every_swing_plan_keeps_the_hand_under_the_line_but_not_on_a_line_with_spheres():
+    """The default bound (controllers/under_line.py) is a row of the swing's problem, with the depth ramped from
+    the swing's start; a line with spheres plans without it (docs/line.md, fifth session)."""
+    from dataclasses import replace as _replace
+
+    from brachio.line import Sphere
+
+    for line, bounded in ((LINE, True), (_replace(LINE, obstacles=(Sphere(2.5, 0.0, 0.2),)), False)):
+        gait, _ = _gait(UNHURRIED, line=line)
+        gait(0.0, start_state(PARAMS, line))
+        rows = [c for c in gait.nmpc.problem.constraints if c.name == "hand_under_line"]
+        assert len(rows) == int(bounded)
+        if bounded:
+            assert rows[0].skip == 3 and rows[0].depth == 0.1 and rows[0].elapsed == 0 and rows[0].shoulder is None
