@@ -116,7 +116,7 @@ class BrachiateSettings:
             line, a depth ramped from 0 at the swing's start and to 0 at its arrival over
             ``under_line_ramp`` knots each (:meth:`~controllers.under_line.HandUnderLine.depths`), so that
             it does not skim the line, and the capture circles on it, at speed. The default 0.1 m: the
-            bound with d = 0 cost six irregular seeds a miss each at 5.6-7.5 m/s; with 0.1 m those made
+            bound with d = 0 cost seeds 0, 4 and 6-9 a miss each (at 5.6-7.5 m/s on 4, 6-9); with 0.1 m those made
             20-23 in a row with no miss, robot-0 (a 0.46 m spacing for arms of 1.04 and 0.88 m) 2
             (``docs/line.md``, fifth session). The window and the shoulder below were tried and are off.
         under_line_ramp: Knots of each ramp of ``under_line_depth``.

@@ -13,9 +13,9 @@ height :math:`y_j` [m], as a clearance below the line :math:`h`:
 
     h - d_j - y_j \ge 0, \qquad j = s + 1, \dots, N .
 
-Touching the line is not enough: bounded by :math:`d_j = 0`, the plans skimmed the line,
-and the capture circles on it, at 6–8 m/s (line-irregular seeds 4, 6, 7, 8 and 9 missed
-that way, ``docs/line.md`` fifth session). So mid-swing the hand keeps a depth :math:`d`
+Touching the line is not enough: bounded by :math:`d_j = 0`, a plan may skim the line, and
+the capture circles on it, at speed (line-irregular seed 4's passed 7.5 cm under its target at
+7.9 m/s; seeds 4 and 6–9 missed their targets at 5.6–7.5 m/s, ``docs/line.md`` fifth session). So mid-swing the hand keeps a depth :math:`d`
 under it, ramped in from the swing's start and out to its arrival over :math:`r` knots
 each, at the swing's knot :math:`a` (of :math:`T`; a tracking call's knot :math:`j` is
 :math:`a = a_0 + j`):

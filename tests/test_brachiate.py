@@ -7,7 +7,7 @@ import pytest
 
 from brachio import ParamsError, RobotParams
 from brachio.controllers.brachiate import Brachiate, BrachiateSettings
-from brachio.line import Gripper, Line
+from brachio.line import Gripper, Line, Sphere
 from brachio.travel import _Plant, start_state, travel
 
 LINE = Line.regular(1.0, 4)
@@ -238,11 +238,7 @@ def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_ca
 def test_every_swing_plan_keeps_the_hand_under_the_line_but_not_on_a_line_with_spheres():
     """The default bound (controllers/under_line.py) is a row of the swing's problem, with the depth ramped from
     the swing's start; a line with spheres plans without it (docs/line.md, fifth session)."""
-    from dataclasses import replace as _replace
-
-    from brachio.line import Sphere
-
-    for line, bounded in ((LINE, True), (_replace(LINE, obstacles=(Sphere(2.5, 0.0, 0.2),)), False)):
+    for line, bounded in ((LINE, True), (replace(LINE, obstacles=(Sphere(2.5, 0.0, 0.2),)), False)):
         gait, _ = _gait(UNHURRIED, line=line)
         gait(0.0, start_state(PARAMS, line))
         rows = [c for c in gait.nmpc.problem.constraints if c.name == "hand_under_line"]
