@@ -116,10 +116,10 @@ class BrachiateSettings:
             line, a depth ramped from 0 at the swing's start and to 0 at its arrival over
             ``under_line_ramp`` knots each (:meth:`~controllers.under_line.HandUnderLine.depths`), so that
             it does not skim the line, and the capture circles on it, at speed. The default 0.1 m: the
-            bound with d = 0 cost seeds 0, 4 and 6-9 a miss each (at 5.6-7.5 m/s on 4, 6-9); with 0.1 m those made
-            20-23 in a row with no miss, robot-0 (a 0.46 m spacing for arms of 1.04 and 0.88 m) 2
-            (``docs/line.md``, fifth session). The window and the shoulder below were tried and are off.
-        under_line_ramp: Knots of each ramp of ``under_line_depth``.
+            bound with d = 0 cost seeds 0, 4 and 6-9 a miss each (at 5.6-7.5 m/s on 4, 6-9); with 0.1 m (and ramps of 15
+            knots) every line run made 20-23 in a row with no miss (``docs/line.md``, fifth session).
+            The window and the shoulder below were tried and are off.
+        under_line_ramp: Knots of each ramp of ``under_line_depth`` (15: with 10, robot-0's 0.46 m swing had no plan).
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
@@ -150,7 +150,7 @@ class BrachiateSettings:
     brake_guess: bool = True
     under_line_skip: int | None = 3
     under_line_depth: float = 0.1
-    under_line_ramp: int = 10
+    under_line_ramp: int = 15
     under_line_shoulder: bool = False
     under_line_window: float | None = None
     replan_after: int | None = None

@@ -23,5 +23,5 @@ def test_bad_gait_settings_are_refused_by_name(field, value):
 def test_the_defaults_plan_a_one_second_swing_of_fifty_knots_with_the_hand_under_the_line_and_no_replan():
     settings = BrachiateSettings()
     assert settings.knots == 50 and settings.replan_after is None and settings.brake_guess
-    assert settings.under_line_skip == 3 and settings.under_line_depth == 0.1 and settings.under_line_ramp == 10
+    assert settings.under_line_skip == 3 and settings.under_line_depth == 0.1 and settings.under_line_ramp == 15
     assert settings.under_line_window is None and not settings.under_line_shoulder
