@@ -4,8 +4,8 @@
     python benchmarks/line_replay.py RUN OUT.npz T0 T1      # ... and every call between T0 and T1 [s]
     python benchmarks/line_replay.py --load OUT.npz T0 T1   # read a saved run only
 
-RUN is ``line-regular``, ``S`` (line-irregular seed S) or ``robot-R`` (benchmarks/line_travel.py's
-random robots). ``OVR="field=value,..."`` sets BrachiateSettings fields (``none``, ``true``,
+RUN is ``line-regular``, ``S`` (line-irregular seed S), ``robot-R`` (benchmarks/line_travel.py's
+random robots), ``line-sphere`` or ``spheres-S`` (line-spheres seed S). ``OVR="field=value,..."`` sets BrachiateSettings fields (``none``, ``true``,
 ``false``, numbers). Each call's line: time, the grasp held, phase, status, the state
 (θ [rad], θ̇ [rad/s]), its QPs, its CPU time and the part spent on the next swing's plan [ms].
 Runs are reproducible (``real_time=False``), so a replay is the benchmark's run.
@@ -44,13 +44,16 @@ def run(name: str, out: str) -> Trajectory:
         line_runs.BrachiateSettings = functools.partial(BrachiateSettings, **overrides)
     if name.startswith("robot-"):
         line_run = random_robot_run(int(name.split("-")[1]))
-    elif name == "line-regular":
+    elif name in ("line-regular", "line-sphere"):
         line_run = line_runs.line_run(name)
+    elif name.startswith("spheres-"):
+        seed = int(name.split("-")[1])
+        line_run = replace(line_runs.line_run("line-spheres", seed=seed), name=f"line-spheres-{seed}")
     else:
         line_run = replace(line_runs.line_run("line-irregular", seed=int(name)), name=f"line-irregular-{name}")
     trajectory, summary = line_runs.run_line(line_run)
     trajectory.save(out)
-    print({key: summary[key] for key in ("catches", "misses", "consecutive_catches", "cot", "fallbacks")})
+    print({key: summary[key] for key in ("catches", "misses", "consecutive_catches", "cot", "fallbacks", "min_clearance") if key in summary})
     for event in trajectory.events:
         print({k: round(float(v), 3) if k in ("time", "hand_speed", "energy_lost") else v for k, v in event.items()})
     return trajectory

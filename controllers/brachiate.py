@@ -33,7 +33,8 @@ When the horizon has run out without a catch the swing is planned again from whe
 robot is (it swings back and tries again), for ever, and the retries are counted; such a
 cold plan from a moving state starts from the recovery's brake along its own rollout
 (:func:`~controllers.recovery.brake_guess`). When no plan can be found (the state outside
-the prediction's bounds), the motors brake and push back until one is. Past the last
+the prediction's bounds), the motors brake and push back until one is, and push the links
+away from the spheres near (:mod:`~controllers.push_off`). Past the last
 grasp point the layer applies no torque. Options: the hand kept under the line
 (``under_line_skip``) and a cold re-plan after a failed plan (``replan_after``).
 """
@@ -47,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from brachio.collision import Clearance
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
@@ -93,6 +95,7 @@ class Brachiate(Controller):
         self._timed = False
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
+        self._clearance = None  # (robot and spheres, their Clearance) of the recovery's push off the spheres
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -279,7 +282,16 @@ class Brachiate(Controller):
         self.ahead.forget()
         self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
                       "fallback": True}  # fmt: skip
-        return brake_and_return(self.grip.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
+        robot = self.grip.robot
+        u = brake_and_return(robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
+        spheres = self.near_obstacles()
+        if s.push_off is None or not spheres:
+            return u
+        # A braked arm is carried into a sphere by the passive grip's swing (controllers/push_off.py).
+        key = (id(robot), spheres)
+        if self._clearance is None or self._clearance[0] != key:
+            self._clearance = (key, Clearance(robot, spheres))
+        return np.clip(u + s.push_off.torques(robot, self._clearance[1], x), -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,

@@ -13,6 +13,7 @@ from brachio.exceptions import ParamsError
 
 from .arrival import ArrivalPosture
 from .nmpc import NMPCSettings
+from .push_off import PushOff
 
 
 def _swing_settings() -> NMPCSettings:
@@ -108,6 +109,8 @@ class BrachiateSettings:
             plan made ahead) is then met so at once. None (the default): the plan so far until
             the swing runs out. With 3 and ``under_line_skip`` = 3, 7 of the 14 line runs made
             20 in a row where 11 did without (``docs/line.md``, fourth session).
+        push_off: While recovering, push the links near a sphere away from it
+            (:class:`~controllers.push_off.PushOff`, added to the brake); None for the brake alone.
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
             first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None (the default) for
             no such bound (see ``replan_after``).
@@ -137,6 +140,7 @@ class BrachiateSettings:
     brake_guess: bool = True
     under_line_skip: int | None = None
     replan_after: int | None = None
+    push_off: PushOff | None = PushOff()
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -145,6 +149,8 @@ class BrachiateSettings:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        if self.push_off is not None and not isinstance(self.push_off, PushOff):
+            raise ParamsError("push_off", self.push_off, "must be a PushOff or None")
         for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
