@@ -58,6 +58,7 @@ from .brachiate_settings import BrachiateSettings
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC
+from .pump import PumpTurns
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 from .under_line import HandUnderLine
@@ -96,6 +97,7 @@ class Brachiate(Controller):
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
         self._clearance = None  # (robot and spheres, their Clearance) of the recovery's push off the spheres
+        self._failed_here, self._turns = False, None  # a swing from this grip ran out; the pumping's turns
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -105,6 +107,7 @@ class Brachiate(Controller):
         self._arrival, self._timed = None, False
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False
+        self._failed_here, self._turns = False, None
         self.ahead.forget()
 
     def on_grip(self, grip) -> None:
@@ -119,6 +122,7 @@ class Brachiate(Controller):
         self._arrival = None
         self._extended = self._failures = 0
         self._plan_now = True
+        self._failed_here, self._turns = False, None
 
     @property
     def target_grasp(self) -> int | None:
@@ -135,7 +139,7 @@ class Brachiate(Controller):
         deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
         x = wrap_passive(self.grip.robot, x) if self.settings.keep_turns else np.concatenate([wrap(x[:3]), x[3:]])
-        u = self._control(x, deadline)
+        u = self._control(t, x, deadline)
         self._moved = True
         nxt = self.target_grasp
         if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (self._light() or self.settings.real_time):
@@ -162,7 +166,7 @@ class Brachiate(Controller):
         left = 0 if self._us is None else self._us.shape[0] // max(s.nmpc.shift, 1)
         return owed > 0 and left <= owed
 
-    def _control(self, x: np.ndarray, deadline: Deadline) -> np.ndarray:
+    def _control(self, t: float, x: np.ndarray, deadline: Deadline) -> np.ndarray:
         nxt = self.target_grasp
         if nxt is None:
             self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
@@ -183,8 +187,11 @@ class Brachiate(Controller):
                 self.retries += 1
                 self._us = None
                 self.ahead.forget()
+                self._failed_here = True
             warm = self._us is not None  # from the plan made ahead
             if not warm:
+                if self._pump_now(t, x, nxt):  # a failed swing under a sphere: energy first (controllers/pump.py)
+                    return self._pump(x, nxt)
                 if not self._plannable(x):  # a cold plan would be infeasible: not tried
                     return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
@@ -202,6 +209,43 @@ class Brachiate(Controller):
             self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
             return u
         return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track", deadline)
+
+    def _pump_now(self, t: float, x: np.ndarray, grasp: int) -> bool:
+        """Pump rather than plan: a swing to ``grasp`` past a sphere has run out without a catch here or failed into
+        the recovery, and the
+        grip's swing has not yet turned back after a forward turn of ``pump.ready`` (:class:`~controllers.pump.PumpTurns`)."""
+        pump = self.settings.pump
+        if pump is None or not self._failed_here:
+            return False
+        here, there = float(self.grip.position[0]), float(self.line.point(grasp)[0])
+        if not any(min(here, there) < sphere.x < max(here, there) for sphere in self.line.obstacles):
+            return False
+        if self._turns is None:
+            self._turns = PumpTurns(pump, there - here)
+        if self._turns.done(t, x, self.grip.robot.nq):
+            self._turns = None
+            return False
+        return True
+
+    def _pump(self, x: np.ndarray, grasp: int) -> np.ndarray:
+        """The pumping torques (:class:`~controllers.pump.Pump`) with the push off the spheres, clipped; a plan at the next call."""
+        robot = self.grip.robot
+        self._plan_now = True
+        direction = float(self.line.point(grasp)[0] - self.grip.position[0])
+        self._info = {"phase": "pump", "status": "pumping before a sphere", "cost": math.nan, "horizon": 0,
+                      "retries": self.retries, "fallback": False}  # fmt: skip
+        pump = self.settings.pump.torques(robot, x, direction, self._turns.middle)
+        return np.clip(pump + self._push(robot, x), -robot.tau_max, robot.tau_max)
+
+    def _push(self, robot, x: np.ndarray) -> np.ndarray:
+        """The push off the spheres near (:class:`~controllers.push_off.PushOff`), zero without one."""
+        spheres = self.near_obstacles()
+        if self.settings.push_off is None or not spheres:
+            return np.zeros(robot.nu)
+        key = (id(robot), spheres)
+        if self._clearance is None or self._clearance[0] != key:
+            self._clearance = (key, Clearance(robot, spheres))
+        return self.settings.push_off.torques(robot, self._clearance[1], x)
 
     def _near(self, x: np.ndarray, grasp: int) -> bool:
         """The hand within ``extend_radius`` of ``grasp``, and extensions left for this swing."""
@@ -279,19 +323,14 @@ class Brachiate(Controller):
         plan can be found; the swing's plan and the next one's are dropped, a new one is planned after."""
         s = self.settings
         self._plan_now, self._us, self._arrival = True, None, None
+        self._failed_here = True  # a swing from this grip has failed: past a sphere, pump before the next plan
         self.ahead.forget()
         self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
                       "fallback": True}  # fmt: skip
         robot = self.grip.robot
         u = brake_and_return(robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
-        spheres = self.near_obstacles()
-        if s.push_off is None or not spheres:
-            return u
         # A braked arm is carried into a sphere by the passive grip's swing (controllers/push_off.py).
-        key = (id(robot), spheres)
-        if self._clearance is None or self._clearance[0] != key:
-            self._clearance = (key, Clearance(robot, spheres))
-        return np.clip(u + s.push_off.torques(robot, self._clearance[1], x), -robot.tau_max, robot.tau_max)
+        return np.clip(u + self._push(robot, x), -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
         """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,

@@ -13,6 +13,7 @@ from brachio.exceptions import ParamsError
 
 from .arrival import ArrivalPosture
 from .nmpc import NMPCSettings
+from .pump import Pump
 from .push_off import PushOff
 
 
@@ -111,6 +112,8 @@ class BrachiateSettings:
             20 in a row where 11 did without (``docs/line.md``, fourth session).
         push_off: While recovering, push the links near a sphere away from it
             (:class:`~controllers.push_off.PushOff`, added to the brake); None for the brake alone.
+        pump: Once a swing past a sphere has run out without a catch, pump the grip's swing before the
+            next plan (:class:`~controllers.pump.Pump`); None to plan again at once.
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
             first ``under_line_skip`` (:class:`~controllers.under_line.HandUnderLine`); None (the default) for
             no such bound (see ``replan_after``).
@@ -141,6 +144,7 @@ class BrachiateSettings:
     under_line_skip: int | None = None
     replan_after: int | None = None
     push_off: PushOff | None = PushOff()
+    pump: Pump | None = Pump()
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -151,6 +155,8 @@ class BrachiateSettings:
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
         if self.push_off is not None and not isinstance(self.push_off, PushOff):
             raise ParamsError("push_off", self.push_off, "must be a PushOff or None")
+        if self.pump is not None and not isinstance(self.pump, Pump):
+            raise ParamsError("pump", self.pump, "must be a Pump or None")
         for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):

@@ -233,3 +233,35 @@ def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_ca
     assert info["phase"] == "plan" and not info["fallback"] and not info["from_ahead"] and info["horizon"] == 50
     assert gait.retries == 0  # not a missed swing
 
+
+
+def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_then_planned_again():
+    """Line 0, 1, 1 + √2 with a sphere between the last two: the spent swing is not re-planned at once but
+    pumped (no retry counted per call), until a back turn of the grip after a forward turn of ``ready``; on
+    LINE, without the sphere, the same spent swing is planned again at once."""
+    from brachio.line import Sphere
+
+    line = Line((0.0, 1.0, 1.0 + np.sqrt(2.0)), obstacles=(Sphere(1.0 + np.sqrt(0.5), 0.0, 0.3),))
+    settings = BrachiateSettings(swing_time=0.1, min_horizon=2)
+    gait, _ = _gait(settings, line=line)
+    x = start_state(PARAMS, line)
+    for k in range(6):
+        gait(0.02 * k, x)
+    assert gait.retries == 1 and gait.step_info()["phase"] == "pump"
+    pump, w, t = settings.pump, 3.0, 0.12
+    phases = []
+    while t < 4.0:  # the grip's swing θ1 = −π/2 + 0.7 sin(ω t'), forward turns of 0.7 > ready
+        s = t - 0.12
+        swing = np.array([-0.5 * np.pi + 0.7 * np.sin(w * s), 0.0, 0.0, 0.7 * w * np.cos(w * s), 0.0, 0.0])
+        u = gait(t, swing)
+        phases.append(gait.step_info()["phase"])
+        if phases[-1] != "pump":
+            break
+        assert np.all(np.abs(u) <= 30.0)
+        t += 0.02
+    assert phases[-1] == "plan" and gait.retries == 1
+    assert t - 0.12 == pytest.approx(3 * np.pi / (2 * w), abs=0.021)  # the back turn after the first forward turn
+    plain, _ = _gait(settings)
+    for k in range(6):
+        plain(0.02 * k, start_state(PARAMS, LINE))
+    assert plain.step_info()["phase"] == "plan"
