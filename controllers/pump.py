@@ -21,10 +21,11 @@ and :math:`\bar\theta_1` the middle of the grip's swing, halfway between its las
 ahead of straight down, and a switch at −π/2 then never came). Moving the body back while the
 support arm is ahead of the swing's middle and forward while it is behind adds to the grip's
 swing at each half period (measured from the seed-1 state, in
-``docs/obstacles.md``). The gait plans the swing again at the first back turn of the grip
+``docs/obstacles.md``). Swinging forward past ``ready`` the body's side is reversed, which takes energy out: the support
+arm itself reaches the sphere if it swings forward much past the catch's angle (45° for √2 m;
+seed 1, pumped from a swing already large, came to 0.98 cm). The gait plans the swing again at the first back turn of the grip
 after a forward turn that reached ``ready`` [rad] from straight down: the swing then starts
-with the grip's swing going forward. The support arm itself reaches the sphere if it swings
-forward past the catch's angle (45° for √2 m), so ``ready`` is below it.
+with the grip's swing going forward.
 """
 
 from __future__ import annotations
@@ -69,7 +70,10 @@ class Pump:
         the swing's middle :math:`\bar\theta_1` = ``middle`` [rad]; not clipped."""
         q, v = x[: robot.nq], x[robot.nq :]
         s = 1.0 if direction >= 0 else -1.0
-        reference = np.array([-0.5 * math.pi - s * self.arm_back - q[0], -self.body * math.copysign(1.0, q[0] - middle)])
+        side = math.copysign(1.0, q[0] - middle)
+        if s * v[0] > 0.0 and s * (q[0] + 0.5 * math.pi) > self.ready:
+            side = -side  # swinging forward past ready: the body takes energy out (module docstring)
+        reference = np.array([-0.5 * math.pi - s * self.arm_back - q[0], -self.body * side])
         a = robot.actuated
         return self.stiffness * (reference - q[a]) - self.damping * v[a]
 

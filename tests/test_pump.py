@@ -23,12 +23,17 @@ def test_bad_settings_are_refused_by_name(field, value):
 
 
 def test_the_law_holds_the_swing_arm_behind_straight_down_and_swings_the_body_against_the_grips_side():
+    """And past ``ready`` on the forward swing, the body's side is reversed."""
     pump = Pump(body=1.0, arm_back=0.3, stiffness=60.0, damping=10.0)
     ahead = np.array([-1.2, 0.0, 0.0, 0.0, 0.5, -0.5])  # the support arm ahead of the grip
     np.testing.assert_allclose(pump.torques(ROBOT, ahead, 1.0), [60.0 * (-0.5 * math.pi - 0.3 + 1.2) - 5.0, -60.0 + 5.0])
     behind = np.array([-1.9, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert pump.torques(ROBOT, behind, 1.0)[1] == pytest.approx(60.0)
     assert pump.torques(ROBOT, behind, -1.0)[0] == pytest.approx(60.0 * (-0.5 * math.pi + 0.3 + 1.9))  # travel to −x
+    past = np.array([-0.5 * math.pi + 0.6, 0.0, 0.0, 1.0, 0.0, 0.0])  # swinging forward past ready = 0.55
+    assert pump.torques(ROBOT, past, 1.0)[1] == pytest.approx(60.0)  # the body's side reversed: energy out
+    past[3] = -1.0  # on the way back: pumping again
+    assert pump.torques(ROBOT, past, 1.0)[1] == pytest.approx(-60.0)
 
 
 def test_turns_end_the_pumping_at_a_back_turn_after_a_forward_turn_of_ready_or_after_the_longest():
