@@ -234,7 +234,8 @@ class Brachiate(Controller):
         direction = float(self.line.point(grasp)[0] - self.grip.position[0])
         self._info = {"phase": "pump", "status": "pumping before a sphere", "cost": math.nan, "horizon": 0,
                       "retries": self.retries, "fallback": False}  # fmt: skip
-        pump = self.settings.pump.torques(robot, x, direction, self._turns.middle)
+        s = self.settings
+        pump = s.pump.torques(robot, x, direction, (s.recover_stiffness, s.recover_gain), self._turns.middle)
         return np.clip(pump + self._push(robot, x), -robot.tau_max, robot.tau_max)
 
     def _push(self, robot, x: np.ndarray) -> np.ndarray:

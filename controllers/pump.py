@@ -15,17 +15,18 @@ the sphere ahead, and the body swung against the grip's side,
     \theta_3^{ref} = -\alpha\,\operatorname{sign}(\theta_1 - \bar\theta_1), \qquad
     \tau = k_p(\theta^{ref}_a - \theta_a) - k_d\dot\theta_a,
 
-with s = ±1 the direction of travel (θ1 measured counter-clockwise from the line, ``docs/design.md``)
+with s = ±1 the direction of travel (θ1 measured counter-clockwise from the line, ``docs/design.md``),
+k_p and k_d the gait's recovery gains,
 and :math:`\bar\theta_1` the middle of the grip's swing, halfway between its last two turns
 (straight down, −π/2, until it has turned twice: the body held back moves the swing's middle
 ahead of straight down, and a switch at −π/2 then never came). Moving the body back while the
 support arm is ahead of the swing's middle and forward while it is behind adds to the grip's
-swing at each half period (measured from the seed-1 state, in
-``docs/obstacles.md``). Swinging forward past ``ready`` the body's side is reversed, which takes energy out: the support
-arm itself reaches the sphere if it swings forward much past the catch's angle (45° for √2 m;
-seed 1, pumped from a swing already large, came to 0.98 cm). The gait plans the swing again at the first back turn of the grip
-after a forward turn that reached ``ready`` [rad] from straight down: the swing then starts
-with the grip's swing going forward.
+swing at each half period (``tests/test_pump.py``; seed 1 in ``docs/obstacles.md``). Swinging
+forward past ``ready`` the body's side is reversed, which takes energy out: the support arm
+itself reaches the sphere if it swings forward much past the catch's angle (45° for √2 m;
+seed 1, pumped from a swing already large, came to 0.98 cm). The gait plans the swing again
+at the first back turn of the grip after a forward turn that reached ``ready`` [rad] from
+straight down: the swing then starts with the grip's swing going forward.
 """
 
 from __future__ import annotations
@@ -46,28 +47,27 @@ class Pump:
     Attributes:
         body: α [rad], the body's swing relative to the support arm.
         arm_back: β [rad], the swing arm behind straight down.
-        stiffness: k_p [N·m/rad].
-        damping: k_d [N·m·s/rad].
         ready: The grip's forward turn [rad from straight down] after which the swing is planned again.
         longest: The longest pumping [s] before the swing is planned again in any case.
     """
 
     body: float = 1.0
     arm_back: float = 0.3
-    stiffness: float = 60.0
-    damping: float = 10.0
     ready: float = 0.55
     longest: float = 12.0
 
     def __post_init__(self) -> None:
-        for name in ("body", "arm_back", "stiffness", "damping", "ready", "longest"):
+        for name in ("body", "arm_back", "ready", "longest"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ParamsError(f"pump.{name}", value, "must be a finite number >= 0")
 
-    def torques(self, robot: Robot, x: np.ndarray, direction: float, middle: float = -0.5 * math.pi) -> np.ndarray:
+    def torques(
+        self, robot: Robot, x: np.ndarray, direction: float, gains: tuple[float, float], middle: float = -0.5 * math.pi
+    ) -> np.ndarray:
         """τ (nu,) [N·m] of the PD law of the module docstring at ``x``, for travel toward ``direction``'s sign,
-        the swing's middle :math:`\bar\theta_1` = ``middle`` [rad]; not clipped."""
+        with ``gains`` = (k_p [N·m/rad], k_d [N·m·s/rad]) (the gait's, those of its recovery) and the swing's
+        middle :math:`\bar\theta_1` = ``middle`` [rad]; not clipped."""
         q, v = x[: robot.nq], x[robot.nq :]
         s = 1.0 if direction >= 0 else -1.0
         side = math.copysign(1.0, q[0] - middle)
@@ -75,7 +75,8 @@ class Pump:
             side = -side  # swinging forward past ready: the body takes energy out (module docstring)
         reference = np.array([-0.5 * math.pi - s * self.arm_back - q[0], -self.body * side])
         a = robot.actuated
-        return self.stiffness * (reference - q[a]) - self.damping * v[a]
+        stiffness, damping = gains
+        return stiffness * (reference - q[a]) - damping * v[a]
 
 
 class PumpTurns:

@@ -13,6 +13,7 @@ from brachio.line import Sphere
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
+GAINS = (60.0, 10.0)  # the gait's recovery gains, k_p and k_d
 SPHERE = Sphere(math.sqrt(0.5), 0.0, 0.449)  # between the grip and a grasp √2 m ahead (line-spheres seed 1)
 
 
@@ -24,16 +25,16 @@ def test_bad_settings_are_refused_by_name(field, value):
 
 def test_the_law_holds_the_swing_arm_behind_straight_down_and_swings_the_body_against_the_grips_side():
     """And past ``ready`` on the forward swing, the body's side is reversed."""
-    pump = Pump(body=1.0, arm_back=0.3, stiffness=60.0, damping=10.0)
+    pump = Pump(body=1.0, arm_back=0.3)
     ahead = np.array([-1.2, 0.0, 0.0, 0.0, 0.5, -0.5])  # the support arm ahead of the grip
-    np.testing.assert_allclose(pump.torques(ROBOT, ahead, 1.0), [60.0 * (-0.5 * math.pi - 0.3 + 1.2) - 5.0, -60.0 + 5.0])
+    np.testing.assert_allclose(pump.torques(ROBOT, ahead, 1.0, GAINS), [60.0 * (-0.5 * math.pi - 0.3 + 1.2) - 5.0, -60.0 + 5.0])
     behind = np.array([-1.9, 0.0, 0.0, 0.0, 0.0, 0.0])
-    assert pump.torques(ROBOT, behind, 1.0)[1] == pytest.approx(60.0)
-    assert pump.torques(ROBOT, behind, -1.0)[0] == pytest.approx(60.0 * (-0.5 * math.pi + 0.3 + 1.9))  # travel to −x
+    assert pump.torques(ROBOT, behind, 1.0, GAINS)[1] == pytest.approx(60.0)
+    assert pump.torques(ROBOT, behind, -1.0, GAINS)[0] == pytest.approx(60.0 * (-0.5 * math.pi + 0.3 + 1.9))  # travel to −x
     past = np.array([-0.5 * math.pi + 0.6, 0.0, 0.0, 1.0, 0.0, 0.0])  # swinging forward past ready = 0.55
-    assert pump.torques(ROBOT, past, 1.0)[1] == pytest.approx(60.0)  # the body's side reversed: energy out
+    assert pump.torques(ROBOT, past, 1.0, GAINS)[1] == pytest.approx(60.0)  # the body's side reversed: energy out
     past[3] = -1.0  # on the way back: pumping again
-    assert pump.torques(ROBOT, past, 1.0)[1] == pytest.approx(-60.0)
+    assert pump.torques(ROBOT, past, 1.0, GAINS)[1] == pytest.approx(-60.0)
 
 
 def test_turns_end_the_pumping_at_a_back_turn_after_a_forward_turn_of_ready_or_after_the_longest():
@@ -68,7 +69,7 @@ def test_pumped_from_a_small_swing_the_robot_is_ready_before_any_link_comes_with
         t = k * 0.0025
         if k % 8 == 0 and turns.done(t, x, 3):  # the gait's 20 ms calls
             break
-        u = np.clip(pump.torques(ROBOT, x, 1.0, turns.middle) + push.torques(ROBOT, clearance, x), -30.0, 30.0)
+        u = np.clip(pump.torques(ROBOT, x, 1.0, GAINS, turns.middle) + push.torques(ROBOT, clearance, x), -30.0, 30.0)
         x = ROBOT.rk4_step(x, u, 0.0025)
         lowest = min(lowest, clearance.distances(x[:3]).min())
         forward.append(x[0] + 0.5 * math.pi)
@@ -88,5 +89,5 @@ def test_the_swings_middle_is_halfway_between_its_last_two_turns_and_switches_th
         turns.done(t, np.array([angle, 0, 0, 0.2 * w * math.cos(w * t), 0, 0]), 3)
     assert turns.middle == pytest.approx(-0.5 * math.pi + 0.3, abs=2e-3)
     below, above = (np.array([turns.middle + e, 0.0, 0.0, 0.0, 0.0, 0.0]) for e in (-0.05, 0.05))
-    assert pump.torques(ROBOT, below, 1.0, turns.middle)[1] > 0 > pump.torques(ROBOT, above, 1.0, turns.middle)[1]
-    assert pump.torques(ROBOT, below, 1.0)[1] < 0  # at −π/2 both would be ahead: no switch
+    assert pump.torques(ROBOT, below, 1.0, GAINS, turns.middle)[1] > 0 > pump.torques(ROBOT, above, 1.0, GAINS, turns.middle)[1]
+    assert pump.torques(ROBOT, below, 1.0, GAINS)[1] < 0  # at −π/2 both would be ahead: no switch
