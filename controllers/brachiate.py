@@ -34,7 +34,8 @@ robot is (it swings back and tries again), for ever, and the retries are counted
 cold plan from a moving state starts from the recovery's brake along its own rollout
 (:func:`~controllers.recovery.brake_guess`). When no plan can be found (the state outside
 the prediction's bounds), the motors brake and push back until one is, and push the links
-away from the spheres near (:mod:`~controllers.push_off`). Past the last
+away from the spheres near (:mod:`~controllers.push_off`). Once a swing past a sphere has
+failed, the gait pumps the grip's swing before it plans again (:mod:`~controllers.pump`). Past the last
 grasp point the layer applies no torque. Options: the hand kept under the line
 (``under_line_skip``) and a cold re-plan after a failed plan (``replan_after``).
 """
@@ -97,7 +98,7 @@ class Brachiate(Controller):
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
         self._clearance = None  # (robot and spheres, their Clearance) of the recovery's push off the spheres
-        self._failed_here, self._turns = False, None  # a swing from this grip ran out; the pumping's turns
+        self._failed_here, self._turns = False, None  # a swing from this grip ran out or failed; the pumping's turns
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -211,9 +212,9 @@ class Brachiate(Controller):
         return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track", deadline)
 
     def _pump_now(self, t: float, x: np.ndarray, grasp: int) -> bool:
-        """Pump rather than plan: a swing to ``grasp`` past a sphere has run out without a catch here or failed into
-        the recovery, and the
-        grip's swing has not yet turned back after a forward turn of ``pump.ready`` (:class:`~controllers.pump.PumpTurns`)."""
+        """Pump rather than plan: a swing from this grip to ``grasp``, past a sphere, has run out without a catch
+        or failed into the recovery, and the grip's swing has not yet turned back after a forward turn of
+        ``pump.ready`` (:class:`~controllers.pump.PumpTurns`)."""
         pump = self.settings.pump
         if pump is None or not self._failed_here:
             return False
@@ -334,7 +335,7 @@ class Brachiate(Controller):
         return np.clip(u + self._push(robot, x), -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,
+        """The last call's phase (plan, track, extend, open_loop, recover, pump, hold), status, cost, horizon, retries,
         CPU time [s], its QPs solved in a soft form (``soft_qps``: a clearance slack, ``controllers/clearance.py``),
         the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
         return dict(self._info)
