@@ -214,7 +214,8 @@ class Brachiate(Controller):
     def _pump_now(self, t: float, x: np.ndarray, grasp: int) -> bool:
         """Pump rather than plan: a swing from this grip to ``grasp``, past a sphere, has run out without a catch
         or failed into the recovery, and the grip's swing has not yet turned back after a forward turn of
-        ``pump.ready`` (:class:`~controllers.pump.PumpTurns`)."""
+        ``pump.ready`` (:class:`~controllers.pump.PumpTurns`). The pumping starts only with every link
+        farther from the spheres than the push's reach."""
         pump = self.settings.pump
         if pump is None or not self._failed_here:
             return False
@@ -222,6 +223,10 @@ class Brachiate(Controller):
         if not any(min(here, there) < sphere.x < max(here, there) for sphere in self.line.obstacles):
             return False
         if self._turns is None:
+            if self._nearest(x) < (0.0 if self.settings.push_off is None else self.settings.push_off.reach):
+                # A link near or in a sphere: the recovery's push first. Started with the swing arm flying into the
+                # sphere, the pump's pull back and the push out held it 0.35 m inside (line-spheres seed 0, docs/obstacles.md).
+                return False
             self._turns = PumpTurns(pump, there - here)
         if self._turns.done(t, x, self.grip.robot.nq):
             self._turns = None
@@ -239,15 +244,27 @@ class Brachiate(Controller):
         pump = s.pump.torques(robot, x, direction, (s.recover_stiffness, s.recover_gain), self._turns.middle)
         return np.clip(pump + self._push(robot, x), -robot.tau_max, robot.tau_max)
 
+    def _near_clearance(self) -> Clearance | None:
+        """The :class:`~brachio.collision.Clearance` of the grip's robot to the spheres near, None without any."""
+        spheres = self.near_obstacles()
+        if not spheres:
+            return None
+        key = (id(self.grip.robot), spheres)
+        if self._clearance is None or self._clearance[0] != key:
+            self._clearance = (key, Clearance(self.grip.robot, spheres))
+        return self._clearance[1]
+
+    def _nearest(self, x: np.ndarray) -> float:
+        """The smallest clearance [m] of any link to a sphere near at ``x``; inf without any."""
+        clearance = self._near_clearance()
+        return math.inf if clearance is None else float(clearance.distances(x[: self.grip.robot.nq]).min())
+
     def _push(self, robot, x: np.ndarray) -> np.ndarray:
         """The push off the spheres near (:class:`~controllers.push_off.PushOff`), zero without one."""
-        spheres = self.near_obstacles()
-        if self.settings.push_off is None or not spheres:
+        clearance = self._near_clearance()
+        if self.settings.push_off is None or clearance is None:
             return np.zeros(robot.nu)
-        key = (id(robot), spheres)
-        if self._clearance is None or self._clearance[0] != key:
-            self._clearance = (key, Clearance(robot, spheres))
-        return self.settings.push_off.torques(robot, self._clearance[1], x)
+        return self.settings.push_off.torques(robot, clearance, x)
 
     def _near(self, x: np.ndarray, grasp: int) -> bool:
         """The hand within ``extend_radius`` of ``grasp``, and extensions left for this swing."""

@@ -238,7 +238,8 @@ def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_ca
 def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_then_planned_again():
     """Line 0, 1, 1 + √2 with a sphere between the last two: the spent swing is not re-planned at once but
     pumped (no retry counted per call), until a back turn of the grip after a forward turn of ``ready``; on
-    LINE, without the sphere, the same spent swing is planned again at once."""
+    LINE, without the sphere, the same spent swing is planned again at once; nor does the pumping start with a
+    link within the push's reach of the sphere."""
     from brachio.line import Sphere
 
     line = Line((0.0, 1.0, 1.0 + np.sqrt(2.0)), obstacles=(Sphere(1.0 + np.sqrt(0.5), 0.0, 0.3),))
@@ -265,3 +266,11 @@ def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_
     for k in range(6):
         plain(0.02 * k, start_state(PARAMS, LINE))
     assert plain.step_info()["phase"] == "plan"
+    # A link within the push's reach of the sphere: no pumping starts (the recovery's push, or a plan, first).
+    near, _ = _gait(settings, line=line)
+    for k in range(5):
+        near(0.02 * k, x)
+    raised = np.array([-0.5 * np.pi + 0.3, 2.1, 0.0, 0.0, 0.0, 0.0])  # the swing arm raised toward the sphere
+    assert near._nearest(raised) < settings.push_off.reach < near._nearest(x)
+    near(0.1, raised)  # the spent swing's retry
+    assert near.retries == 1 and near.step_info()["phase"] in ("plan", "recover")
