@@ -33,10 +33,12 @@ When the horizon has run out without a catch the swing is planned again from whe
 robot is (it swings back and tries again), for ever, and the retries are counted; such a
 cold plan from a moving state starts from the recovery's brake along its own rollout
 (:func:`~controllers.recovery.brake_guess`). When no plan can be found (the state outside
-the prediction's bounds), the motors brake and push back until one is. Past the last
+the prediction's bounds), the motors brake and push back until one is, and push the links
+away from the spheres near (:mod:`~controllers.push_off`). Once a swing past a sphere has
+failed, the gait pumps the grip's swing before it plans again (:mod:`~controllers.pump`). Past the last
 grasp point the layer applies no torque. Every swing plan keeps the hand under the line, by a
-depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`); an
-option re-plans cold after a failed plan (``replan_after``).
+depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`; not on
+a line with spheres); an option re-plans cold after a failed plan (``replan_after``).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from brachio.collision import Clearance
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
@@ -57,6 +60,7 @@ from .brachiate_settings import BrachiateSettings
 from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC
+from .pump import PumpTurns
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 from .under_line import HandUnderLine, support_length
@@ -95,6 +99,8 @@ class Brachiate(Controller):
         self._timed = False
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
+        self._clearance = None  # (robot and spheres, their Clearance) of the recovery's push off the spheres
+        self._failed_here, self._turns = False, None  # a swing from this grip ran out or failed; the pumping's turns
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -104,6 +110,7 @@ class Brachiate(Controller):
         self._arrival, self._timed = None, False
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False
+        self._failed_here, self._turns = False, None
         self.ahead.forget()
 
     def on_grip(self, grip) -> None:
@@ -118,6 +125,7 @@ class Brachiate(Controller):
         self._arrival = None
         self._extended = self._failures = 0
         self._plan_now = True
+        self._failed_here, self._turns = False, None
 
     @property
     def target_grasp(self) -> int | None:
@@ -134,7 +142,7 @@ class Brachiate(Controller):
         deadline = Deadline(nmpc.budget if self.settings.real_time and self._timed else math.inf, nmpc.budget_clock)
         self._timed = True  # the run's first plan (at rest, before the robot moves) is not timed
         x = wrap_passive(self.grip.robot, x) if self.settings.keep_turns else np.concatenate([wrap(x[:3]), x[3:]])
-        u = self._control(x, deadline)
+        u = self._control(t, x, deadline)
         self._moved = True
         nxt = self.target_grasp
         if self.settings.plan_ahead and nxt is not None and self._arrival is not None and (self._light() or self.settings.real_time):
@@ -161,7 +169,7 @@ class Brachiate(Controller):
         left = 0 if self._us is None else self._us.shape[0] // max(s.nmpc.shift, 1)
         return owed > 0 and left <= owed
 
-    def _control(self, x: np.ndarray, deadline: Deadline) -> np.ndarray:
+    def _control(self, t: float, x: np.ndarray, deadline: Deadline) -> np.ndarray:
         nxt = self.target_grasp
         if nxt is None:
             self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
@@ -182,8 +190,11 @@ class Brachiate(Controller):
                 self.retries += 1
                 self._us = None
                 self.ahead.forget()
+                self._failed_here = True
             warm = self._us is not None  # from the plan made ahead
             if not warm:
+                if self._pump_now(t, x, nxt):  # a failed swing under a sphere: energy first (controllers/pump.py)
+                    return self._pump(x, nxt)
                 if not self._plannable(x):  # a cold plan would be infeasible: not tried
                     return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
@@ -201,6 +212,61 @@ class Brachiate(Controller):
             self._info = {"phase": "open_loop", "retries": self.retries, "horizon": remaining}
             return u
         return self._solve(x, nxt, remaining, self.settings.tracking_iterations, "track", deadline)
+
+    def _pump_now(self, t: float, x: np.ndarray, grasp: int) -> bool:
+        """Pump rather than plan: a swing from this grip to ``grasp``, past a sphere, has run out without a catch
+        or failed into the recovery, and the grip's swing has not yet turned back after a forward turn of
+        ``pump.ready`` (:class:`~controllers.pump.PumpTurns`). The pumping starts only with every link
+        farther from the spheres than the push's reach."""
+        pump = self.settings.pump
+        if pump is None or not self._failed_here:
+            return False
+        here, there = float(self.grip.position[0]), float(self.line.point(grasp)[0])
+        if not any(min(here, there) < sphere.x < max(here, there) for sphere in self.line.obstacles):
+            return False
+        if self._turns is None:
+            if self._nearest(x) < (0.0 if self.settings.push_off is None else self.settings.push_off.reach):
+                # A link near or in a sphere: the recovery's push first. Started with the swing arm flying into the
+                # sphere, the pump's pull back and the push out held it 0.35 m inside (line-spheres seed 0, docs/obstacles.md).
+                return False
+            self._turns = PumpTurns(pump, there - here)
+        if self._turns.done(t, x, self.grip.robot.nq):
+            self._turns = None
+            return False
+        return True
+
+    def _pump(self, x: np.ndarray, grasp: int) -> np.ndarray:
+        """The pumping torques (:class:`~controllers.pump.Pump`) with the push off the spheres, clipped; a plan at the next call."""
+        robot = self.grip.robot
+        self._plan_now = True
+        direction = float(self.line.point(grasp)[0] - self.grip.position[0])
+        self._info = {"phase": "pump", "status": "pumping before a sphere", "cost": math.nan, "horizon": 0,
+                      "retries": self.retries, "fallback": False}  # fmt: skip
+        s = self.settings
+        pump = s.pump.torques(robot, x, direction, (s.recover_stiffness, s.recover_gain), self._turns.middle)
+        return np.clip(pump + self._push(robot, x), -robot.tau_max, robot.tau_max)
+
+    def _near_clearance(self) -> Clearance | None:
+        """The :class:`~brachio.collision.Clearance` of the grip's robot to the spheres near, None without any."""
+        spheres = self.near_obstacles()
+        if not spheres:
+            return None
+        key = (id(self.grip.robot), spheres)
+        if self._clearance is None or self._clearance[0] != key:
+            self._clearance = (key, Clearance(self.grip.robot, spheres))
+        return self._clearance[1]
+
+    def _nearest(self, x: np.ndarray) -> float:
+        """The smallest clearance [m] of any link to a sphere near at ``x``; inf without any."""
+        clearance = self._near_clearance()
+        return math.inf if clearance is None else float(clearance.distances(x[: self.grip.robot.nq]).min())
+
+    def _push(self, robot, x: np.ndarray) -> np.ndarray:
+        """The push off the spheres near (:class:`~controllers.push_off.PushOff`), zero without one."""
+        clearance = self._near_clearance()
+        if self.settings.push_off is None or clearance is None:
+            return np.zeros(robot.nu)
+        return self.settings.push_off.torques(robot, clearance, x)
 
     def _near(self, x: np.ndarray, grasp: int) -> bool:
         """The hand within ``extend_radius`` of ``grasp``, and extensions left for this swing."""
@@ -287,13 +353,17 @@ class Brachiate(Controller):
         plan can be found; the swing's plan and the next one's are dropped, a new one is planned after."""
         s = self.settings
         self._plan_now, self._us, self._arrival = True, None, None
+        self._failed_here = True  # a swing from this grip has failed: past a sphere, pump before the next plan
         self.ahead.forget()
         self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
                       "fallback": True}  # fmt: skip
-        return brake_and_return(self.grip.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
+        robot = self.grip.robot
+        u = brake_and_return(robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
+        # A braked arm is carried into a sphere by the passive grip's swing (controllers/push_off.py).
+        return np.clip(u + self._push(robot, x), -robot.tau_max, robot.tau_max)
 
     def step_info(self) -> dict[str, Any]:
-        """The last call's phase (plan, track, extend, open_loop, recover, hold), status, cost, horizon, retries,
+        """The last call's phase (plan, track, extend, open_loop, recover, pump, hold), status, cost, horizon, retries,
         CPU time [s], its QPs solved in a soft form (``soft_qps``: a clearance slack, ``controllers/clearance.py``),
         the SQP iterations spent so far on the next swing's plan and this call's CPU time on it [s]."""
         return dict(self._info)

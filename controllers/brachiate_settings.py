@@ -13,6 +13,8 @@ from brachio.exceptions import ParamsError
 
 from .arrival import ArrivalPosture
 from .nmpc import NMPCSettings
+from .pump import Pump
+from .push_off import PushOff
 
 
 def _swing_settings() -> NMPCSettings:
@@ -108,6 +110,10 @@ class BrachiateSettings:
             plan made ahead) is then met so at once. None (the default): the plan so far until
             the swing runs out. With 3 and ``under_line_skip`` = 3 (no depth), 7 of the 14 line runs made
             20 in a row where 11 did without (``docs/line.md``, fourth session).
+        push_off: While recovering, push the links near a sphere away from it
+            (:class:`~controllers.push_off.PushOff`, added to the brake); None for the brake alone.
+        pump: Once a swing past a sphere has run out without a catch, pump the grip's swing before the
+            next plan (:class:`~controllers.pump.Pump`); None to plan again at once.
         under_line_skip: Keep the swing hand under the line at every knot of a swing plan but the
             first ``under_line_skip`` (3, the default; :class:`~controllers.under_line.HandUnderLine`);
             None for no such bound. Not on a line with spheres (line-sphere's hand went 0.48 m into its
@@ -154,6 +160,8 @@ class BrachiateSettings:
     under_line_shoulder: bool = False
     under_line_window: float | None = None
     replan_after: int | None = None
+    push_off: PushOff | None = PushOff()
+    pump: Pump | None = Pump()
 
     def __post_init__(self) -> None:
         if not (isinstance(self.ahead_share, (int, float)) and 0.0 < self.ahead_share <= 1.0):
@@ -162,6 +170,10 @@ class BrachiateSettings:
             object.__setattr__(self, "nmpc", _swing_settings())
         if not isinstance(self.nmpc, NMPCSettings):
             raise ParamsError("nmpc", self.nmpc, "must be an NMPCSettings")
+        if self.push_off is not None and not isinstance(self.push_off, PushOff):
+            raise ParamsError("push_off", self.push_off, "must be a PushOff or None")
+        if self.pump is not None and not isinstance(self.pump, Pump):
+            raise ParamsError("pump", self.pump, "must be a Pump or None")
         for name, unit in (("recover_gain", "N·m·s/rad"), ("recover_stiffness", "N·m/rad"), ("recover_inset", "rad")):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
