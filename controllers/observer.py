@@ -20,7 +20,12 @@ With exact angles the angle term is dead-beat on the previous estimate's speed e
 :math:`e`: :math:`\theta - \theta^{pred} = h e + \tfrac{h^2}{2}\Delta a + O(h^3)`, so
 :math:`\hat{\dot\theta} - \dot\theta = -(1 - L_v)\tfrac{h}{2}\Delta a + L_v n` to first
 order (:math:`\Delta a` the model's acceleration error, :math:`n` the speed noise): a
-weight :math:`L_v > 0` only passes noise. The first estimate fuses the measured speeds
+weight :math:`L_v > 0` only passes noise. A torque noise :math:`w` held over the
+interval is such an error, :math:`\Delta a = M^{-1}Bw`: the speeds from the angles miss
+half the speed change it makes, where the measured speeds may have it exactly. With
+``torque_noise`` the speed correction adds :math:`A\hat w`, the part of the measured speeds
+that a torque explains, weighted by the variances of torque and speed noise that the
+innovations show (:mod:`brachio.controllers.innovation_noise`). The first estimate fuses the measured speeds
 with the prior :math:`x_0` given to :meth:`StateObserver.reset` (when the measured angles
 are still those of :math:`x_0`), :math:`\hat{\dot\theta} = \dot\theta_0 + L_v(\dot\theta
 - \dot\theta_0)`; without a prior it takes the measurement.
@@ -44,6 +49,7 @@ from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
 from .actuator_estimate import FirstOrderActuatorEstimate
+from .innovation_noise import InnovationNoise
 from .wrapper import ControllerWrapper
 
 
@@ -61,6 +67,11 @@ class ObserverGains:
             the applied torque read from the angle and speed innovations (with no sensor delay only).
         actuator_gate: Largest residual [rad/s] of that reading, and of its running mean
             (factor 0.8 per call), for it to be learnt from.
+        torque_noise: Add to the speeds the part of the measured ones that a torque the
+            model missed explains, weighted by the running variances of torque noise and
+            speed noise read from the innovations
+            (:class:`~brachio.controllers.innovation_noise.InnovationNoise`; derived for
+            ``speed=0, angle=1``).
         max_step: Longest RK4 step of the predictions [s].
     """
 
@@ -70,6 +81,7 @@ class ObserverGains:
     cancel: bool = False
     actuator: bool = False
     actuator_gate: float = 0.01
+    torque_noise: bool = False
     max_step: float = 0.01
 
     def __post_init__(self) -> None:
@@ -79,7 +91,7 @@ class ObserverGains:
                 raise ParamsError(f"gains.{name}", value, f"must be a number in [{low}, {high}]")
         if not (isinstance(self.max_step, (int, float)) and math.isfinite(self.max_step) and self.max_step > 0):
             raise ParamsError("gains.max_step", self.max_step, "must be a positive number of seconds")
-        for name in ("cancel", "actuator"):
+        for name in ("cancel", "actuator", "torque_noise"):
             if not isinstance(getattr(self, name), bool):
                 raise ParamsError(f"gains.{name}", getattr(self, name), "must be True or False")
 
@@ -113,6 +125,7 @@ class StateObserver(ControllerWrapper):
         self._times: list[float] = []
         self._torques: list[np.ndarray] = []
         self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
+        self.noise = InnovationNoise() if self.gains.torque_noise else None
         self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
         self._prior: np.ndarray | None = None  # the state given to reset, before any measurement
 
@@ -156,20 +169,22 @@ class StateObserver(ControllerWrapper):
 
     def _after_catch(self, t: float) -> None:
         """At the first call after a catch: forget the estimate and the torques sent (in the old root's coordinates)."""
-        actuator = self.actuator
+        actuator, noise = self.actuator, self.noise
         self._clear()
         if actuator is not None:
             actuator.skip()
             self.actuator = actuator
+        self.noise = noise  # the sensors' and actuators' noise is the same after a catch
         self._caught, self._catch_time, self._t0 = False, t, t
 
-    def predict(self, x: np.ndarray, start: float, end: float) -> np.ndarray:
+    def predict(self, x: np.ndarray, start: float, end: float, nudge: np.ndarray | None = None) -> np.ndarray:
         """The model's state at ``end`` [s] from ``x`` at ``start``, under the torques sent and :math:`\\hat d`.
 
         The torque sent at call time :math:`t_i` is held until :math:`t_{i+1}`; before the
-        first call it is zero.
+        first call it is zero. ``nudge`` [N·m] (nu,) is added to the actuated torques throughout.
         """
         x = np.asarray(x, dtype=float)
+        offset = self.offset if nudge is None else self.offset + self.robot.B @ nudge
         times, torques = self._times, self._torques
         cuts = sorted({start, end, *(t for t in times if start < t < end)})
         for a, b in zip(cuts[:-1], cuts[1:]):
@@ -177,7 +192,7 @@ class StateObserver(ControllerWrapper):
             u = held[-1] if held else np.zeros(self.robot.nu)
             steps = max(1, math.ceil((b - a) / self.gains.max_step - 1e-9))
             for _ in range(steps):
-                x = self.robot.rk4_step(x, u, (b - a) / steps, self.offset)
+                x = self.robot.rk4_step(x, u, (b - a) / steps, offset)
         return x
 
     def estimate(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -203,8 +218,12 @@ class StateObserver(ControllerWrapper):
             estimate = self._x.copy()
         else:
             predicted = self.predict(self._x, self._s, s)
-            if self.actuator is not None and not self.delay:
-                applied, residual = self._applied_torque(predicted, y, h)
+            reads_actuator = self.actuator is not None and not self.delay
+            if reads_actuator or self.noise is not None:
+                sensitivity = self._sensitivity(predicted, s)
+                innovation = (y[nq:] - predicted[nq:]) - (y[:nq] - predicted[:nq]) / h
+            if reads_actuator:
+                applied, residual = self._applied_torque(sensitivity, innovation)
                 # only what the actuated torques explain, in a run whose readings keep explaining it
                 # (a noisy speed reading has by chance a small residual now and then)
                 self._residual = residual if self._residual is None else 0.8 * self._residual + 0.2 * residual
@@ -215,6 +234,8 @@ class StateObserver(ControllerWrapper):
             estimate = y.copy()
             v_pred = predicted[nq:]
             estimate[nq:] = v_pred + gains.speed * (y[nq:] - v_pred) + gains.angle / h * (y[:nq] - predicted[:nq])
+            if self.noise is not None:
+                estimate[nq:] += sensitivity @ self.noise.update(sensitivity, innovation)
             if gains.offset:
                 inertia = self.robot.mass_matrix(estimate[:nq])
                 self.offset = self.offset + gains.offset * inertia @ (estimate[nq:] - v_pred) / h
@@ -222,30 +243,32 @@ class StateObserver(ControllerWrapper):
             self._x, self._s = estimate, s
         return self.predict(estimate, s, t) if t > s else estimate.copy()
 
-    def _applied_torque(self, predicted: np.ndarray, y: np.ndarray, h: float) -> tuple[np.ndarray, float]:
-        r"""The torque held over the last interval: the one expected plus :math:`\delta`.
+    def _sensitivity(self, predicted: np.ndarray, s: float) -> np.ndarray:
+        r"""How a torque error :math:`\delta` held since the last estimate moves the speed innovation: :math:`S_{\dot\theta} - S_\theta/h`.
 
         A speed error :math:`e` of the last estimate moves the predicted angles by
-        :math:`he` and the speeds by :math:`e`; a torque error :math:`\delta` moves them
-        by :math:`S_\theta\delta` and :math:`S_{\dot\theta}\delta` (finite differences of
-        1 N·m). So :math:`(\dot\theta - \dot\theta^{pred}) - (\theta - \theta^{pred})/h
-        \approx (S_{\dot\theta} - S_\theta/h)\,\delta`, free of :math:`e`, is solved for
-        :math:`\delta` by least squares (nv equations, nu unknowns); also returned, the
-        largest residual [rad/s]: large when the speeds are noisy or something else than
-        the actuated torques departs.
+        :math:`he` and the speeds by :math:`e`; :math:`\delta` moves them by
+        :math:`S_\theta\delta` and :math:`S_{\dot\theta}\delta` (finite differences of
+        1 N·m on each actuated joint, over :math:`h = s - s_{prev}`). So
+        :math:`(\dot\theta - \dot\theta^{pred}) - (\theta - \theta^{pred})/h \approx
+        (S_{\dot\theta} - S_\theta/h)\,\delta`, free of :math:`e` (nv × nu).
         """
-        nq, expected = self.robot.nq, self._torques[-1]
+        nq, h = self.robot.nq, s - self._s
         sensitivity = np.empty((nq, self.robot.nu))
         for j in range(self.robot.nu):
-            nudged = expected.copy()
-            nudged[j] += 1.0
-            self._torques[-1] = nudged
-            moved = self.predict(self._x, self._s, self._s + h) - predicted
-            self._torques[-1] = expected
+            moved = self.predict(self._x, self._s, s, np.eye(self.robot.nu)[j]) - predicted
             sensitivity[:, j] = moved[nq:] - moved[:nq] / h
-        innovation = (y[nq:] - predicted[nq:]) - (y[:nq] - predicted[:nq]) / h
+        return sensitivity
+
+    def _applied_torque(self, sensitivity: np.ndarray, innovation: np.ndarray) -> tuple[np.ndarray, float]:
+        """The torque held over the last interval (no delay): the one expected plus :math:`\\delta`.
+
+        :math:`\\delta` solves ``sensitivity @ δ = innovation`` (:meth:`_sensitivity`) by least
+        squares (nv equations, nu unknowns); also returned, the largest residual [rad/s]:
+        large when the speeds are noisy or something else than the actuated torques departs.
+        """
         delta = np.linalg.lstsq(sensitivity, innovation, rcond=None)[0]
-        return expected + delta, float(np.max(np.abs(sensitivity @ delta - innovation)))
+        return self._torques[-1] + delta, float(np.max(np.abs(sensitivity @ delta - innovation)))
 
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         state = self.estimate(t, x)

@@ -5,7 +5,7 @@ import pytest
 
 from brachio import ParamsError, Robot, simulate
 from brachio.controllers.observer import ObserverGains, StateObserver
-from brachio.robustness.wrappers import DelayedState, NoisyVelocity
+from brachio.robustness.wrappers import DelayedState, NoisyTorque, NoisyVelocity
 
 ROBOT = Robot()
 HANGING = np.array([-np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])  # both arms and the body straight down: at rest
@@ -49,10 +49,12 @@ def test_speed_noise_is_cut_to_a_tenth_at_rest():
     assert seen[:, 3:].std() < 0.05
 
 
-def _seen_while_swinging(gains, sigma, seed=1, duration=2.0):
-    """The swinging robot under a constant torque, its speeds measured with noise σ: what the controller saw, the truth."""
+def _seen_while_swinging(gains, sigma, seed=1, duration=2.0, torque_sigma=0.0):
+    """The swinging robot under a constant torque, its speeds measured with noise σ (its torques with ``torque_sigma``):
+    what the controller saw, the truth."""
     inner = Seen((0.5, -0.3))
     sensor = NoisyVelocity(StateObserver(inner, ROBOT, gains), sigma, ROBOT.nq, np.random.default_rng(seed))
+    sensor = NoisyTorque(sensor, torque_sigma, np.random.default_rng(seed + 1))
     trajectory = simulate(ROBOT.copy(), SWINGING, sensor, duration, dt=0.01, control_interval=0.02)  # 4 RK4 substeps
     seen = np.array(inner.x)
     return seen, trajectory.x[::2][: len(seen)]
@@ -66,18 +68,35 @@ def test_noise_free_the_estimate_is_the_true_state(speed):
     np.testing.assert_allclose(seen, truth, rtol=0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("speed", [0.0, 0.05, 0.2])
-def test_speed_noise_reaches_the_controller_with_the_weight_squared(speed):
+@pytest.mark.parametrize("gains", [ObserverGains(speed=0.0), ObserverGains(speed=0.05), ObserverGains(speed=0.2),
+                                   ObserverGains(speed=0.0, torque_noise=True)])  # fmt: skip
+def test_speed_noise_reaches_the_controller_with_the_weight_squared(gains):
     """Exact angles, σ = 0.5 rad/s while swinging: the speed error's variance is L_v² σ² (dead-beat angle term).
 
     Measured 2026-12-16: 0.00217 σ² at L_v = 0.05 (0.0025 expected), 3e-12 at L_v = 0 (the
-    10 ms model step against the plant's 2.5 ms).
+    10 ms model step against the plant's 2.5 ms). The torque noise model finds no torque
+    noise in it and keeps to the angles.
     """
     sigma = 0.5
-    seen, truth = _seen_while_swinging(ObserverGains(speed=speed), sigma, duration=4.0)
+    seen, truth = _seen_while_swinging(gains, sigma, duration=4.0)
     np.testing.assert_array_equal(seen[:, :3], truth[:, :3])
     factor = float(np.mean((seen[1:, 3:] - truth[1:, 3:]) ** 2)) / sigma**2
-    assert factor == pytest.approx(speed**2, rel=0.3, abs=1e-8)
+    assert factor == pytest.approx(gains.speed**2, rel=0.3, abs=1e-8)
+
+
+@pytest.mark.parametrize("torque_sigma", [2.75, 5.5])
+def test_a_torque_noise_model_keeps_the_exact_speeds_of_a_torque_noise(torque_sigma):
+    """Exact speeds, torque noise held over each call: from the angles alone the speeds are off by half the noise's
+    speed change (rms > 0.05 rad/s); with ``torque_noise`` the controller sees them within 1 mrad/s once 10 calls are
+    read (measured 2026-12-16: 3.5e-5 and 1.6e-4 rad/s, the model's 10 ms step and the sensitivity's linearisation)."""
+    plain = ObserverGains(speed=0.0)
+    for gains, within in ((plain, None), (ObserverGains(speed=0.0, torque_noise=True), 1e-3)):
+        seen, truth = _seen_while_swinging(gains, 0.0, duration=2.0, torque_sigma=torque_sigma)
+        error = np.abs(seen[12:, 3:] - truth[12:, 3:])
+        if within is None:
+            assert np.sqrt(np.mean(error**2)) > 0.05
+        else:
+            assert error.max() < within
 
 
 def test_the_first_estimate_fuses_the_measurement_with_the_reset_state():
@@ -147,7 +166,8 @@ def test_the_observer_keeps_its_own_pinocchio_data():
     assert observer.robot.data is not ROBOT.data
 
 
-@pytest.mark.parametrize("field, value", [("speed", 1.5), ("angle", -0.1), ("offset", 2.0), ("max_step", 0.0), ("cancel", 1)])
+@pytest.mark.parametrize("field, value", [("speed", 1.5), ("angle", -0.1), ("offset", 2.0), ("max_step", 0.0), ("cancel", 1),
+                                          ("torque_noise", 1)])
 def test_bad_gains_are_refused_by_name(field, value):
     """A gain out of its range raises a ParamsError naming it."""
     with pytest.raises(ParamsError, match=field):
