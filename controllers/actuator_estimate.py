@@ -11,7 +11,15 @@ forgetting over the pairs :math:`(c_k - \hat\tau_{k-1},\ \hat\tau_k - \hat\tau_{
 of every joint, leaving out saturated samples, and inverts the model: to get
 :math:`\tau^*` it sends :math:`c = \hat\tau + (\tau^* - \hat\tau)/\hat\kappa`, clipped to
 the torque box. Until the fit has seen ``min_excitation`` [(N·m)²] it takes
-:math:`\hat\kappa = 1` and passes :math:`\tau^*` through.
+:math:`\hat\kappa = 1` and passes :math:`\tau^*` through, and also while the fit does
+not tell the gain from 1: while :math:`|\hat\kappa - 1| \le z\,s` with :math:`s^2 =
+\frac{S_{yy} - S_{xy}^2/S_{xx}}{(N - 1) S_{xx}}` the gain's standard error (:math:`N` the
+weighted count of the pairs, :math:`z` = ``significance``). A torque noise :math:`w`
+read as applied torque is such a case: with :math:`\kappa = 1` the pairs are
+:math:`(\Delta c - w_{k-1},\ \Delta c + w_k - w_{k-1})`, whose fit scatters around 1
+by :math:`\sim 1/\sqrt N`; inverting that scatter only feeds the noise back into the
+commands. A real lag or overshoot (κ = 0.1, 2) is read from exact readings, far outside
+its standard error.
 """
 
 from __future__ import annotations
@@ -29,11 +37,12 @@ class FirstOrderActuatorEstimate:
         forgetting: λ in (0, 1] of the least squares (per control call).
         min_excitation: Σ λ^i (c − τ̂)² [(N·m)²] before the fit is used.
         bounds: (low, high) that :math:`\\hat\\kappa` is kept within.
+        significance: :math:`z` ≥ 0, standard errors by which the fit must differ from 1 to be used.
     """
 
     def __init__(
         self, tau_max: np.ndarray, forgetting: float = 0.98, min_excitation: float = 1.0,
-        bounds: tuple[float, float] = (0.05, 2.5),
+        bounds: tuple[float, float] = (0.05, 2.5), significance: float = 3.0,
     ) -> None:  # fmt: skip
         if not (0.0 < forgetting <= 1.0):
             raise ParamsError("forgetting", forgetting, "must be in (0, 1]")
@@ -41,13 +50,16 @@ class FirstOrderActuatorEstimate:
             raise ParamsError("min_excitation", min_excitation, "must be > 0 [(N·m)²]")
         if not (0.0 < bounds[0] <= 1.0 <= bounds[1]):
             raise ParamsError("bounds", bounds, "must be (low, high) with 0 < low <= 1 <= high")
+        if not (np.isfinite(significance) and significance >= 0.0):
+            raise ParamsError("significance", significance, "must be a finite number >= 0 (standard errors)")
+        self.significance = float(significance)
         self.tau_max = np.asarray(tau_max, dtype=float)
         self.forgetting, self.min_excitation, self.bounds = float(forgetting), float(min_excitation), bounds
         self.reset()
 
     def reset(self) -> None:
         """Forget the fit and the last torques."""
-        self._sxx, self._sxy = 0.0, 0.0
+        self._sxx, self._sxy, self._syy, self._count = 0.0, 0.0, 0.0, 0.0
         self.applied: np.ndarray | None = None  # τ̂ of the last interval
         self._command: np.ndarray | None = None  # c sent at the start of that interval
 
@@ -56,7 +68,12 @@ class FirstOrderActuatorEstimate:
         """:math:`\\hat\\kappa` (1 until the fit has seen enough excitation)."""
         if self._sxx < self.min_excitation:
             return 1.0
-        return float(np.clip(self._sxy / self._sxx, *self.bounds))
+        fit = self._sxy / self._sxx
+        if self.significance and self._count > 1.0:
+            spread = max(self._syy - self._sxy * fit, 0.0) / ((self._count - 1.0) * self._sxx)
+            if (fit - 1.0) ** 2 <= self.significance**2 * spread:
+                return 1.0
+        return float(np.clip(fit, *self.bounds))
 
     def observe(self, applied: np.ndarray) -> None:
         """Learn from ``applied`` [N·m], the torque the actuator held over the interval just ended."""
@@ -67,6 +84,8 @@ class FirstOrderActuatorEstimate:
             y = (applied - self.applied)[free]
             self._sxx = self.forgetting * self._sxx + float(x @ x)
             self._sxy = self.forgetting * self._sxy + float(x @ y)
+            self._syy = self.forgetting * self._syy + float(y @ y)
+            self._count = self.forgetting * self._count + float(x.size)
         self.applied = applied
 
     def skip(self) -> None:

@@ -60,8 +60,27 @@ def test_a_skipped_reading_breaks_the_pair():
     assert estimate.gain == 1.0
 
 
+@pytest.mark.parametrize("sigma", [2.75, 5.5])
+def test_a_torque_noise_on_an_ideal_actuator_is_not_read_as_a_gain(sigma):
+    """Readings of an ideal actuator plus white torque noise: the gain stays 1 throughout (the fit never stands 3
+    standard errors off 1), where the fit without the test scatters around 1 by several percent."""
+    rng = np.random.default_rng(0)
+    gated, plain = FirstOrderActuatorEstimate(TAU_MAX), FirstOrderActuatorEstimate(TAU_MAX, significance=0.0)
+    gains, fits = [], []
+    for k in range(300):
+        wanted = 8.0 * np.sin(0.05 * k + np.array([0.0, 1.0]))
+        noise = sigma * rng.standard_normal(2)
+        for estimate, record in ((gated, gains), (plain, fits)):
+            command, _ = estimate.command(wanted)
+            estimate.observe(command + noise)
+            record.append(estimate.gain)
+    assert all(gain == 1.0 for gain in gains)
+    assert np.max(np.abs(np.array(fits[50:]) - 1.0)) > 0.02
+
+
 @pytest.mark.parametrize("field, kwargs", [
     ("forgetting", {"forgetting": 0.0}), ("min_excitation", {"min_excitation": 0.0}), ("bounds", {"bounds": (1.5, 2.0)}),
+    ("significance", {"significance": -1.0}),
 ])  # fmt: skip
 def test_bad_settings_are_refused_by_name(field, kwargs):
     """Settings out of range raise a ParamsError naming the field."""
