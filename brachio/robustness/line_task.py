@@ -145,7 +145,7 @@ class LineTask(Task):
 
 
 LINE_GAINS = REACH_GAINS
-"""The ``line`` task's observer: reach's (speeds from the exact angles through the model, the actuator estimate)."""
+"""The ``line`` task's observer: reach's (speeds from the exact angles through the model and the measured ones where a torque noise shows, the actuator estimate)."""
 
 register_task(LineTask(observer=LINE_GAINS))
 register_task(LineTask(name="line-gait"))  # the gait layer alone, to measure what the observer adds

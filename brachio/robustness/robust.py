@@ -67,14 +67,17 @@ PUSHES_END = 1.5
 """How long before the end of a task the pushes' window closes [s] (:func:`brachio.robustness.robustness_axes`)."""
 
 
-REACH_GAINS = ObserverGains(speed=0.0, actuator=True)
-"""The ``reach`` task's observer: the speeds from the exact angles through the model alone.
+REACH_GAINS = ObserverGains(speed=0.0, actuator=True, torque_noise=True)
+"""The ``reach`` task's observer: the speeds from the exact angles through the model, and the measured ones where a torque noise shows.
 
 The angles are exact (the benchmarks' axes noise the speeds only), and the angle term of
 :class:`~brachio.controllers.observer.StateObserver` is dead-beat on a speed error, so a
 weight on the measured speeds only lets their noise through (the observer's docstring).
 With ``speed=0.05`` noise of σ = 0.05–0.1 rad/s already sent 1–3 of 20 runs into
-QPs ProxSuite ground on (``docs/robustness.md``)."""
+QPs ProxSuite ground on (``docs/robustness.md``). A torque noise is the other way round:
+the speeds from the angles miss half the speed change it makes, the measured ones have
+it, so ``torque_noise`` takes their part that the innovations show to be torque noise
+(:mod:`brachio.controllers.innovation_noise`)."""
 
 
 def reach_robust(duration: float) -> RobustSettings:
