@@ -63,7 +63,7 @@ from .nmpc import NMPC
 from .pump import PumpTurns
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
-from .under_line import HandUnderLine, support_length
+from .under_line import HandUnderLine
 
 
 class Brachiate(Controller):
@@ -298,10 +298,9 @@ class Brachiate(Controller):
             s = self.settings  # the depth's ramps in the swing's knots; none in an extension past the arrival
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])
-            shoulder = support_length(self.grip.robot) if s.under_line_shoulder else None
-            grasps = None if s.under_line_window is None else np.delete(self.line.grasps, self.grip.grasp) - float(self.grip.position[0])
-            self.nmpc.problem.constraints.append(HandUnderLine(
-                height, s.under_line_skip, depth, s.under_line_ramp, elapsed, shoulder, grasps, s.under_line_window or 1.0))  # fmt: skip
+            self.nmpc.problem.constraints.append(HandUnderLine.held_at(
+                self.grip.robot, self.line, self.grip.grasp, float(self.grip.position[0]), height, s.under_line_skip, depth,
+                s.under_line_ramp, elapsed, s.under_line_shoulder, s.under_line_window))  # fmt: skip
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)

@@ -29,7 +29,7 @@ from brachio.travel import other_root
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
-from .under_line import HandUnderLine, support_length
+from .under_line import HandUnderLine
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
@@ -204,10 +204,10 @@ class SwingAhead:
         # The predicted grip is the grasp point itself, on the line; no bound on a line with spheres (Brachiate).
         if self.under_line is not None and not self.line.obstacles:
             skip, depth, ramp, shoulder, window = self.under_line
-            shoulder = support_length(self.nmpc.robot) if shoulder else None
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing
-            grasps = None if window is None else np.delete(self.line.grasps, self.grasp - 1) - grip
-            self.nmpc.problem.constraints.append(HandUnderLine(0.0, skip, depth, ramp, 0, shoulder, grasps, window or 1.0))
+            self.nmpc.problem.constraints.append(
+                HandUnderLine.held_at(self.nmpc.robot, self.line, self.grasp - 1, grip, 0.0, skip, depth, ramp, 0, shoulder, window)
+            )
 
     def take(self, grasp: int) -> np.ndarray | None:
         """The plan's torques if it is a plan of the swing to ``grasp`` (then forgotten), else None."""

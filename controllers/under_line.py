@@ -51,6 +51,7 @@ from brachio.exceptions import ParamsError
 from .constraints import FixedBounds
 
 if TYPE_CHECKING:  # pragma: no cover
+    from brachio.line import Line
     from brachio.robot import Robot
 
     from .knots import HorizonData
@@ -109,6 +110,17 @@ class HandUnderLine(FixedBounds):
         self._upper = np.full(self.size, np.inf)
         for bound in (self._lower, self._upper):
             bound.setflags(write=False)
+
+    @classmethod
+    def held_at(
+        cls, robot: "Robot", line: "Line", grasp: int, grip_x: float, height: float, skip: int, depth: float, ramp: int,
+        elapsed: int, shoulder: bool, window: float | None,
+    ) -> "HandUnderLine":  # fmt: skip
+        """The bound of a swing from grasp ``grasp`` of ``line`` held at x = ``grip_x`` [m]: with ``shoulder``,
+        the shoulder's row at ``robot``'s support length (:func:`support_length`); with ``window`` (σ [m]),
+        the depth only round the line's other grasps, in the grip's frame."""
+        grasps = None if window is None else np.delete(line.grasps, grasp) - grip_x
+        return cls(height, skip, depth, ramp, elapsed, support_length(robot) if shoulder else None, grasps, window or 1.0)
 
     def depths(self, horizon: int) -> np.ndarray:
         r"""d_j [m] at knots j = 1..``horizon``: ``depth`` × min(a, T − a)/``ramp`` clipped to [0, 1], a = elapsed + j, T = elapsed + horizon."""

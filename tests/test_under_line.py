@@ -130,3 +130,16 @@ def test_a_bad_depth_ramp_or_elapsed_is_refused_by_name(field, kwargs):
     with pytest.raises(ParamsError, match=f"hand_under_line.{field}"):
         HandUnderLine(0.0, 3, **kwargs)
 
+
+
+def test_the_bound_held_at_a_grasp_has_its_shoulder_and_the_other_grasps_in_the_grip_frame():
+    """held_at: the shoulder row at the robot's support length when asked, the windows round every grasp but the held one."""
+    from brachio.line import Line
+
+    line = Line((0.0, 1.0, 2.1, 2.9))
+    bound = HandUnderLine.held_at(ROBOT, line, 1, 1.0, 0.01, 3, 0.1, 15, 4, True, 0.2)
+    assert (bound.height, bound.skip, bound.depth, bound.ramp, bound.elapsed, bound.width) == (0.01, 3, 0.1, 15, 4, 0.2)
+    assert bound.shoulder == support_length(ROBOT) and bound.size == 2
+    np.testing.assert_allclose(bound.grasps, [-1.0, 1.1, 1.9], rtol=0, atol=1e-15)
+    plain = HandUnderLine.held_at(ROBOT, line, 1, 1.0, 0.0, 3, 0.1, 15, 0, False, None)
+    assert plain.shoulder is None and plain.grasps is None and plain.size == 1 and plain.width == 1.0
