@@ -99,7 +99,7 @@ class Brachiate(Controller):
         self._timed = False
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
-        self._clearance = None  # (robot and spheres, their Clearance) of the recovery's push off the spheres
+        self._clearance = None  # (robot, spheres, their Clearance) of the recovery's push off the spheres
         self._failed_here, self._turns = False, None  # a swing from this grip ran out or failed; the pumping's turns
 
     def reset(self, x0: np.ndarray | None = None) -> None:
@@ -251,10 +251,10 @@ class Brachiate(Controller):
         spheres = self.near_obstacles()
         if not spheres:
             return None
-        key = (id(self.grip.robot), spheres)
-        if self._clearance is None or self._clearance[0] != key:
-            self._clearance = (key, Clearance(self.grip.robot, spheres))
-        return self._clearance[1]
+        robot = self.grip.robot  # kept with it: an id() key could name a new robot at a freed one's address
+        if self._clearance is None or self._clearance[0] is not robot or self._clearance[1] != spheres:
+            self._clearance = (robot, spheres, Clearance(robot, spheres))
+        return self._clearance[2]
 
     def _nearest(self, x: np.ndarray) -> float:
         """The smallest clearance [m] of any link to a sphere near at ``x``; inf without any."""
