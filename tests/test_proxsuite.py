@@ -130,3 +130,28 @@ def test_singular_hessian_is_solved():
     result = ProxSuiteSolver(eps_abs=1e-10).solve(qp)
     assert_kkt(result, 1e-8)
     np.testing.assert_allclose(result.z, [-1.0, 1.0], atol=1e-8)
+
+
+def test_backend_uses_the_build_without_avx():
+    """The backend's ProxSuite is the plain (SSE2) build, whose solves do not depend on memory addresses."""
+    from brachio.controllers.solvers.proxsuite import PLAIN_BUILD, proxqp
+
+    assert proxqp.__name__.startswith(PLAIN_BUILD + ".")
+
+
+def test_a_sequence_of_solves_repeats_to_the_bit():
+    """Fifteen QPs of shrinking size through one solver (a new ProxSuite object each), three times: the same bits.
+
+    Each new object's workspace lands where the earlier ones' memory was freed, at
+    another place each time round; with ProxSuite's AVX2 build 4 of these 15 solutions
+    differed in their last bits between the rounds (``docs/obstacles.md``).
+    """
+    qps = [random_qp(n, n, 3 * n, width=0.01) for n in range(61, 31, -2)]
+
+    def solutions():
+        solver = ProxSuiteSolver(presolve_min_rows=10**6)
+        return [(r.z.tobytes(), r.w.tobytes(), r.w_box.tobytes()) for r in map(solver.solve, qps)]
+
+    first = solutions()
+    assert solutions() == first
+    assert solutions() == first

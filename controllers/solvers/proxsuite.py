@@ -4,21 +4,77 @@ The object is kept across calls, so that its allocations, and the warm starts, c
 over from one solve to the next; it is rebuilt only when the problem's dimensions or
 the way of passing the bounds change. ProxSuite has no time limit of its own: the
 time limit is checked between the warm attempt and the cold retry, and on return.
+
+ProxSuite's build without AVX (``proxsuite_pywrap``) is used, not the AVX2 one its
+package picks on a CPU that has it, so that a solve's bits do not depend on where its
+memory lies (:func:`load_proxqp`, ``docs/design.md``); it is slower (``docs/obstacles.md``).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import sys
+import types
+import warnings
 from typing import Any
 
 import numpy as np
-from proxsuite import proxqp
 
 from brachio.exceptions import ParamsError
 
 from ..kernels import all_finite, clip_into, row_ranges_reach_bounds
 from ..qp import QP, QPResult
 from .base import QPSolver, WarmStart, is_warm
+
+PLAIN_BUILD = "proxsuite.proxsuite_pywrap"
+"""ProxSuite's build without AVX: its SIMD vectors are 16 bytes, the alignment of every malloc block."""
+
+
+def load_proxqp() -> types.ModuleType:
+    r"""ProxSuite's ``proxqp`` module from its build without AVX, whose solves do not depend on memory addresses.
+
+    ProxSuite's package loads its AVX-512 or AVX2 build when the CPU has it. With the
+    AVX2 build (ProxSuite 0.8) the same sequence of QPs, solved by the same sequence of
+    calls, is rounded differently in the last bits of z and of the multipliers from one
+    process, or one round, to the next, and not when every malloc block is 64-byte
+    aligned: the result depends on where malloc put ProxSuite's workspace. Its headers
+    show why: the dense LDLT's allocator aligns to ``alignof(max_align_t)`` = 16 bytes
+    although the SIMD vector is 32 bytes wide, and the workspace is read through Eigen
+    maps declared unaligned, whose vectorised loops start at the first 32-byte boundary,
+    0 or 16 bytes into a block as malloc placed it. On the sphere lines such a last bit
+    later makes an SQP iteration succeed in one process and fail in another
+    (``docs/obstacles.md``). The SSE2 build's vectors are 16 bytes, the alignment every
+    malloc block has, and its solves repeat to the bit.
+
+    The package picks its build at import, from ``proxsuite.instructionset``, and two of
+    its builds cannot be loaded in one process (their types clash); the import is made
+    here with an ``instructionset`` that reports no AVX. When ``proxsuite`` was already
+    imported by someone else, its build is kept, with a warning if it is not the plain one.
+    """
+    if "proxsuite" not in sys.modules:
+        stub = types.ModuleType("proxsuite.instructionset")
+        stub.has_AVX2 = stub.has_AVX512F = lambda: False
+        sys.modules["proxsuite.instructionset"] = stub
+        try:
+            package = importlib.import_module("proxsuite")
+        finally:
+            del sys.modules["proxsuite.instructionset"]
+        if vars(package).get("instructionset") is stub:  # the real one is imported again when asked for
+            delattr(package, "instructionset")
+    package = sys.modules["proxsuite"]
+    proxqp = package.proxqp
+    if not proxqp.__name__.startswith(PLAIN_BUILD + "."):
+        warnings.warn(
+            f"ProxSuite was imported before brachio's backend and uses {proxqp.__name__}: "
+            "its solves can differ in their last bits from one process to another",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return proxqp
+
+
+proxqp = load_proxqp()
 
 # ProxSuite takes finite numbers; an absent bound is sent as this one.
 _INFINITY = 1e20
@@ -321,4 +377,4 @@ class ProxSuiteSolver(QPSolver):
         )
 
 
-__all__ = ["ProxSuiteSolver"]
+__all__ = ["PLAIN_BUILD", "ProxSuiteSolver", "load_proxqp"]
