@@ -56,9 +56,20 @@ class QPTimes:
         """The fastest timed solve of ``n`` variables and ``m`` rows [s]; :meth:`prior` before the first."""
         return self._fastest.get((n, m), self.prior(n, m))
 
-    def record(self, n: int, m: int, elapsed: float) -> None:
-        """Learn from one solve that took ``elapsed`` [s]."""
-        self._fastest[(n, m)] = min(self._fastest.get((n, m), math.inf), elapsed)
+    def record(self, n: int, m: int, elapsed: float, deadline: "Deadline | None" = None) -> None:
+        """Learn from one solve that took ``elapsed`` [s] (wall time, an upper bound on its CPU time).
+
+        Only a solve faster than the fastest of its size so far changes what is known. The
+        first of a size is charged at most what ``deadline``'s own clock has counted since it
+        began (:meth:`Deadline.spent`, the call's CPU time so far, which holds the solve's), so
+        that one solve held up past the budget by other processes (wall time, no CPU) does not
+        refuse its size for the rest of a run; the CPU clock is read only then (a system call).
+        """
+        fastest = self._fastest.get((n, m))
+        if fastest is None:
+            self._fastest[(n, m)] = elapsed if deadline is None else min(elapsed, deadline.spent())
+        elif elapsed < fastest:
+            self._fastest[(n, m)] = elapsed
 
     def fits(self, n: int, m: int, remaining: "float | Deadline", budget: float = math.inf) -> bool:
         """True when the fastest solve of that size seen so far takes less than ``remaining`` [s]
@@ -107,6 +118,11 @@ class Deadline:
         2 µs here, against 0.06 µs for the wall clock).
         """
         return seconds < self._wall_end - time.perf_counter() or seconds < self.remaining()
+
+    def spent(self) -> float:
+        """Seconds counted on the budget's clock since the deadline began; inf for an infinite budget
+        (whose clock is not read)."""
+        return math.inf if math.isinf(self.budget) else self.budget - self.remaining()
 
     def expired(self) -> bool:
         """True once the budget is spent."""

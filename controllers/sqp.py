@@ -166,7 +166,8 @@ class SQP:
                     raise SolveFailed(f"time budget of {deadline.budget * 1e3:.3g} ms spent before the first QP", qp=qp)
                 status = "time_budget"
                 break
-            # The condensed QPs are timed in wall time (never shorter than CPU time); the sparse
+            # The condensed QPs are timed in wall time (never shorter than CPU time; the first of a size
+            # is charged at most the budget's clock since the call began, QPTimes.record); the sparse
             # ones on the budget's clock: at N >= 200 one solve stretched past the budget by
             # the machine's load refused its size for the rest of a run (docs/sparse.md).
             clock = CLOCKS[settings.budget_clock] if sparse else time.perf_counter
@@ -191,7 +192,7 @@ class SQP:
                     soft_qps += 1
                     slack = max(slack, short)
             if deadline is not None and math.isfinite(deadline.budget):
-                qp_times.record(qp.n, qp.n_in, clock() - qp_start)
+                qp_times.record(qp.n, qp.n_in, clock() - qp_start, deadline)
             iterations += 1
             elastic = not result.found and settings.soft_limits and qp.n_in and not sparse
             if elastic:
@@ -296,7 +297,7 @@ class SQP:
         start = time.perf_counter()
         result = self.elastic.solve(qp)
         if deadline is not None and math.isfinite(deadline.budget):
-            self.qp_times.record(n, m, time.perf_counter() - start)
+            self.qp_times.record(n, m, time.perf_counter() - start, deadline)
         return result
 
     def _plan_and_next_point(self, x0: np.ndarray, us: np.ndarray) -> tuple[HorizonData, HorizonData | None]:

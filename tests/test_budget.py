@@ -84,6 +84,31 @@ def test_an_sqp_out_of_time_returns_the_plan_it_has():
     assert info["solve_time"] < 2 * 0.03
 
 
+def test_a_qp_held_up_by_other_processes_does_not_refuse_its_size():
+    """A QP stretched past the whole 20 ms budget in wall time while its thread waited (a sleep: wall
+    time, no CPU, as when another process has the core) is timed on the budget's CPU clock: the
+    calls after it still solve their QPs, rather than refusing that size for the rest of the run
+    (the held-up solve is the first timed one of its size: the run's first call is untimed)."""
+    nmpc = NMPC(ROBOT, NMPCSettings.paper())
+    nmpc(0.0, X1)
+    real = nmpc.solver.solve
+    held = [True]
+
+    def preempted(qp, *args, **kwargs):
+        if held[0]:
+            held[0] = False
+            time.sleep(0.03)
+        return real(qp, *args, **kwargs)
+
+    nmpc.solver.solve = preempted
+    nmpc(0.0, X3)
+    assert not held[0]
+    for k in range(1, 4):
+        nmpc(0.02 * k, X3)
+        info = nmpc.step_info()
+        assert not info["fallback"] and info["status"] == "converged", info
+
+
 def test_a_budget_too_short_for_any_qp_is_met_by_the_fallback():
     """When not even the fastest QP seen fits, no QP starts: the call falls back at once, saying why."""
     nmpc = NMPC(ROBOT, replace(NMPCSettings.paper(), time_budget=1e-7))
@@ -108,6 +133,24 @@ def test_no_qp_starts_whose_size_could_never_fit_the_budget():
     info = nmpc.step_info()
     assert info["fallback"] and "time budget" in info["error"]
     assert time.perf_counter() - start < 5.0  # the rollout and its kernels, not a QP of seconds
+
+
+def test_the_first_solve_of_a_size_is_charged_at_most_the_budgets_clock():
+    """A first solve of 30 ms wall time inside a CPU deadline that has counted far less is recorded as at most
+    the deadline's spent CPU time; later solves lower the record only when faster; without a deadline, as given."""
+    deadline = Deadline(20e-3, "cpu")
+    time.sleep(30e-3)
+    times = QPTimes()
+    times.record(10, 30, 30e-3, deadline)
+    assert times.fastest(10, 30) <= deadline.spent() < 5e-3
+    assert times.fits(10, 30, Deadline(20e-3, "cpu"), 20e-3)
+    first = times.fastest(10, 30)
+    times.record(10, 30, 25e-3, deadline)
+    assert times.fastest(10, 30) == first
+    times.record(10, 30, first / 2, deadline)
+    assert times.fastest(10, 30) == first / 2
+    times.record(4, 8, 30e-3)
+    assert times.fastest(4, 8) == 30e-3 and math.isinf(Deadline(math.inf).spent())
 
 
 def test_a_deadline_allows_what_fits_in_its_own_clocks_time_left():
