@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
-from proxsuite import proxqp
+from brachio.controllers.solvers.proxsuite import proxqp  # the build brachio solves with (its plain one)
 
 from brachio import Robot
 from brachio.controllers import NMPC, NMPCSettings
