@@ -28,6 +28,22 @@ bounds at a deceleration a [rad/s²] (:class:`StoppableArrival`, the test of
 .. math::
 
     \theta_{min} + m \le \theta_i + \frac{\dot\theta_i|\dot\theta_i|}{2a} \le \theta_{max} - m .
+
+The band about straight down holds for any :math:`\alpha \in (0, \pi)`, and so asks more than the
+next root needs: what it needs is :math:`|\theta_3'| \le \pi - m` itself. With
+:math:`\delta = \theta_3 - \theta_2 = \beta - \alpha \in (-2\pi, 2\pi)`, the wrap of
+:math:`\delta - \pi` is :math:`\delta - \pi` for :math:`\delta \ge 0` and :math:`\delta + \pi`
+below, so
+
+.. math::
+
+    |\theta_3'| \le \pi - m \iff m \le |\theta_3 - \theta_2| \le 2\pi - m ,
+
+the body at least :math:`m` off the swing arm, whatever the arrival's :math:`\alpha`
+(:class:`BodyOffSwingArm`). Bounded by the band (w = 1.3), line-irregular seed 4's swing to
+grasp 20 with the shoulder kept under the line came to rest with the band's row binding, its hand
+2.5 cm from the grasp point, outside the 2 cm capture circle; re-solved without the band, the same
+plan ends 0.6 cm from it (``docs/line.md``, sixth session).
 """
 
 from __future__ import annotations
@@ -46,8 +62,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .horizon import HorizonProblem
     from .knots import HorizonData
 
-SUPPORT, BODY = 0, 2
-"""Indices of θ1 (the support arm's absolute angle) and θ3 (the body's, from the support arm) in the state."""
+SUPPORT, SWING, BODY = 0, 1, 2
+"""Indices of θ1 (the support arm's absolute angle), θ2 (the swing arm's) and θ3 (the body's, both from the support arm) in the state."""
 
 
 class ArrivalPosture(FixedBounds):
@@ -77,6 +93,39 @@ class ArrivalPosture(FixedBounds):
             out[start, 1:] = 0.0
             out[start, 1 + SUPPORT] = 1.0
             out[start, 1 + BODY] = 1.0
+
+
+class BodyOffSwingArm(FixedBounds):
+    r"""The body at least ``margin`` [rad] off the swing arm at the last knot, :math:`m \le |\theta_3 - \theta_2| \le 2\pi - m`:
+    the next root's body angle :math:`\theta_3'` within :math:`\pi - m` (module docstring).
+
+    Args:
+        margin: m [rad], in (0, π/2].
+    """
+
+    name = "arrival_body"
+    terminal = True
+
+    def __init__(self, margin: float) -> None:
+        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 < margin <= math.pi / 2:
+            raise ParamsError("arrival_margin", margin, "must be in (0, π/2] [rad]")
+        self.margin = float(margin)
+        self._lower = np.array([self.margin])
+        self._upper = np.array([2.0 * math.pi - self.margin])
+        for bound in (self._lower, self._upper):
+            bound.setflags(write=False)
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        r"""The row :math:`|\theta_3 - \theta_2|` at knot N and, with ``jacobians``, its gradient ±(−1 at θ2, 1 at θ3),
+        the sign of :math:`\theta_3 - \theta_2` (the row is smooth where it is within its bounds)."""
+        x = data.xs[-1]
+        delta = x[BODY] - x[SWING]
+        out[start, 0] = abs(delta)
+        if jacobians:
+            sign = 1.0 if delta >= 0.0 else -1.0
+            out[start, 1:] = 0.0
+            out[start, 1 + SWING] = -sign
+            out[start, 1 + BODY] = sign
 
 
 class StoppableArrival(FixedBounds):
@@ -115,13 +164,19 @@ class StoppableArrival(FixedBounds):
             rows[index, 1 + self.nq + self.joints] = np.abs(v) / self.deceleration
 
 
-def add_arrival(problem: "HorizonProblem", width: float | None, margin: float = 0.0, deceleration: float | None = None) -> None:
+def add_arrival(
+    problem: "HorizonProblem", width: float | None, margin: float = 0.0, deceleration: float | None = None,
+    body_margin: float | None = None,
+) -> None:  # fmt: skip
     """Append the arrival's constraints to ``problem``'s: an :class:`ArrivalPosture` of ``width``
-    (none when None) and a :class:`StoppableArrival` at ``deceleration`` (none when None)."""
+    (none when None), a :class:`BodyOffSwingArm` of ``body_margin`` (none when None) and a
+    :class:`StoppableArrival` at ``deceleration`` (none when None)."""
     if width is not None:
         problem.constraints.append(ArrivalPosture(width))
+    if body_margin is not None:
+        problem.constraints.append(BodyOffSwingArm(body_margin))
     if deceleration is not None:
         problem.constraints.append(StoppableArrival(problem.robot, margin, deceleration))
 
 
-__all__ = ["ArrivalPosture", "StoppableArrival", "add_arrival"]
+__all__ = ["ArrivalPosture", "BodyOffSwingArm", "StoppableArrival", "add_arrival"]

@@ -92,7 +92,7 @@ class Brachiate(Controller):
         self._info: dict[str, Any] = {}
         s = self.settings
         self.ahead = SwingAhead(
-            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
+            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration, None),
             None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
@@ -101,6 +101,7 @@ class Brachiate(Controller):
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
         self._clearance = None  # (robot, spheres, their Clearance) of the recovery's push off the spheres
         self._failed_here, self._turns = False, None  # a swing from this grip ran out or failed; the pumping's turns
+        self._loose = False  # a plan of this swing arrived off the capture circle: the arrival's margin in place of its band
 
     def reset(self, x0: np.ndarray | None = None) -> None:
         """Forget the swing, the retries and the extensions."""
@@ -111,6 +112,7 @@ class Brachiate(Controller):
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False
         self._failed_here, self._turns = False, None
+        self._loose = False
         self.ahead.forget()
 
     def on_grip(self, grip) -> None:
@@ -126,6 +128,7 @@ class Brachiate(Controller):
         self._extended = self._failures = 0
         self._plan_now = True
         self._failed_here, self._turns = False, None
+        self._loose = False
 
     @property
     def target_grasp(self) -> int | None:
@@ -290,7 +293,11 @@ class Brachiate(Controller):
         )
         self.nmpc.settings = settings
         limit_qps(self.nmpc, self.settings.qp_max_iter, self.settings.active_set_max)
-        add_arrival(self.nmpc.problem, self.settings.arrival_width, self.settings.nmpc.q_margin, self.settings.recover_deceleration)
+        s = self.settings
+        # The band about straight down, or, once a plan of this swing has arrived off the capture circle, the margin
+        # off the swing arm in its place (docs/line.md, sixth session).
+        width, body = (None, s.arrival_margin) if self._loose else (s.arrival_width, None)
+        add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body)
         # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
         # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
         # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session).
@@ -306,6 +313,8 @@ class Brachiate(Controller):
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)
             us, status, cost, qps, soft = plan.us, plan.status, plan.cost, plan.iterations, plan.soft_qps
             self._arrival = plan.xs[-1]
+            if s.arrival_margin is not None and np.hypot(*(plan.X[-1] - settings.target)) > s.arrival_miss:
+                self._loose = True
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan, or a failed re-solve from a state no plan can keep within the
             # limits: the recovery, and a new plan once one is worth trying; a failed

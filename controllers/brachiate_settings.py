@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 from brachio.exceptions import ParamsError
 
-from .arrival import ArrivalPosture
+from .arrival import ArrivalPosture, BodyOffSwingArm
 from .nmpc import NMPCSettings
 from .pump import Pump
 from .push_off import PushOff
@@ -86,6 +86,15 @@ class BrachiateSettings:
         arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
             w of straight down, so that the next root starts inside its angle bounds
             (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
+        arrival_margin: m [rad]: once a plan of a swing arrives farther than ``arrival_miss`` from its grasp
+            point, the swing's later plans (its tracking, extensions and retries, until the next catch) keep the
+            body at least m off the swing arm at the last knot, :math:`m \le |\theta_3 - \theta_2| \le 2\pi - m`,
+            in place of ``arrival_width``'s band: what the next root needs of the body (its angle within
+            π − m; :class:`~controllers.arrival.BodyOffSwingArm`), which asks less than the band. None: the
+            band always. (With the row in every plan, line-irregular seed 4 made 15 catches and a miss,
+            the arrivals' bodies farther off straight down; docs/line.md, sixth session.)
+        arrival_miss: The distance [m] of the plan's arrival from its grasp point past which
+            ``arrival_margin`` replaces the band; under the gripper's capture radius (2 cm).
         keep_turns: Plan from the motor joints' angles as they are, so that one turn round
             is out of the limits and the recovery turns it back; False (the default)
             wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
@@ -148,6 +157,8 @@ class BrachiateSettings:
     qp_max_iter: int = 100
     active_set_max: int = 100
     arrival_width: float | None = 1.3
+    arrival_margin: float | None = None
+    arrival_miss: float = 0.015
     keep_turns: bool = False
     recover_gain: float = 10.0
     recover_stiffness: float = 60.0
@@ -185,12 +196,14 @@ class BrachiateSettings:
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
             raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
-        for name in ("extend_radius", "extend_time"):
+        for name in ("extend_radius", "extend_time", "arrival_miss"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be a finite number >= 0")
         if self.arrival_width is not None:
             ArrivalPosture(self.arrival_width)  # validates it
+        if self.arrival_margin is not None:
+            BodyOffSwingArm(self.arrival_margin)  # validates it
         if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
             raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
