@@ -66,6 +66,21 @@ SUPPORT, SWING, BODY = 0, 1, 2
 """Indices of θ1 (the support arm's absolute angle), θ2 (the swing arm's) and θ3 (the body's, both from the support arm) in the state."""
 
 
+def _quarter_turn(name: str, value) -> float:
+    """``value`` [rad] as a float in (0, π/2]; a :class:`ParamsError` naming ``name`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= math.pi / 2:
+        raise ParamsError(name, value, "must be in (0, π/2] [rad]")
+    return float(value)
+
+
+def _read_only(lower: float, upper: float) -> tuple[np.ndarray, np.ndarray]:
+    """One row's bounds as read-only arrays of one entry each."""
+    bounds = np.array([lower]), np.array([upper])
+    for bound in bounds:
+        bound.setflags(write=False)
+    return bounds
+
+
 class ArrivalPosture(FixedBounds):
     r"""The body's absolute angle :math:`\theta_1 + \theta_3` within ``width`` [rad] of straight down, at the last knot.
 
@@ -77,13 +92,8 @@ class ArrivalPosture(FixedBounds):
     terminal = True
 
     def __init__(self, width: float) -> None:
-        if isinstance(width, bool) or not isinstance(width, (int, float)) or not 0.0 < width <= math.pi / 2:
-            raise ParamsError("arrival_width", width, "must be in (0, π/2] [rad]")
-        self.width = float(width)
-        self._lower = np.array([-math.pi / 2 - self.width])
-        self._upper = np.array([-math.pi / 2 + self.width])
-        for bound in (self._lower, self._upper):
-            bound.setflags(write=False)
+        self.width = _quarter_turn("arrival_width", width)
+        self._lower, self._upper = _read_only(-math.pi / 2 - self.width, -math.pi / 2 + self.width)
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         r"""The row :math:`\theta_1 + \theta_3` at knot N and, with ``jacobians``, its gradient (1 at both, 0 elsewhere)."""
@@ -107,13 +117,8 @@ class BodyOffSwingArm(FixedBounds):
     terminal = True
 
     def __init__(self, margin: float) -> None:
-        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 < margin <= math.pi / 2:
-            raise ParamsError("arrival_margin", margin, "must be in (0, π/2] [rad]")
-        self.margin = float(margin)
-        self._lower = np.array([self.margin])
-        self._upper = np.array([2.0 * math.pi - self.margin])
-        for bound in (self._lower, self._upper):
-            bound.setflags(write=False)
+        self.margin = _quarter_turn("arrival_margin", margin)
+        self._lower, self._upper = _read_only(self.margin, 2.0 * math.pi - self.margin)
 
     def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
         r"""The row :math:`|\theta_3 - \theta_2|` at knot N and, with ``jacobians``, its gradient ±(−1 at θ2, 1 at θ3),

@@ -37,8 +37,12 @@ the prediction's bounds), the motors brake and push back until one is, and push 
 away from the spheres near (:mod:`~controllers.push_off`). Once a swing past a sphere has
 failed, the gait pumps the grip's swing before it plans again (:mod:`~controllers.pump`). Past the last
 grasp point the layer applies no torque. Every swing plan keeps the hand under the line, by a
-depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`; not on
-a line with spheres); an option re-plans cold after a failed plan (``replan_after``).
+depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`; not on a
+line with spheres), and, as an option, the shoulder with it (``under_line_shoulder``). The arrival keeps
+the body in a band about straight down (:mod:`controllers.arrival`); an option (``arrival_margin``)
+bounds it only as the next root needs once a converged plan of the swing arrives off the capture
+circle, another (``plain_after_failure``) plans a swing's retries without the shoulder's row and that
+switch, and another re-plans cold after a failed plan (``replan_after``).
 """
 
 from __future__ import annotations
@@ -92,7 +96,7 @@ class Brachiate(Controller):
         self._info: dict[str, Any] = {}
         s = self.settings
         self.ahead = SwingAhead(
-            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration, None),
+            line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
             None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
@@ -296,24 +300,26 @@ class Brachiate(Controller):
         s = self.settings
         # The band about straight down, or, once a plan of this swing has arrived off the capture circle, the margin
         # off the swing arm in its place (docs/line.md, sixth session).
-        width, body = (None, s.arrival_margin) if self._loose else (s.arrival_width, None)
+        plain = self._failed_here and s.plain_after_failure
+        width, body = (None, s.arrival_margin) if self._loose and not plain else (s.arrival_width, None)
         add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body)
         # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
         # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
         # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session).
         if self.settings.under_line_skip is not None and not self.line.obstacles:
-            s = self.settings  # the depth's ramps in the swing's knots; none in an extension past the arrival
+            # The depth's ramps in the swing's knots; none in an extension past the arrival.
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])
             self.nmpc.problem.constraints.append(HandUnderLine.held_at(
                 self.grip.robot, self.line, self.grip.grasp, float(self.grip.position[0]), height, s.under_line_skip, depth,
-                s.under_line_ramp, elapsed, s.under_line_shoulder, s.under_line_window))  # fmt: skip
+                s.under_line_ramp, elapsed, s.under_line_shoulder and not plain, s.under_line_window))  # fmt: skip
         guess = None if self._us is None else self._us
         try:
             plan = self.nmpc.solve(x, guess, deadline=deadline, final_check=False)
             us, status, cost, qps, soft = plan.us, plan.status, plan.cost, plan.iterations, plan.soft_qps
             self._arrival = plan.xs[-1]
-            if s.arrival_margin is not None and np.hypot(*(plan.X[-1] - settings.target)) > s.arrival_miss:
+            # A converged plan that arrives off the capture circle, not one still on its way (a first plan made ahead).
+            if s.arrival_margin is not None and status == "converged" and np.hypot(*(plan.X[-1] - settings.target)) > s.arrival_miss:
                 self._loose = True
         except (SolveFailed, ValueError, FloatingPointError) as failure:  # recorded, never raised
             # A failed plan, or a failed re-solve from a state no plan can keep within the

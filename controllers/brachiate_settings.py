@@ -88,7 +88,7 @@ class BrachiateSettings:
             (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
         arrival_margin: m [rad]: once a plan of a swing arrives farther than ``arrival_miss`` from its grasp
             point, the swing's later plans (its tracking, extensions and retries, until the next catch) keep the
-            body at least m off the swing arm at the last knot, :math:`m \le |\theta_3 - \theta_2| \le 2\pi - m`,
+            body at least m off the swing arm at the last knot, m ≤ |θ3 − θ2| ≤ 2π − m,
             in place of ``arrival_width``'s band: what the next root needs of the body (its angle within
             π − m; :class:`~controllers.arrival.BodyOffSwingArm`), which asks less than the band. None: the
             band always. (With the row in every plan, line-irregular seed 4 made 15 catches and a miss,
@@ -133,12 +133,19 @@ class BrachiateSettings:
             it does not skim the line, and the capture circles on it, at speed. The default 0.1 m: the
             bound with d = 0 cost seeds 0, 4 and 6-9 a miss each (at 5.6-7.5 m/s on 4, 6-9); with 0.1 m (and ramps of 15
             knots) every line run made 20-23 in a row with no miss (``docs/line.md``, fifth session).
-            The window and the shoulder below were tried and are off.
+            The window below was tried and is off.
         under_line_ramp: Knots of each ramp of ``under_line_depth`` (15: with 10, robot-0's 0.46 m swing had no plan).
+        plain_after_failure: Once a swing from the grip has run out or failed into the recovery, plan it (until
+            the next catch) without ``under_line_shoulder``'s row and ``arrival_margin``'s switch, as without
+            them: from such states they left no plan on some lines (docs/line.md, sixth session).
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
-            arm not over the cable), at the same knots.
+            arm not over the cable), at the same knots. A catch with the shoulder over the line behind the new
+            grip leaves no plan within the grip's angle bound, and the support arm falls through θ1 = π (every
+            line run that lost its limits, docs/line.md fifth session). Off by default: with it, ``arrival_margin``
+            = 0.27 and ``plain_after_failure``, 8 of the 14 line runs kept every limit with 23 in a row (5 without),
+            but 4 fell short of 20 in a row (docs/line.md, sixth session).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -170,6 +177,7 @@ class BrachiateSettings:
     under_line_ramp: int = 15
     under_line_shoulder: bool = False
     under_line_window: float | None = None
+    plain_after_failure: bool = False
     replan_after: int | None = None
     push_off: PushOff | None = PushOff()
     pump: Pump | None = Pump()
@@ -211,8 +219,9 @@ class BrachiateSettings:
         if self.under_line_window is not None and not (isinstance(self.under_line_window, (int, float))
                                                        and math.isfinite(self.under_line_window) and self.under_line_window > 0):  # fmt: skip
             raise ParamsError("under_line_window", self.under_line_window, "must be a number > 0 [m] or None")
-        if not isinstance(self.under_line_shoulder, bool):
-            raise ParamsError("under_line_shoulder", self.under_line_shoulder, "must be True or False")
+        for name in ("under_line_shoulder", "plain_after_failure"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParamsError(name, getattr(self, name), "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):
             raise ParamsError("under_line_depth", self.under_line_depth, "must be a finite number >= 0 [m]")
         if self.replan_after is not None and not (isinstance(self.replan_after, int) and self.replan_after >= 1):

@@ -95,8 +95,7 @@ class SwingAhead:
         knots: N of a whole swing.
         qp_max_iter: ProxSuite's iteration limit on its QPs.
         active_set_max: Most active constraints the dual active-set method takes (:func:`limit_qps`).
-        arrival: The arrival's body band [rad], deceleration [rad/s²] and body margin off the swing arm [rad]
-            (:func:`controllers.arrival.add_arrival`), each or None.
+        arrival: The arrival's body band [rad] and deceleration [rad/s²] (:func:`controllers.arrival.add_arrival`), each or None.
         under_line: The hand's bound under the line (:class:`controllers.under_line.HandUnderLine`, the line
             at the predicted grip's height): the first knots left free, the depth [m], its ramp [knots],
             whether the shoulder is bounded too and the depth's window [m] round the grasps (None: everywhere);
@@ -115,7 +114,7 @@ class SwingAhead:
 
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
-        arrival: tuple[float | None, float | None, float | None] = (None, None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
+        arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
@@ -200,8 +199,8 @@ class SwingAhead:
 
     def _add_arrival(self) -> None:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
-        width, deceleration, body_margin = self.arrival
-        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, body_margin)
+        width, deceleration = self.arrival
+        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
         # The predicted grip is the grasp point itself, on the line; no bound on a line with spheres (Brachiate).
         if self.under_line is not None and not self.line.obstacles:
             skip, depth, ramp, shoulder, window = self.under_line

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, RobotParams
-from brachio.controllers.arrival import ArrivalPosture, StoppableArrival, add_arrival
+from brachio.controllers.arrival import ArrivalPosture, BodyOffSwingArm, StoppableArrival, add_arrival
 from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
+from brachio.reroot import reroot_angles
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -80,3 +81,40 @@ def test_a_plan_with_the_stoppable_arrival_ends_where_its_motor_joints_can_stop(
         stops.append(x[1:3] + x[4:6] * np.abs(x[4:6]) / 40.0)
     assert stops[0][1] < -np.pi + 0.05 - 0.1
     assert np.all(np.abs(stops[1]) <= np.pi - 0.05 + 1e-7)
+
+
+def test_the_body_row_is_the_next_roots_body_bound_itself():
+    """m <= |θ3 − θ2| <= 2π − m holds exactly when the re-rooted body angle θ3' is within π − m, over a grid of poses."""
+    term = BodyOffSwingArm(0.27)
+    angles = np.linspace(-np.pi + 1e-9, np.pi - 1e-9, 181)
+    theta2, theta3 = (a.ravel() for a in np.meshgrid(angles, angles))
+    row = np.abs(theta3 - theta2)
+    inside = (row >= term.lower[0]) & (row <= term.upper[0])
+    rerooted = np.array([reroot_angles(np.array([-1.0, b, c]))[2] for b, c in zip(theta2, theta3)])
+    margin = np.abs(np.abs(rerooted) - (np.pi - 0.27)) > 1e-9  # off the boundary, where rounding decides
+    np.testing.assert_array_equal(inside[margin], (np.abs(rerooted) <= np.pi - 0.27)[margin])
+    assert not inside.all() and inside.any()
+
+
+def test_the_body_row_and_its_gradient_at_the_last_knot():
+    """r = |θ3 − θ2| at knot N; its Jacobian matches finite differences on either side of θ3 = θ2."""
+    term = BodyOffSwingArm(0.3)
+    assert term.terminal and term.size == 1
+    nmpc = NMPC(ROBOT, replace(BrachiateSettings().nmpc, horizon=10, target=(1.0, 0.0)))
+    for torque in (3.0, -3.0):
+        data = nmpc.problem.rollout(X0, np.full((10, 2), torque), derivatives=True)
+        rows = np.zeros((1, 1 + 6 + 2))
+        term.fill(data, rows, 0, True)
+        x = data.xs[-1]
+        np.testing.assert_allclose(rows[0, 0], abs(x[2] - x[1]))
+        for i in range(6):
+            step = np.zeros(6)
+            step[i] = 1e-6
+            numeric = (abs((x + step)[2] - (x + step)[1]) - abs((x - step)[2] - (x - step)[1])) / 2e-6
+            np.testing.assert_allclose(rows[0, 1 + i], numeric, atol=1e-6)
+
+
+@pytest.mark.parametrize("margin", [0.0, -0.1, 2.0, float("nan"), True])
+def test_a_body_margin_outside_zero_to_half_pi_is_refused_by_name(margin):
+    with pytest.raises(ParamsError, match="arrival_margin"):
+        BodyOffSwingArm(margin)

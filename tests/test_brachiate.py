@@ -247,6 +247,39 @@ def test_every_swing_plan_keeps_the_hand_under_the_line_but_not_on_a_line_with_s
             assert rows[0].skip == 3 and rows[0].depth == 0.1 and rows[0].elapsed == 0 and rows[0].shoulder is None
 
 
+def test_once_a_converged_plan_arrives_off_the_capture_circle_the_swing_bounds_the_body_off_the_swing_arm():
+    """A 0.1 s swing cannot bring the hand the 2 m to grasp 2: its converged plan arrives off the circle, and the
+    swing's later plans take the body's margin off the swing arm in place of the band, until the next grip;
+    without ``arrival_margin`` the band stays."""
+    arrivals = lambda gait: {c.name for c in gait.nmpc.problem.constraints} & {"arrival_posture", "arrival_body"}  # noqa: E731
+    for margin, later in ((0.27, {"arrival_body"}), (None, {"arrival_posture"})):
+        gait, plant = _gait(replace(UNHURRIED, swing_time=0.1, min_horizon=2, plan_ahead=False, arrival_margin=margin))
+        x = start_state(PARAMS, LINE)
+        gait(0.0, x)
+        assert gait.step_info()["status"] == "converged" and arrivals(gait) == {"arrival_posture"}
+        gait(0.02, x)
+        assert gait.step_info()["phase"] == "track" and arrivals(gait) == later
+        gait.on_grip(plant.grip())
+        gait(0.04, x)
+        assert gait.step_info()["phase"] == "plan" and arrivals(gait) == {"arrival_posture"}
+
+
+def test_after_a_swing_from_the_grip_ran_out_its_retry_is_planned_without_the_shoulders_row():
+    """The first plan bounds the shoulder under the line; once the swing has run out, the retry plans without it
+    (plain_after_failure), and with plain_after_failure off it keeps it."""
+    for plain, shoulder in ((True, None), (False, 1.0)):
+        settings = replace(UNHURRIED, swing_time=0.1, min_horizon=2, extend_radius=0.0, under_line_shoulder=True, plain_after_failure=plain)
+        gait, _ = _gait(settings)
+        x = start_state(PARAMS, LINE)
+        bound = lambda: next(c for c in gait.nmpc.problem.constraints if c.name == "hand_under_line")  # noqa: E731
+        gait(0.0, x)
+        assert bound().shoulder == 1.0
+        for k in range(1, 6):
+            gait(0.02 * k, x)
+        assert gait.step_info()["phase"] == "plan" and gait.retries == 1
+        assert bound().shoulder == shoulder
+
+
 def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_then_planned_again():
     """Line 0, 1, 1 + √2 with a sphere between the last two: the spent swing is not re-planned at once but
     pumped (no retry counted per call), until a back turn of the grip after a forward turn of ``ready``; on

@@ -12,7 +12,8 @@ from brachio.controllers.brachiate_settings import BrachiateSettings
      ("extend_radius", -0.1), ("extend_time", float("nan")), ("max_extensions", -1), ("active_set_max", 0),
      ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
      ("recover_inset", -0.1), ("arrival_width", 2.0), ("under_line_skip", -1), ("replan_after", 0),
-     ("under_line_depth", -0.01), ("under_line_depth", float("nan")), ("under_line_ramp", 0), ("under_line_shoulder", 1)],
+     ("under_line_depth", -0.01), ("under_line_depth", float("nan")), ("under_line_ramp", 0), ("under_line_shoulder", 1),
+     ("arrival_margin", 0.0), ("arrival_margin", 2.0), ("arrival_miss", -0.01), ("plain_after_failure", 1)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""
@@ -24,4 +25,5 @@ def test_the_defaults_plan_a_one_second_swing_of_fifty_knots_with_the_hand_under
     settings = BrachiateSettings()
     assert settings.knots == 50 and settings.replan_after is None and settings.brake_guess
     assert settings.under_line_skip == 3 and settings.under_line_depth == 0.1 and settings.under_line_ramp == 15
-    assert settings.under_line_window is None and not settings.under_line_shoulder
+    assert settings.under_line_window is None and not settings.under_line_shoulder and not settings.plain_after_failure
+    assert settings.arrival_width == 1.3 and settings.arrival_margin is None and settings.arrival_miss == 0.015
