@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 from brachio.exceptions import ParamsError
 
-from .arrival import ArrivalPosture
+from .arrival import ArrivalPosture, BodyOffSwingArm
 from .nmpc import NMPCSettings
 from .pump import Pump
 from .push_off import PushOff
@@ -86,6 +86,15 @@ class BrachiateSettings:
         arrival_width: w [rad]: the plan's last knot keeps the body's absolute angle within
             w of straight down, so that the next root starts inside its angle bounds
             (:class:`~controllers.arrival.ArrivalPosture`); None for no such bound.
+        arrival_margin: m [rad]: once a plan of a swing arrives farther than ``arrival_miss`` from its grasp
+            point, the swing's later plans (its tracking, extensions and retries, until the next catch) keep the
+            body at least m off the swing arm at the last knot, m ≤ |θ3 − θ2| ≤ 2π − m,
+            in place of ``arrival_width``'s band: what the next root needs of the body (its angle within
+            π − m; :class:`~controllers.arrival.BodyOffSwingArm`), which asks less than the band. None: the
+            band always. (With the row in every plan, line-irregular seed 4 made 15 catches and a miss,
+            the arrivals' bodies farther off straight down; docs/line.md, sixth session.)
+        arrival_miss: The distance [m] of the plan's arrival from its grasp point past which
+            ``arrival_margin`` replaces the band; under the gripper's capture radius (2 cm).
         keep_turns: Plan from the motor joints' angles as they are, so that one turn round
             is out of the limits and the recovery turns it back; False (the default)
             wraps every angle to (−π, π] first, as the dynamics are 2π-periodic: a turn
@@ -124,12 +133,19 @@ class BrachiateSettings:
             it does not skim the line, and the capture circles on it, at speed. The default 0.1 m: the
             bound with d = 0 cost seeds 0, 4 and 6-9 a miss each (at 5.6-7.5 m/s on 4, 6-9); with 0.1 m (and ramps of 15
             knots) every line run made 20-23 in a row with no miss (``docs/line.md``, fifth session).
-            The window and the shoulder below were tried and are off.
+            The window below was tried and is off.
         under_line_ramp: Knots of each ramp of ``under_line_depth`` (15: with 10, robot-0's 0.46 m swing had no plan).
+        plain_after_failure: Once a swing from the grip has run out or failed into the recovery, plan it (until
+            the next catch) without ``under_line_shoulder``'s row and ``arrival_margin``'s switch, as without
+            them: from such states they left no plan on some lines (docs/line.md, sixth session).
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
-            arm not over the cable), at the same knots.
+            arm not over the cable), at the same knots. A catch with the shoulder over the line behind the new
+            grip leaves no plan within the grip's angle bound, and the support arm falls through θ1 = π (every
+            line run that lost its limits, docs/line.md fifth session). Off by default: with it, ``arrival_margin``
+            = 0.27 and ``plain_after_failure``, 8 of the 14 line runs kept every limit with 23 in a row (5 without),
+            but 4 fell short of 20 in a row (docs/line.md, sixth session).
     """
 
     nmpc: NMPCSettings = None  # type: ignore[assignment]
@@ -148,6 +164,8 @@ class BrachiateSettings:
     qp_max_iter: int = 100
     active_set_max: int = 100
     arrival_width: float | None = 1.3
+    arrival_margin: float | None = None
+    arrival_miss: float = 0.015
     keep_turns: bool = False
     recover_gain: float = 10.0
     recover_stiffness: float = 60.0
@@ -159,6 +177,7 @@ class BrachiateSettings:
     under_line_ramp: int = 15
     under_line_shoulder: bool = False
     under_line_window: float | None = None
+    plain_after_failure: bool = False
     replan_after: int | None = None
     push_off: PushOff | None = PushOff()
     pump: Pump | None = Pump()
@@ -185,12 +204,14 @@ class BrachiateSettings:
             raise ParamsError("swing_time", self.swing_time, "must be > 0 [s]")
         if self.swing_time < 2 * self.nmpc.dt:
             raise ParamsError("swing_time", self.swing_time, f"must be at least two knots of {self.nmpc.dt} s")
-        for name in ("extend_radius", "extend_time"):
+        for name in ("extend_radius", "extend_time", "arrival_miss"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParamsError(name, value, "must be a finite number >= 0")
         if self.arrival_width is not None:
             ArrivalPosture(self.arrival_width)  # validates it
+        if self.arrival_margin is not None:
+            BodyOffSwingArm(self.arrival_margin)  # validates it
         if not (isinstance(self.ahead_max_qps, int) and self.ahead_max_qps >= 0):
             raise ParamsError("ahead_max_qps", self.ahead_max_qps, "must be an integer >= 0")
         if self.under_line_skip is not None and not (isinstance(self.under_line_skip, int) and self.under_line_skip >= 0):
@@ -198,8 +219,9 @@ class BrachiateSettings:
         if self.under_line_window is not None and not (isinstance(self.under_line_window, (int, float))
                                                        and math.isfinite(self.under_line_window) and self.under_line_window > 0):  # fmt: skip
             raise ParamsError("under_line_window", self.under_line_window, "must be a number > 0 [m] or None")
-        if not isinstance(self.under_line_shoulder, bool):
-            raise ParamsError("under_line_shoulder", self.under_line_shoulder, "must be True or False")
+        for name in ("under_line_shoulder", "plain_after_failure"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParamsError(name, getattr(self, name), "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):
             raise ParamsError("under_line_depth", self.under_line_depth, "must be a finite number >= 0 [m]")
         if self.replan_after is not None and not (isinstance(self.replan_after, int) and self.replan_after >= 1):
