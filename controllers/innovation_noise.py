@@ -106,4 +106,70 @@ class InnovationNoise:
         return np.linalg.solve(a.T @ a + ratio * np.eye(nu), a.T @ r)
 
 
-__all__ = ["InnovationNoise"]
+class PersistentShare:
+    r"""How much of each component of a defect persists beyond its white noise: a weight in [0, 1].
+
+    The observer's acceleration defect :math:`\delta_k` [N·m] (:mod:`brachio.controllers.observer`)
+    is taken as :math:`\delta_k = p_k + w_k`: a part :math:`p` that lasts several calls (a
+    push of 5–10 calls, a friction) and a white part :math:`w` (a torque noise of one call),
+    per component. Two rates:
+
+    - the white power, from lag-0 and lag-1 moments with a long memory :math:`\beta`,
+      :math:`\hat\sigma_w^2 = \max(0, s_0 - s_1) / \sum_i \beta^i` with
+      :math:`s_0 = \sum_i \beta^i \delta_{k-i}^2`, :math:`s_1 = \sum_i \beta^i \delta_{k-i}\delta_{k-i-1}`
+      (a part that lasts from one call to the next counts in both, and cancels);
+    - the defect now, a fast mean :math:`m_k = (1 - a) m_{k-1} + a\,\delta_k`, whose
+      spread under white noise alone is :math:`\sigma_m^2 = \hat\sigma_w^2\, a / (2 - a)`.
+
+    The weight is :math:`g_k = r^4 / (r^4 + c^4)`, :math:`r = m_k^2 / \sigma_m^2`:
+    :math:`r` is a :math:`\chi^2_1` under white noise, so :math:`g < 0.06` until :math:`|m|`
+    passes :math:`\sqrt{c/2}\,\sigma_m` and :math:`g > 0.94` past :math:`\sqrt{2c}\,\sigma_m`
+    (with :math:`c = 16`: 2.8 and 5.7 σ). A push on a quiet defect (small :math:`\hat\sigma_w`)
+    has :math:`g \approx 1` from its first calls. The fast mean restarts at a catch; the
+    white power is kept (the sensors and actuators are the same).
+
+    Args:
+        forgetting: :math:`\beta` in (0, 1) of the white power (per call).
+        margin: :math:`c` > 0.
+        fast: :math:`a` in (0, 1] of the fast mean.
+    """
+
+    def __init__(self, forgetting: float = 0.98, margin: float = 16.0, fast: float = 0.5) -> None:
+        for name, value, ok, rule in (
+            ("forgetting", forgetting, 0.0 < forgetting < 1.0, "must be in (0, 1)"),
+            ("margin", margin, margin > 0.0, "must be > 0"),
+            ("fast", fast, 0.0 < fast <= 1.0, "must be in (0, 1]"),
+        ):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and ok):
+                raise ParamsError(name, value, rule)
+        self.forgetting, self.margin, self.fast = float(forgetting), float(margin), float(fast)
+        self._weight = 0.0
+        self._s0 = self._s1 = 0.0  # broadcast to the defect's shape at the first update
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget the fast mean and the last defect (a catch); keep the white power."""
+        self._mean = self._last = 0.0
+
+    @property
+    def white_power(self) -> np.ndarray | float:
+        """:math:`\\hat\\sigma_w^2` per component [the defect's unit squared] (0 before any update)."""
+        return np.maximum(self._s0 - self._s1, 0.0) / self._weight if self._weight else 0.0
+
+    def update(self, defect: np.ndarray) -> np.ndarray:
+        """Take in one call's defect (any shape, its unit); return :math:`g_k` (same shape, in [0, 1])."""
+        defect = np.asarray(defect, dtype=float)
+        beta, a = self.forgetting, self.fast
+        self._s0 = beta * self._s0 + defect**2
+        self._s1 = beta * self._s1 + defect * self._last
+        self._weight = beta * self._weight + 1.0
+        self._last = defect.copy()
+        self._mean = (1.0 - a) * self._mean + a * defect
+        spread = self.white_power * a / (2.0 - a)
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            ratio = np.where(spread > 0.0, self._mean**2 / spread, np.where(self._mean != 0.0, np.inf, 0.0))
+            quiet = (self.margin / ratio) ** 4  # inf where ratio is 0
+        return 1.0 / (1.0 + quiet)
+
+
+__all__ = ["InnovationNoise", "PersistentShare"]

@@ -16,6 +16,14 @@ to the controller, :meth:`StateObserver.expect_delay`):
 with :math:`h = s - s_{prev}` [s]. The angles are taken as measured (encoders), the speeds
 mostly from the angles through the model (:math:`L_v` small), and :math:`\hat d` [N·m]
 integrates the joint torque the model misses (friction, a slow actuator, a push).
+With ``persistent`` the defect :math:`\delta = M(\hat\theta)(\hat{\dot\theta} - \dot\theta^{pred})/h`
+is weighed per component by :math:`g \in [0, 1]`, how far its fast mean stands above its
+white noise (:class:`~brachio.controllers.innovation_noise.PersistentShare`), and
+:math:`\hat d \leftarrow \hat d + L_d(g\,\delta - (1 - g)\,\hat d)`: a push is taken in
+at the full gain, a white torque noise of one call not (taken in and cancelled at the next
+call, where it is no longer, it would add noise), and where the defect is white
+:math:`\hat d` decays instead of holding what it took in (held, a push's estimate
+outlived the push).
 With exact angles the angle term is dead-beat on the previous estimate's speed error
 :math:`e`: :math:`\theta - \theta^{pred} = h e + \tfrac{h^2}{2}\Delta a + O(h^3)`, so
 :math:`\hat{\dot\theta} - \dot\theta = -(1 - L_v)\tfrac{h}{2}\Delta a + L_v n` to first
@@ -49,7 +57,7 @@ from brachio.exceptions import ParamsError
 from brachio.robot import Robot
 
 from .actuator_estimate import FirstOrderActuatorEstimate
-from .innovation_noise import InnovationNoise
+from .innovation_noise import InnovationNoise, PersistentShare
 from .wrapper import ControllerWrapper
 
 
@@ -61,6 +69,10 @@ class ObserverGains:
         speed: :math:`L_v` in [0, 1], weight of the measured speeds.
         angle: :math:`L_q` ≥ 0, speed correction per rad of angle innovation, times h.
         offset: :math:`L_d` in [0, 1], fraction of the acceleration defect taken into :math:`\\hat d`.
+        persistent: Take into :math:`\\hat d` only the share :math:`g` of each component of
+            the defect that stands above its white noise
+            (:class:`~brachio.controllers.innovation_noise.PersistentShare`), and let
+            :math:`\\hat d` decay by the rest: :math:`\\hat d \\leftarrow \\hat d + L_d(g\\,\\delta - (1 - g)\\,\\hat d)`.
         cancel: Take the actuated part of :math:`\\hat d` off the command.
         actuator: Learn a first-order actuator and command through its inverse
             (:class:`~brachio.controllers.actuator_estimate.FirstOrderActuatorEstimate`),
@@ -78,6 +90,7 @@ class ObserverGains:
     speed: float = 0.05
     angle: float = 1.0
     offset: float = 0.0
+    persistent: bool = False
     cancel: bool = False
     actuator: bool = False
     actuator_gate: float = 0.01
@@ -91,7 +104,7 @@ class ObserverGains:
                 raise ParamsError(f"gains.{name}", value, f"must be a number in [{low}, {high}]")
         if not (isinstance(self.max_step, (int, float)) and math.isfinite(self.max_step) and self.max_step > 0):
             raise ParamsError("gains.max_step", self.max_step, "must be a positive number of seconds")
-        for name in ("cancel", "actuator", "torque_noise"):
+        for name in ("persistent", "cancel", "actuator", "torque_noise"):
             if not isinstance(getattr(self, name), bool):
                 raise ParamsError(f"gains.{name}", getattr(self, name), "must be True or False")
 
@@ -126,6 +139,7 @@ class StateObserver(ControllerWrapper):
         self._torques: list[np.ndarray] = []
         self.actuator = FirstOrderActuatorEstimate(self.robot.tau_max) if self.gains.actuator else None
         self.noise = InnovationNoise() if self.gains.torque_noise else None
+        self.persistence = PersistentShare() if self.gains.persistent else None
         self._residual: float | None = None  # running mean of the actuator reading's residual [rad/s]
         self._prior: np.ndarray | None = None  # the state given to reset, before any measurement
 
@@ -169,8 +183,11 @@ class StateObserver(ControllerWrapper):
 
     def _after_catch(self, t: float) -> None:
         """At the first call after a catch: forget the estimate and the torques sent (in the old root's coordinates)."""
-        actuator, noise = self.actuator, self.noise
+        actuator, noise, persistence = self.actuator, self.noise, self.persistence
         self._clear()
+        if persistence is not None:
+            persistence.restart()
+            self.persistence = persistence  # the white power is the same after a catch
         if actuator is not None:
             actuator.skip()
             self.actuator = actuator
@@ -238,7 +255,11 @@ class StateObserver(ControllerWrapper):
                 estimate[nq:] += sensitivity @ self.noise.update(sensitivity, innovation)
             if gains.offset:
                 inertia = self.robot.mass_matrix(estimate[:nq])
-                self.offset = self.offset + gains.offset * inertia @ (estimate[nq:] - v_pred) / h
+                defect = inertia @ (estimate[nq:] - v_pred) / h
+                if self.persistence is not None:
+                    share = self.persistence.update(defect)
+                    defect = share * defect - (1.0 - share) * self.offset
+                self.offset = self.offset + gains.offset * defect
         if self._x is None or h > 0.0:
             self._x, self._s = estimate, s
         return self.predict(estimate, s, t) if t > s else estimate.copy()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError
-from brachio.controllers.innovation_noise import InnovationNoise
+from brachio.controllers.innovation_noise import InnovationNoise, PersistentShare
 
 RNG_SEED = 3
 
@@ -77,3 +77,51 @@ def test_a_sensitivity_of_the_wrong_shape_is_refused():
     """A sensitivity with as many torques as speeds leaves no room to read the speed noise: refused by name."""
     with pytest.raises(ParamsError, match="sensitivity"):
         InnovationNoise().update(np.eye(3), np.zeros(3))
+
+
+def _shares(defects, estimate=None):
+    """PersistentShare's weights over a sequence of defects (calls × components)."""
+    estimate = PersistentShare() if estimate is None else estimate
+    return np.array([estimate.update(d) for d in defects])
+
+
+def test_a_white_defect_gets_no_weight_a_lasting_one_all():
+    """White noise of 5.5 N·m: under 1 % mean weight; the same noise on a lasting 20 N·m: over 0.9 once the mean has its weight."""
+    rng = np.random.default_rng(RNG_SEED)
+    white = 5.5 * rng.standard_normal((500, 3))
+    assert _shares(white).mean() < 0.01
+    estimate = PersistentShare()
+    _shares(white[:200], estimate)  # the white power is learnt first
+    lasting = _shares(20.0 + white[200:260], estimate)
+    assert lasting[5:].mean() > 0.9
+
+
+def test_a_push_on_a_quiet_defect_is_taken_from_its_second_call():
+    """A 0.01 N·m white defect, then a Gaussian pulse of 20 N·m over 3.5 calls: weight > 0.9 from its second call over 1 N·m."""
+    rng = np.random.default_rng(RNG_SEED)
+    calls = np.arange(60)
+    pulse = 20.0 * np.exp(-0.5 * ((calls - 45) / 3.5) ** 2)
+    shares = _shares((0.01 * rng.standard_normal(60) + pulse)[:, None])[:, 0]
+    over = np.flatnonzero(pulse > 1.0)
+    assert shares[over[1] : over[-1] + 1].min() > 0.9
+
+
+@pytest.mark.parametrize("restart", [False, True])
+def test_a_catch_restarts_the_mean_and_keeps_the_white_power(restart):
+    """After 10 calls of 20 N·m on a quiet defect, a zero one still has the fast mean's weight (10 N·m); after restart none. The white power is kept."""
+    estimate = PersistentShare()
+    quiet = 0.01 * np.random.default_rng(RNG_SEED).standard_normal((100, 2))
+    _shares(np.vstack([quiet, np.full((10, 2), 20.0)]), estimate)
+    power = np.array(estimate.white_power)
+    if restart:
+        estimate.restart()
+    np.testing.assert_array_equal(estimate.white_power, power)
+    share = estimate.update(np.zeros(2))
+    assert np.all(share == 0.0) if restart else np.all(share > 0.9)
+
+
+@pytest.mark.parametrize("field, value", [("forgetting", 1.0), ("margin", 0.0), ("fast", 1.5), ("fast", True)])
+def test_bad_persistence_settings_are_refused_by_name(field, value):
+    """A PersistentShare setting out of its range raises a ParamsError naming it."""
+    with pytest.raises(ParamsError, match=field):
+        PersistentShare(**{field: value})

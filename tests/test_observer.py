@@ -153,6 +153,30 @@ def test_the_offset_estimate_finds_a_constant_joint_torque():
     np.testing.assert_allclose(observer.offset, tau, rtol=0.1, atol=0.05)
 
 
+def test_the_persistent_offset_learns_a_constant_joint_torque():
+    """persistent: a constant external torque on every joint is still learnt within 10 %."""
+    tau = np.array([0.5, -1.0, 2.0])
+    _, _, observer = _seen_against_truth(0.0, ObserverGains(offset=0.3, persistent=True), tau_ext=tau, duration=2.0)
+    np.testing.assert_allclose(observer.offset, tau, rtol=0.1, atol=0.05)
+
+
+@pytest.mark.parametrize("persistent, bound", [(False, (1.0, np.inf)), (True, (0.0, 0.3))])
+def test_white_torque_noise_stays_out_of_the_persistent_offset(persistent, bound):
+    """5.5 N·m of white torque noise a call: the plain offset (L_d = 0.5) follows it (rms over 1 N·m), the persistent one not (under 0.3)."""
+    gains = ObserverGains(speed=0.0, offset=0.5, cancel=True, torque_noise=True, persistent=persistent)
+    observer = StateObserver(Seen((0.5, -0.3)), ROBOT, gains)
+    offsets = []
+
+    def record(t, x):
+        offsets.append(observer.offset.copy())
+        return np.zeros(3)
+
+    sensor = NoisyTorque(observer, 5.5, np.random.default_rng(2))
+    simulate(ROBOT.copy(), SWINGING, sensor, 2.0, dt=0.01, control_interval=0.02, disturbance=record)
+    rms = float(np.sqrt(np.mean(np.array(offsets[20:])[:, 1:] ** 2)))
+    assert bound[0] < rms < bound[1]
+
+
 def test_cancel_takes_the_actuated_offset_off_the_command():
     """With cancel, the command is the inner torque minus the actuated part of the offset."""
     observer = StateObserver(Seen((1.0, 1.0)), ROBOT, ObserverGains(offset=0.3, cancel=True))
@@ -167,7 +191,7 @@ def test_the_observer_keeps_its_own_pinocchio_data():
 
 
 @pytest.mark.parametrize("field, value", [("speed", 1.5), ("angle", -0.1), ("offset", 2.0), ("max_step", 0.0), ("cancel", 1),
-                                          ("torque_noise", 1)])
+                                          ("torque_noise", 1), ("persistent", 1)])
 def test_bad_gains_are_refused_by_name(field, value):
     """A gain out of its range raises a ParamsError naming it."""
     with pytest.raises(ParamsError, match=field):
