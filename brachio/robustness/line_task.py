@@ -144,8 +144,11 @@ class LineTask(Task):
         return Outcome(not reason, reason, figures)
 
 
-LINE_GAINS = REACH_GAINS
-"""The ``line`` task's observer: reach's (speeds from the exact angles through the model and the measured ones where a torque noise shows, the actuator estimate)."""
+LINE_GAINS = dataclasses.replace(REACH_GAINS, offset=0.5, persistent=True, cancel=True)
+"""The ``line`` task's observer: reach's (speeds from the exact angles through the model and the measured ones
+where a torque noise shows, the actuator estimate), and a torque-offset estimate d̂ taken off the commands
+that learns only the part of the defect that persists from call to call (a push, not a white torque noise:
+``persistent``; pushes 0.65 → 0.90 on runs 0–19, torque noise unchanged on 10 seeds, ``docs/robustness.md``)."""
 
 register_task(LineTask(observer=LINE_GAINS))
 register_task(LineTask(name="line-gait"))  # the gait layer alone, to measure what the observer adds
