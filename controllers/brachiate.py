@@ -360,6 +360,8 @@ class Brachiate(Controller):
     def _plannable(self, x: np.ndarray) -> bool:
         """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`)."""
         s = self.settings
+        if x[0] > 0.5 * np.pi and x[self.grip.robot.nq] > 0.0:
+            return False  # the shoulder over the line behind the grip, the support arm falling to θ1 = π
         return plannable(self.grip.robot, x, s.nmpc.q_margin, s.nmpc.v_margin, s.recover_deceleration)
 
     def _recover(self, x: np.ndarray, status: str) -> np.ndarray:
