@@ -358,10 +358,13 @@ class Brachiate(Controller):
         return near_obstacles(self.line, self.grip.position, self.grip.robot)
 
     def _plannable(self, x: np.ndarray) -> bool:
-        """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`)."""
+        """A hard-bound plan is worth trying from ``x`` (:func:`~controllers.recovery.plannable`), and the
+        shoulder is not over the line behind the grip with the support arm falling back (θ1 > π/2 and θ̇1 > 0,
+        θ1 wrapped): from there the passive arm falls to its bound θ1 = π and every plan fails, each at its
+        iteration limit (line-spheres seed 8: 23 such calls of up to 15 s CPU, docs/obstacles.md)."""
         s = self.settings
         if x[0] > 0.5 * np.pi and x[self.grip.robot.nq] > 0.0:
-            return False  # the shoulder over the line behind the grip, the support arm falling to θ1 = π
+            return False
         return plannable(self.grip.robot, x, s.nmpc.q_margin, s.nmpc.v_margin, s.recover_deceleration)
 
     def _recover(self, x: np.ndarray, status: str) -> np.ndarray:

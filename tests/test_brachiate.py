@@ -319,3 +319,16 @@ def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_
     assert near._nearest(raised) < settings.push_off.reach < near._nearest(x)
     near(0.1, raised)  # the spent swing's retry
     assert near.retries == 1 and near.step_info()["phase"] in ("plan", "recover")
+
+
+def test_no_plan_is_tried_with_the_shoulder_over_the_line_behind_the_grip_and_falling():
+    """θ1 past π/2 (the shoulder over the line, behind the grip) with θ̇1 > 0: the recovery, no plan; the
+    same pose swinging forward (θ̇1 < 0), or the shoulder under the line, is plannable."""
+    gait, _ = _gait()
+    falling = np.array([2.2, 1.0, 0.5, 1.0, 0.0, 0.0])
+    assert not gait._plannable(falling)
+    assert gait._plannable(np.concatenate([falling[:3], [-1.0, 0.0, 0.0]]))
+    assert gait._plannable(np.array([-1.2, 1.0, 0.5, 1.0, 0.0, 0.0]))
+    u = gait(0.0, falling)
+    assert gait.step_info()["phase"] == "recover" and gait.step_info()["fallback"]
+    assert np.all(np.abs(u) <= gait.grip.robot.tau_max)
