@@ -59,7 +59,7 @@ from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 
-from .arrival import add_arrival
+from .arrival import SUPPORT, add_arrival
 from .brachiate_settings import BrachiateSettings
 from .budget import Deadline
 from .controller import Controller
@@ -363,7 +363,7 @@ class Brachiate(Controller):
         θ1 wrapped): from there the passive arm falls to its bound θ1 = π and every plan fails, each at its
         iteration limit (line-spheres seed 8: 23 such calls of up to 15 s CPU, docs/obstacles.md)."""
         s = self.settings
-        if x[0] > 0.5 * np.pi and x[self.grip.robot.nq] > 0.0:
+        if x[SUPPORT] > 0.5 * np.pi and x[self.grip.robot.nq + SUPPORT] > 0.0:
             return False
         return plannable(self.grip.robot, x, s.nmpc.q_margin, s.nmpc.v_margin, s.recover_deceleration)
 
