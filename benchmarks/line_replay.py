@@ -13,7 +13,6 @@ Runs are reproducible (``real_time=False``), so a replay is the benchmark's run.
 
 from __future__ import annotations
 
-import functools
 import os
 import sys
 from dataclasses import replace
@@ -21,27 +20,13 @@ from dataclasses import replace
 import numpy as np
 
 import brachio.line_runs as line_runs
-from brachio.controllers.brachiate import BrachiateSettings
 from brachio.trajectory import Trajectory
-from line_travel import random_robot_run  # benchmarks/ is on the path of a script run from it
-
-
-def _value(text: str):
-    if text in ("true", "false"):
-        return text == "true"
-    if text == "none":
-        return None
-    try:
-        return int(text)
-    except ValueError:
-        return float(text)
+from line_travel import random_robot_run, set_settings  # benchmarks/ is on the path of a script run from it
 
 
 def run(name: str, out: str) -> Trajectory:
     """Run ``name`` with the OVR settings, save it to ``out`` and print its summary and events."""
-    overrides = {k: _value(v) for k, v in (item.split("=") for item in os.environ.get("OVR", "").split(",") if item)}
-    if overrides:
-        line_runs.BrachiateSettings = functools.partial(BrachiateSettings, **overrides)
+    set_settings(os.environ.get("OVR", ""))
     if name.startswith("robot-"):
         line_run = random_robot_run(int(name.split("-")[1]))
     elif name in ("line-regular", "line-sphere"):

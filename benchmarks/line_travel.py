@@ -1,7 +1,8 @@
 """Travel benchmark: line-regular, line-irregular seeds 0-9, and random robots on their own lines.
 
-Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--spheres 10] [--json FILE]`` (or split
-it: ``--seeds 5`` and ``--no-regular --first-seed 5 --seeds 5``). Prints one
+Run: ``python benchmarks/line_travel.py [--seeds 10] [--robots 3] [--spheres 10] [--set FIELD=VALUE,...] [--json FILE]``
+(or split it: ``--seeds 5`` and ``--no-regular --first-seed 5 --seeds 5``); ``--set`` changes
+``BrachiateSettings`` fields from their defaults (``none``, ``true``, ``false``, numbers). Prints one
 row per run (catches, misses, consecutive catches, distance, cot, fallbacks, the calls'
 CPU median, p99 and largest, the largest angle and whether every limit was kept) and
 writes the figures as JSON (with the calls by phase and the CPU spent on the next
@@ -11,6 +12,7 @@ swing's plan). The figures and the date are in docs/line.md.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -20,9 +22,30 @@ from datetime import datetime, timezone
 
 import numpy as np
 
+import brachio.line_runs as line_runs
 from brachio import RobotParams
+from brachio.controllers.brachiate import BrachiateSettings
 from brachio.line import Gripper, Line
 from brachio.line_runs import GRASPS, LineRun, line_run, run_line, travel_duration
+
+
+def set_settings(text: str) -> dict:
+    """Make ``FIELD=VALUE,...`` the defaults of the gait layer's settings in the line runs; the fields set."""
+
+    def value(item: str):
+        if item in ("true", "false"):
+            return item == "true"
+        if item == "none":
+            return None
+        try:
+            return int(item)
+        except ValueError:
+            return float(item)
+
+    changes = {key: value(item) for key, item in (pair.split("=") for pair in text.split(",") if pair)}
+    if changes:
+        line_runs.BrachiateSettings = functools.partial(BrachiateSettings, **changes)
+    return changes
 
 
 def random_robot(seed: int) -> RobotParams:
@@ -98,8 +121,10 @@ def main() -> None:
     parser.add_argument("--no-regular", action="store_true", help="skip line-regular")
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--spheres", type=int, default=0, help="line-sphere and line-spheres seeds 0..N-1 (issue: 10)")
+    parser.add_argument("--set", default="", help="BrachiateSettings fields, FIELD=VALUE,...")
     parser.add_argument("--json", default="line_travel.json")
     args = parser.parse_args()
+    changes = set_settings(args.set)
     runs = [] if args.no_regular else [line_run("line-regular")]
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     runs += [replace(line_run("line-irregular", seed=s), name=f"line-irregular-{s}") for s in seeds]
@@ -120,7 +145,7 @@ def main() -> None:
             flush=True,
         )
     meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.platform(),
-            "load_average": os.getloadavg()}  # fmt: skip
+            "load_average": os.getloadavg(), "settings": changes}  # fmt: skip
     with open(args.json, "w") as file:
         json.dump({"meta": meta, "runs": rows}, file, indent=2)
     print(f"wrote {args.json}")

@@ -92,8 +92,7 @@ def other_root(robot: Robot) -> Robot:
 def start_state(params: RobotParams, line: Line, grasp: int = 1) -> np.ndarray:
     r"""Hanging from ``grasp`` by the support hand, the other hand on ``grasp − 1``, the body straight down, at rest.
 
-    The shoulder is the lower intersection of the circles of radius :math:`l_1` about
-    the grip and :math:`l_2` about the rear grasp point.
+    The pose is :func:`hanging_pose` with the hand on the rear grasp point.
 
     Raises:
         ParamsError: ``grasp`` has no grasp point behind it, or the arms cannot span the spacing.
@@ -101,17 +100,33 @@ def start_state(params: RobotParams, line: Line, grasp: int = 1) -> np.ndarray:
     if not 1 <= grasp < line.count:
         raise ParamsError("grasp", grasp, f"must be in [1, {line.count - 1}]: a grasp point behind it is needed")
     line.check_reachable(params)
-    l1, l2 = params.links[0].length, params.links[1].length
     d = line.grasps[grasp] - line.grasps[grasp - 1]
-    a = (l1**2 - l2**2 + d**2) / (2 * d)  # along the line from the grip towards the rear point
+    return np.concatenate([hanging_pose(params, (-d, 0.0)), np.zeros(3)])
+
+
+def hanging_pose(params: RobotParams, hand: tuple[float, float] | np.ndarray) -> np.ndarray:
+    r"""The angles (θ1, θ2, θ3) [rad], wrapped, with the swing hand at ``hand`` (the grip's frame) [m], the
+    shoulder under the line and the body straight down.
+
+    The shoulder is the lower intersection of the circles of radius :math:`l_1` about the grip
+    and :math:`l_2` about the hand (the point between them on the chord when the arms cannot
+    reach it).
+    """
+    l1, l2 = params.links[0].length, params.links[1].length
+    point = np.asarray(hand, dtype=float)
+    d = float(np.hypot(*point))
+    along = point / d
+    a = (l1**2 - l2**2 + d**2) / (2 * d)  # along the chord from the grip towards the hand
     h = math.sqrt(max(l1**2 - a**2, 0.0))
-    shoulder = np.array([-a, -h])
+    normal = np.array([-along[1], along[0]])
+    shoulder = a * along + h * normal
+    if shoulder[1] > (a * along - h * normal)[1]:
+        shoulder = a * along - h * normal
     theta1 = math.atan2(shoulder[1], shoulder[0])
-    rear = np.array([-d, 0.0]) - shoulder
-    theta2 = math.atan2(rear[1], rear[0]) - theta1
+    arm = point - shoulder
+    theta2 = math.atan2(arm[1], arm[0]) - theta1
     theta3 = -math.pi / 2 - theta1
-    q = (np.array([theta1, theta2, theta3]) + math.pi) % (2 * math.pi) - math.pi
-    return np.concatenate([q, np.zeros(3)])
+    return (np.array([theta1, theta2, theta3]) + math.pi) % (2 * math.pi) - math.pi
 
 
 def _locate(f: Callable[[float], float], f0: float, f1: float, h: float) -> float:
@@ -384,4 +399,4 @@ def canonical_poses(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     return q, root
 
 
-__all__ = ["EVENT_TOLERANCE", "Grip", "canonical_poses", "other_root", "start_state", "travel"]
+__all__ = ["EVENT_TOLERANCE", "Grip", "canonical_poses", "hanging_pose", "other_root", "start_state", "travel"]

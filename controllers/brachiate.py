@@ -98,6 +98,7 @@ class Brachiate(Controller):
         self.ahead = SwingAhead(
             line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
             None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
+            (s.recover_stiffness, s.recover_gain) if s.posture_guess else None,
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False

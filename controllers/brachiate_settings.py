@@ -172,6 +172,7 @@ class BrachiateSettings:
     recover_inset: float = 0.2
     recover_deceleration: float = 20.0
     brake_guess: bool = True
+    posture_guess: bool = False
     under_line_skip: int | None = 3
     under_line_depth: float = 0.1
     under_line_ramp: int = 15

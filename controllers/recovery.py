@@ -89,8 +89,8 @@ def brake_and_return(robot: Robot, x: np.ndarray, q_margin: float, stiffness: fl
 
 
 def brake_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, q_margin: float, stiffness: float, gain: float) -> np.ndarray:
-    r"""Torques (knots, nu) [N·m] of :func:`brake_and_return` along its own closed-loop RK4 rollout
-    from ``x`` at steps of ``dt`` [s]: the guess of a swing planned cold from a moving state.
+    r"""Torques (knots, nu) [N·m] of :func:`brake_and_return` along its own closed-loop rollout
+    (:func:`closed_loop_guess`) from ``x``: the guess of a swing planned cold from a moving state.
 
     From zero torques the rollout of a robot that is still swinging (after a miss, or after a
     catch that left the body turning) runs through the angle bounds, and the first QP, with those
@@ -98,10 +98,46 @@ def brake_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, q_margin: fl
     brake's rollout stays within them when the robot can be stopped: a first linearisation
     near a feasible point. At rest, inside the bounds, it is zero torques.
     """
+    return closed_loop_guess(robot, x, knots, dt, lambda k, state: brake_and_return(robot, state, q_margin, stiffness, gain))
+
+
+def posture_guess(robot: Robot, x: np.ndarray, q_final: np.ndarray, knots: int, dt: float, stiffness: float, gain: float) -> np.ndarray:
+    r"""Torques (knots, nu) [N·m] that take the actuated joints from ``x`` to ``q_final``'s along a
+    minimum-jerk ramp over the ``knots`` steps of ``dt`` [s], by a PD law clipped to the torque limits,
+    along its own closed-loop rollout (:func:`closed_loop_guess`):
+
+    .. math::
+
+        \theta_r(s) = \theta_0 + (\theta_f - \theta_0)(10s^3 - 15s^4 + 6s^5),\quad
+        \tau = k_p(\theta_r - \theta_a) + k_d(\dot\theta_r - \dot\theta_a),\quad s = k / N .
+
+    The actuated angles go from the start's to the end's within their bounds, not across
+    ±π: a swing arm behind the grip at the start and ahead of it at the end turns the long
+    way, under the shoulder. The guess of a swing plan that starts from a catch
+    (``docs/line.md``, seventh session): from zero torques the plans of the short spacings
+    folded the swing arm back onto the support arm.
+    """
+    a = robot.actuated
+    start, change = np.asarray(x[: robot.nq], dtype=float)[a], np.asarray(q_final, dtype=float)[a] - np.asarray(x[: robot.nq], dtype=float)[a]
+    span = knots * dt
+
+    def law(k: int, state: np.ndarray) -> np.ndarray:
+        s = min(k / knots, 1.0)
+        ref = start + change * (10 * s**3 - 15 * s**4 + 6 * s**5)
+        rate = change * (30 * s**2 - 60 * s**3 + 30 * s**4) / span
+        u = stiffness * (ref - state[: robot.nq][a]) + gain * (rate - state[robot.nq :][a])
+        return np.clip(u, -robot.tau_max, robot.tau_max)
+
+    return closed_loop_guess(robot, x, knots, dt, law)
+
+
+def closed_loop_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, law) -> np.ndarray:
+    """Torques (knots, nu) [N·m] of the feedback ``law(k, state)`` along its own RK4 rollout from ``x`` at
+    steps of ``dt`` [s]; zero from the first non-finite state on."""
     us = np.zeros((knots, robot.nu))
     state = np.array(x, dtype=float)
     for k in range(knots):
-        us[k] = brake_and_return(robot, state, q_margin, stiffness, gain)
+        us[k] = law(k, state)
         state = robot.rk4_step(state, us[k], dt)
         if not np.all(np.isfinite(state)):
             us[k + 1 :] = 0.0
@@ -109,4 +145,4 @@ def brake_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, q_margin: fl
     return us
 
 
-__all__ = ["brake_and_return", "brake_guess", "plannable", "stopping_angles", "wrap_passive"]
+__all__ = ["brake_and_return", "brake_guess", "closed_loop_guess", "plannable", "posture_guess", "stopping_angles", "wrap_passive"]

@@ -24,11 +24,12 @@ from brachio.impact import FloatingRobot
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 from brachio.robot import Robot
-from brachio.travel import other_root
+from brachio.travel import hanging_pose, other_root
 
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
+from .recovery import posture_guess
 from .under_line import HandUnderLine
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
@@ -100,6 +101,8 @@ class SwingAhead:
             at the predicted grip's height): the first knots left free, the depth [m], its ramp [knots],
             whether the shoulder is bounded too and the depth's window [m] round the grasps (None: everywhere);
             None for no such bound.
+        posture: The PD gains (k_p [N·m/rad], k_d [N·m·s/rad]) of the plan's first guess, the actuated joints
+            taken to the arms' V at the target (:func:`~controllers.recovery.posture_guess`); None: zero torques.
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -115,8 +118,9 @@ class SwingAhead:
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
         arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
+        posture: tuple[float, float] | None = None,
     ) -> None:  # fmt: skip
-        self.line, self.settings, self.knots, self.under_line = line, settings, knots, under_line
+        self.line, self.settings, self.knots, self.under_line, self.posture = line, settings, knots, under_line, posture
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
@@ -181,6 +185,9 @@ class SwingAhead:
             self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
+        if self.us is None and self.posture is not None:
+            q_final = hanging_pose(other.params, settings.target)
+            self.us = posture_guess(other, self.x0, q_final, self.knots, settings.dt, *self.posture)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):

@@ -3,7 +3,8 @@
 import numpy as np
 
 from brachio import RobotParams
-from brachio.controllers.recovery import brake_and_return, brake_guess, plannable, stopping_angles, wrap_passive
+from brachio.controllers.recovery import brake_and_return, brake_guess, plannable, posture_guess, stopping_angles, wrap_passive
+from brachio.travel import hanging_pose
 from brachio.robot import Robot
 
 ROBOT = Robot(RobotParams.paper())
@@ -60,3 +61,29 @@ def test_the_brake_guess_is_the_brake_along_its_own_rollout_and_zero_at_rest():
     assert np.all(np.abs(us) <= 30.0)
     a = ROBOT.actuated
     assert np.abs(xs[-1][3:][a]).max() < 0.5 * np.abs(x[3:][a]).max()  # the motors' joints brought nearly to rest
+
+
+def test_the_posture_guess_takes_the_swing_arm_the_long_way_to_the_v_at_the_next_grasp():
+    """From the V behind the grip (a catch at 0.5 m) to the V at 0.51 m ahead: the actuated angles follow
+    the minimum-jerk ramp within their bounds, the swing arm turning under the shoulder (θ2 through 0,
+    never across ±π), and the rollout ends with the hand near the point."""
+    params = ROBOT.params
+    x = _state(hanging_pose(params, (-0.5, 0.0)), [0.0, 0.0, 0.0])
+    q_final = hanging_pose(params, (0.51, 0.0))
+    us = posture_guess(ROBOT, x, q_final, 50, 0.02, 60.0, 10.0)
+    xs = ROBOT.rk4_rollout(x, us, 0.02)[0]
+    assert us.shape == (50, 2) and np.all(np.abs(us) <= 30.0)
+    assert x[1] < -2.5 and q_final[1] > 2.5 and np.all(np.abs(xs[:, 1]) < np.pi)  # -2.64 to +2.63 by way of 0
+    assert np.hypot(*(ROBOT.end_effector(xs[-1][:3]) - [0.51, 0.0])) < 0.15
+    np.testing.assert_allclose(xs[-1][1:3], q_final[1:], atol=0.15)
+    # The law at each knot is the PD on the ramp at the state the guess reaches.
+    s = 20 / 50
+    ramp = x[1:3] + (q_final[1:] - x[1:3]) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    rate = (q_final[1:] - x[1:3]) * (30 * s**2 - 60 * s**3 + 30 * s**4) / 1.0
+    np.testing.assert_allclose(us[20], np.clip(60.0 * (ramp - xs[20][1:3]) + 10.0 * (rate - xs[20][4:]), -30, 30), atol=1e-9)
+
+
+def test_the_posture_guess_holds_a_posture_already_reached_at_rest_against_gravity_only():
+    """Already at the final posture, at rest, hanging straight: no ramp, so the torques are the PD's reply to what gravity does."""
+    us = posture_guess(ROBOT, HANGING, HANGING[:3], 10, 0.02, 60.0, 10.0)
+    np.testing.assert_allclose(us, np.zeros((10, 2)), atol=1e-9)

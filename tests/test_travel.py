@@ -8,7 +8,7 @@ import pytest
 from brachio import ParamsError, Robot, RobotParams, Trajectory
 from brachio.controllers import ZeroTorque
 from brachio.line import Gripper, Line
-from brachio.travel import EVENT_TOLERANCE, start_state, travel
+from brachio.travel import EVENT_TOLERANCE, hanging_pose, start_state, travel
 from line_fixtures import unequal_params
 
 LINE = Line.regular(1.0, 4)
@@ -27,6 +27,20 @@ def test_the_start_has_both_hands_on_the_line_and_the_body_hanging(params):
     assert math.isclose(x0[0] + x0[2], -math.pi / 2, abs_tol=1e-12)
     assert robot.support_hand(x0[:3])[1] == 0.0 and np.all(x0[3:] == 0)
     assert np.all(np.abs(x0[:3]) <= math.pi)
+
+
+@pytest.mark.parametrize("params", [RobotParams.paper(), unequal_params()], ids=["table1", "unequal"])
+@pytest.mark.parametrize("hand", [(0.51, 0.0), (-1.4, 0.0), (0.8, -0.3), (1.6, 0.05)])
+def test_the_hanging_pose_puts_the_hand_at_the_point_with_the_shoulder_under_it_and_the_body_straight_down(params, hand):
+    """hanging_pose: the hand at the point (the grip's frame), the shoulder the lower of the two arm circles' crossings."""
+    robot = Robot(params)
+    q = hanging_pose(params, hand)
+    np.testing.assert_allclose(robot.end_effector(q), hand, atol=1e-12)
+    shoulder = params.links[0].length * np.array([math.cos(q[0]), math.sin(q[0])])
+    mirrored = 2 * np.dot(shoulder, hand) / np.dot(hand, hand) * np.asarray(hand) - shoulder  # the other crossing
+    assert shoulder[1] < mirrored[1]
+    assert math.isclose(math.remainder(q[0] + q[2] + math.pi / 2, 2 * math.pi), 0.0, abs_tol=1e-12)
+    assert np.all(np.abs(q) <= math.pi)
 
 
 def _reference_entry_time(params, line, radius, h=1e-4):
