@@ -186,8 +186,7 @@ class SwingAhead:
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
         if self.us is None and self.posture is not None:
-            q_final = hanging_pose(other.params, settings.target)
-            self.us = posture_guess(other, self.x0, q_final, self.knots, settings.dt, *self.posture)
+            self.us = self._first_guess(other, settings.target)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
@@ -203,6 +202,21 @@ class SwingAhead:
         self.failures = 0
         self.us = plan.us
         self.iterations += plan.iterations
+
+    def _first_guess(self, robot: Robot, target: tuple[float, float]) -> np.ndarray:
+        """The plan's first torques: zero torques or the posture guess (:func:`~controllers.recovery.posture_guess`,
+        the arms to their V at ``target``), whichever the horizon problem scores better at its rollout — the
+        smaller sum of the rows' violations, then the smaller cost. The posture is only an ansatz in the
+        actuated joints: with the grip swinging its own way it can leave the hand over the line, where zero
+        torques do not (line-irregular seed 8, ``docs/line.md`` seventh session)."""
+        problem = self.nmpc.problem
+        zero = np.zeros((self.knots, robot.nu))
+        posture = posture_guess(robot, self.x0, hanging_pose(robot.params, target), self.knots, self.settings.dt, *self.posture)
+        scores = [problem.cost_and_violation(problem.rollout(self.x0, us)) for us in (zero, posture)]
+        (cost0, violation0), (cost1, violation1) = scores
+        if not np.isfinite(cost1 + violation1):
+            return zero
+        return posture if (violation1, cost1) < (violation0, cost0) else zero
 
     def _add_arrival(self) -> None:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
