@@ -103,6 +103,9 @@ class SwingAhead:
             None for no such bound.
         posture: The PD gains (k_p [N·m/rad], k_d [N·m·s/rad]) of the plan's first guess, the actuated joints
             taken to the arms' V at the target (:func:`~controllers.recovery.posture_guess`); None: zero torques.
+            A plan that restarts after two failed refinements restarts from zero torques: the posture is an
+            ansatz in the actuated joints only, and with the grip swinging its own way it can leave the hand
+            over the line, where the first QPs fail (line-irregular seed 8, robot-1).
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -136,6 +139,7 @@ class SwingAhead:
         self.iterations = 0
         self.failures = 0  # failed refinements in a row
         self._wait = 0  # refinements to skip after a failure
+        self._posed = False  # the plan has started from the posture guess
 
     def _models(self, robot: Robot) -> tuple[FloatingRobot, Robot]:
         """The floating model of ``robot`` (for the impact) and the robot rooted at its other hand."""
@@ -185,8 +189,10 @@ class SwingAhead:
             self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
-        if self.us is None and self.posture is not None:
-            self.us = self._first_guess(other, settings.target)
+        if self.us is None and self.posture is not None and not self._posed:
+            # The plan's first start; its restarts after failures are from zero torques (docs/line.md, seventh session).
+            self._posed = True
+            self.us = posture_guess(other, self.x0, hanging_pose(other.params, settings.target), self.knots, settings.dt, *self.posture)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
@@ -202,21 +208,6 @@ class SwingAhead:
         self.failures = 0
         self.us = plan.us
         self.iterations += plan.iterations
-
-    def _first_guess(self, robot: Robot, target: tuple[float, float]) -> np.ndarray:
-        """The plan's first torques: zero torques or the posture guess (:func:`~controllers.recovery.posture_guess`,
-        the arms to their V at ``target``), whichever the horizon problem scores better at its rollout — the
-        smaller sum of the rows' violations, then the smaller cost. The posture is only an ansatz in the
-        actuated joints: with the grip swinging its own way it can leave the hand over the line, where zero
-        torques do not (line-irregular seed 8, ``docs/line.md`` seventh session)."""
-        problem = self.nmpc.problem
-        zero = np.zeros((self.knots, robot.nu))
-        posture = posture_guess(robot, self.x0, hanging_pose(robot.params, target), self.knots, self.settings.dt, *self.posture)
-        scores = [problem.cost_and_violation(problem.rollout(self.x0, us)) for us in (zero, posture)]
-        (cost0, violation0), (cost1, violation1) = scores
-        if not np.isfinite(cost1 + violation1):
-            return zero
-        return posture if (violation1, cost1) < (violation0, cost0) else zero
 
     def _add_arrival(self) -> None:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)

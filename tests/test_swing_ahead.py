@@ -10,6 +10,8 @@ from brachio.controllers.swing_ahead import BACKOFF, SwingAhead, limit_qps, near
 from brachio.exceptions import SolveFailed
 from brachio.line import Line, Sphere
 from brachio.robot import Robot
+from brachio.controllers.recovery import posture_guess
+from brachio.travel import hanging_pose
 
 LINE = Line.regular(1.0, 4)
 ROBOT = Robot(RobotParams.paper())
@@ -78,3 +80,27 @@ def test_the_spheres_near_are_those_the_body_can_reach_in_the_grips_frame():
     (near,) = near_obstacles(line, np.array([0.5, 0.0]), robot)
     assert (near.x, near.y, near.radius) == (2.7, 0.0, 0.3)
     assert near_obstacles(line, np.array([0.3, 0.0]), robot) == ()
+
+
+def test_with_a_posture_the_plan_starts_from_the_posture_guess_and_restarts_from_zero_torques():
+    """The first SQP iteration starts from the arms' V at the target (posture_guess on the predicted catch);
+    after two failed refinements in a row the plan restarts from zero torques, not from the posture again."""
+    settings = BrachiateSettings()
+    arrival = np.array([-np.pi / 3, 2 * np.pi / 3, -np.pi / 6, 0.0, 0.0, 0.0])
+    gains = (settings.recover_stiffness, settings.recover_gain)
+    ahead = SwingAhead(LINE, settings.nmpc, settings.knots, settings.qp_max_iter, settings.active_set_max, posture=gains)
+    ahead.refine(ROBOT, arrival, 2)  # builds the NMPC
+    solve, starts = ahead.nmpc.solve, []
+
+    def recording(x0, us, **kwargs):
+        starts.append(None if us is None else np.array(us))
+        return solve(x0, us, **kwargs)
+
+    expected = posture_guess(ROBOT, ahead.x0, hanging_pose(ROBOT.params, (1.0, 0.0)), settings.knots, settings.nmpc.dt, *gains)
+    ahead.forget()
+    ahead.nmpc.solve = recording
+    ahead.refine(ROBOT, arrival, 2)
+    np.testing.assert_array_equal(starts[0], expected)
+    ahead.us, ahead.failures = None, 2  # as after two failed refinements in a row
+    ahead.refine(ROBOT, arrival, 2)
+    assert starts[1] is None  # zero torques
