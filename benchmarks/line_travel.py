@@ -121,6 +121,7 @@ def main() -> None:
     parser.add_argument("--no-regular", action="store_true", help="skip line-regular")
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--spheres", type=int, default=0, help="line-sphere and line-spheres seeds 0..N-1 (issue: 10)")
+    parser.add_argument("--first-sphere", type=int, default=0, help="line-spheres seeds from this one (line-sphere only from 0)")
     parser.add_argument("--set", default="", help="BrachiateSettings fields, FIELD=VALUE,...")
     parser.add_argument("--json", default="line_travel.json")
     args = parser.parse_args()
@@ -130,8 +131,9 @@ def main() -> None:
     runs += [replace(line_run("line-irregular", seed=s), name=f"line-irregular-{s}") for s in seeds]
     runs += [random_robot_run(s) for s in range(args.robots)]
     if args.spheres:
-        runs += [line_run("line-sphere")]
-        runs += [replace(line_run("line-spheres", seed=s), name=f"line-spheres-{s}") for s in range(args.spheres)]
+        runs += [line_run("line-sphere")] if args.first_sphere == 0 else []
+        spheres = range(args.first_sphere, args.first_sphere + args.spheres)
+        runs += [replace(line_run("line-spheres", seed=s), name=f"line-spheres-{s}") for s in spheres]
     rows = []
     print(f"{'run':24s} catches misses consec  dist[m]   cot  fallbacks  call CPU med/p99/max [ms]  wall med/p99 [ms]  max|θ| limits  clearance [m]")
     for run in runs:

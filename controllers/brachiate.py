@@ -106,6 +106,7 @@ class Brachiate(Controller):
         self._failures, self._replan = 0, False  # failed solves in a row; plan cold at the next call
         self._clearance = None  # (robot, spheres, their Clearance) of the recovery's push off the spheres
         self._failed_here, self._turns = False, None  # a swing from this grip ran out or failed; the pumping's turns
+        self._failures_here = 0  # the swing's horizons run out and recoveries entered, since the catch
         self._loose = False  # a plan of this swing arrived off the capture circle: the arrival's margin in place of its band
 
     def reset(self, x0: np.ndarray | None = None) -> None:
@@ -117,6 +118,7 @@ class Brachiate(Controller):
         self._moved = False  # no call yet: the first plan starts at rest
         self._failures, self._replan = 0, False
         self._failed_here, self._turns = False, None
+        self._failures_here = 0
         self._loose = False
         self.ahead.forget()
 
@@ -133,6 +135,7 @@ class Brachiate(Controller):
         self._extended = self._failures = 0
         self._plan_now = True
         self._failed_here, self._turns = False, None
+        self._failures_here = 0
         self._loose = False
 
     @property
@@ -199,6 +202,7 @@ class Brachiate(Controller):
                 self._us = None
                 self.ahead.forget()
                 self._failed_here = True
+                self._failures_here += 1
             warm = self._us is not None  # from the plan made ahead
             if not warm:
                 if self._pump_now(t, x, nxt):  # a failed swing under a sphere: energy first (controllers/pump.py)
@@ -301,7 +305,7 @@ class Brachiate(Controller):
         s = self.settings
         # The band about straight down, or, once a plan of this swing has arrived off the capture circle, the margin
         # off the swing arm in its place (docs/line.md, sixth session).
-        plain = self._failed_here and s.plain_after_failure
+        plain = s.plain_after_failure and self._failures_here >= s.plain_after
         width, body = (None, s.arrival_margin) if self._loose and not plain else (s.arrival_width, None)
         add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body)
         # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
@@ -374,6 +378,7 @@ class Brachiate(Controller):
         s = self.settings
         self._plan_now, self._us, self._arrival = True, None, None
         self._failed_here = True  # a swing from this grip has failed: past a sphere, pump before the next plan
+        self._failures_here += self._info.get("phase") != "recover"  # a recovery entered
         self.ahead.forget()
         self._info = {"phase": "recover", "status": status, "cost": math.nan, "horizon": 0, "retries": self.retries,
                       "fallback": True}  # fmt: skip

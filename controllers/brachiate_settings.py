@@ -138,6 +138,8 @@ class BrachiateSettings:
         plain_after_failure: Once a swing from the grip has run out or failed into the recovery, plan it (until
             the next catch) without ``under_line_shoulder``'s row and ``arrival_margin``'s switch, as without
             them: from such states they left no plan on some lines (docs/line.md, sixth session).
+        plain_after: With ``plain_after_failure``, the failures of a swing from the grip (horizons run out, or
+            recoveries entered) before its retries are planned so; 1: from the first.
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
@@ -179,6 +181,7 @@ class BrachiateSettings:
     under_line_shoulder: bool = False
     under_line_window: float | None = None
     plain_after_failure: bool = False
+    plain_after: int = 1
     replan_after: int | None = None
     push_off: PushOff | None = PushOff()
     pump: Pump | None = Pump()
@@ -225,6 +228,8 @@ class BrachiateSettings:
                 raise ParamsError(name, getattr(self, name), "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):
             raise ParamsError("under_line_depth", self.under_line_depth, "must be a finite number >= 0 [m]")
+        if not (isinstance(self.plain_after, int) and not isinstance(self.plain_after, bool) and self.plain_after >= 1):
+            raise ParamsError("plain_after", self.plain_after, "must be an integer >= 1")
         if self.replan_after is not None and not (isinstance(self.replan_after, int) and self.replan_after >= 1):
             raise ParamsError("replan_after", self.replan_after, "must be an integer >= 1 or None")
         if not (isinstance(self.max_extensions, int) and self.max_extensions >= 0):

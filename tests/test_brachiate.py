@@ -265,19 +265,22 @@ def test_once_a_converged_plan_arrives_off_the_capture_circle_the_swing_bounds_t
 
 
 def test_after_a_swing_from_the_grip_ran_out_its_retry_is_planned_without_the_shoulders_row():
-    """The first plan bounds the shoulder under the line; once the swing has run out, the retry plans without it
-    (plain_after_failure), and with plain_after_failure off it keeps it."""
-    for plain, shoulder in ((True, None), (False, 1.0)):
-        settings = replace(UNHURRIED, swing_time=0.1, min_horizon=2, extend_radius=0.0, under_line_shoulder=True, plain_after_failure=plain)
+    """The first plan bounds the shoulder under the line; once the swing has run out ``plain_after`` times, its
+    retries plan without it (plain_after_failure), and with plain_after_failure off they keep it."""
+    for plain, after, shoulders in ((True, 1, (None, None)), (True, 2, (1.0, None)), (False, 1, (1.0, 1.0))):
+        settings = replace(UNHURRIED, swing_time=0.1, min_horizon=2, extend_radius=0.0, under_line_shoulder=True,
+                           plain_after_failure=plain, plain_after=after)  # fmt: skip
         gait, _ = _gait(settings)
         x = start_state(PARAMS, LINE)
         bound = lambda: next(c for c in gait.nmpc.problem.constraints if c.name == "hand_under_line")  # noqa: E731
         gait(0.0, x)
         assert bound().shoulder == 1.0
-        for k in range(1, 6):
-            gait(0.02 * k, x)
-        assert gait.step_info()["phase"] == "plan" and gait.retries == 1
-        assert bound().shoulder == shoulder
+        t = 0.0
+        for retries, shoulder in enumerate(shoulders, start=1):
+            while gait.retries < retries:
+                t += 0.02
+                gait(t, x)
+            assert gait.step_info()["phase"] == "plan" and bound().shoulder == shoulder, (plain, after, retries)
 
 
 def test_a_swing_past_a_sphere_that_ran_out_is_pumped_until_the_grip_turns_back_then_planned_again():

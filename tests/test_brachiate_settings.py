@@ -13,7 +13,7 @@ from brachio.controllers.brachiate_settings import BrachiateSettings
      ("recover_gain", -1.0), ("recover_stiffness", float("inf")), ("recover_deceleration", 0.0),
      ("recover_inset", -0.1), ("arrival_width", 2.0), ("under_line_skip", -1), ("replan_after", 0),
      ("under_line_depth", -0.01), ("under_line_depth", float("nan")), ("under_line_ramp", 0), ("under_line_shoulder", 1),
-     ("arrival_margin", 0.0), ("arrival_margin", 2.0), ("arrival_miss", -0.01), ("plain_after_failure", 1)],
+     ("arrival_margin", 0.0), ("arrival_margin", 2.0), ("arrival_miss", -0.01), ("plain_after_failure", 1), ("plain_after", 0), ("plain_after", True), ("plain_after", 1.5)],
 )
 def test_bad_gait_settings_are_refused_by_name(field, value):
     """Each setting is checked, and the error names it and its value."""
