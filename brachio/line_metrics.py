@@ -8,6 +8,10 @@ robot's parameters for the masses and the joint friction:
   (positive mechanical work only: a motor that brakes gets nothing back);
 - ``friction_loss`` [J]: :math:`\int \sum_i b_i\dot\theta_i^2\,dt` over the three joints;
 - ``impact_loss`` [J]: the kinetic energy lost at the catches;
+- ``catches``: the catches onto a grasp beyond every one reached before (``repeat_catches``
+  the others: a free hand swinging back onto a grasp behind, as at the line's end, where
+  the gait holds still, and a catch back onto one passed); ``consecutive_catches``: the
+  longest run of such catches with no miss and no repeat catch between;
 - ``distance`` [m]: the grip's x travelled from the start; ``cot``:
   ``work / (m g distance)``, the dimensionless cost of transport (inf for no distance).
 
@@ -36,8 +40,9 @@ def summarize_travel(trajectory: Trajectory, params: RobotParams) -> dict[str, A
     """The line summary of a travel run (see the module docstring for each figure).
 
     Returns:
-        A JSON-ready mapping: ``catches``, ``misses``, ``consecutive_catches`` (the
-        longest run of catches with no miss between), ``distance`` [m], ``duration``
+        A JSON-ready mapping: ``catches`` (onto new grasps), ``repeat_catches``, ``misses``,
+        ``consecutive_catches`` (the longest run of catches onto new grasps with nothing else
+        between), ``distance`` [m], ``duration``
         [s], ``mean_speed`` [m/s], ``work`` [J], ``friction_loss`` [J], ``impact_loss``
         [J], ``cot``, ``fallbacks`` and ``swings`` (per swing: ``start``, ``duration``
         [s], ``work`` [J], ``impact_loss`` [J], ``peak_torque`` [N·m], ``grasp``).
@@ -47,9 +52,14 @@ def summarize_travel(trajectory: Trajectory, params: RobotParams) -> dict[str, A
     damping = np.array([link.damping for link in params.links])
     friction = (damping * v**2).sum(axis=1)
     catches = [e for e in trajectory.events if e["kind"] == "catch"]
-    longest = run = 0
+    longest = run = forward = 0
+    farthest = int(trajectory.grasp[0]) if len(trajectory.grasp) else 0
     for event in trajectory.events:
-        run = run + 1 if event["kind"] == "catch" else 0
+        ahead = event["kind"] == "catch" and int(event["grasp"]) > farthest
+        if ahead:
+            farthest = int(event["grasp"])
+        forward += ahead
+        run = run + 1 if ahead else 0
         longest = max(longest, run)
     grip_x = trajectory.grip[:, 0] if trajectory.grip is not None else np.zeros(len(trajectory.t))
     distance = float(grip_x[-1] - grip_x[0])
@@ -71,7 +81,8 @@ def summarize_travel(trajectory: Trajectory, params: RobotParams) -> dict[str, A
         )
     fallback = trajectory.stats.get("fallback")
     return {
-        "catches": len(catches),
+        "catches": forward,
+        "repeat_catches": len(catches) - forward,
         "misses": len(trajectory.events) - len(catches),
         "consecutive_catches": longest,
         "distance": distance,

@@ -36,7 +36,7 @@ cold plan from a moving state starts from the recovery's brake along its own rol
 the prediction's bounds), the motors brake and push back until one is, and push the links
 away from the spheres near (:mod:`~controllers.push_off`). Once a swing past a sphere has
 failed, the gait pumps the grip's swing before it plans again (:mod:`~controllers.pump`). Past the last
-grasp point the layer applies no torque. Every swing plan keeps the hand under the line, by a
+grasp point the layer brakes the motors (the recovery's brake). Every swing plan keeps the hand under the line, by a
 depth mid-swing (``under_line_skip``, ``under_line_depth``: :mod:`controllers.under_line`; not on a
 line with spheres), and, as an option, the shoulder with it (``under_line_shoulder``). The arrival keeps
 the body in a band about straight down (:mod:`controllers.arrival`); an option (``arrival_margin``)
@@ -67,7 +67,7 @@ from .nmpc import NMPC
 from .pump import PumpTurns
 from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
-from .under_line import HandUnderLine
+from .under_line import HandUnderLine, bounded_here
 
 
 class Brachiate(Controller):
@@ -98,7 +98,7 @@ class Brachiate(Controller):
         self.ahead = SwingAhead(
             line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
             None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
-            (s.recover_stiffness, s.recover_gain) if s.posture_guess else None,
+            (s.recover_stiffness, s.recover_gain) if s.posture_guess else None, s.under_line_spheres,
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
@@ -183,8 +183,12 @@ class Brachiate(Controller):
     def _control(self, t: float, x: np.ndarray, deadline: Deadline) -> np.ndarray:
         nxt = self.target_grasp
         if nxt is None:
+            # Past the last grasp point: brake the motors and keep their joints within the limits. With zero
+            # torques the free arm swung on through its bound (line-spheres seed 3: θ2 to 7.8 rad, docs/line.md
+            # seventh session).
             self._info = {"phase": "hold", "retries": self.retries, "horizon": 0}
-            return np.zeros(self.grip.robot.nu)
+            s = self.settings
+            return brake_and_return(self.grip.robot, x, s.recover_inset, s.recover_stiffness, s.recover_gain)
         if self._us is not None and self._us.shape[0] < 1 and not self._plan_now and self._near(x, nxt):
             # The horizon ran out a little short of the capture circle: a short extension.
             self.extensions += 1
@@ -311,7 +315,7 @@ class Brachiate(Controller):
         # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
         # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
         # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session).
-        if self.settings.under_line_skip is not None and not self.line.obstacles:
+        if s.under_line_skip is not None and bounded_here(self.line, settings.obstacles, s.under_line_spheres):
             # The depth's ramps in the swing's knots; none in an extension past the arrival.
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])

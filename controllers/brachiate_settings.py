@@ -114,6 +114,12 @@ class BrachiateSettings:
             (:func:`~controllers.recovery.brake_guess`) rather than from zero torques. (The next
             swing's plan starts from zero torques: from the brake, line-regular made 9 catches,
             docs/line.md fourth session.)
+        posture_guess: Start the plan of the next swing (:class:`~controllers.swing_ahead.SwingAhead`) from
+            torques that ramp the motors' joints to the arms' V at its grasp point
+            (:func:`~controllers.recovery.posture_guess`, gains ``recover_stiffness`` and ``recover_gain``)
+            rather than from zero torques; a plan that restarts after failures restarts from zero torques.
+            From zero torques the plans of short spacings folded the swing arm back onto the support arm
+            under the shoulder's row (docs/line.md, seventh session).
         replan_after: Failed tracking solves in a row (each met by the plan so far) after which
             the next call plans the swing again cold; a failed first call of a swing (from the
             plan made ahead) is then met so at once. None (the default): the plan so far until
@@ -140,6 +146,8 @@ class BrachiateSettings:
             them: from such states they left no plan on some lines (docs/line.md, sixth session).
         plain_after: With ``plain_after_failure``, the failures of a swing from the grip (horizons run out, or
             recoveries entered) before its retries are planned so; 1: from the first.
+        under_line_spheres: On a line with spheres, keep ``under_line_skip``'s bound (and the shoulder's row) in
+            the swings with no sphere near the grip; False: no such bound on a line with spheres.
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
@@ -180,6 +188,7 @@ class BrachiateSettings:
     under_line_ramp: int = 15
     under_line_shoulder: bool = False
     under_line_window: float | None = None
+    under_line_spheres: bool = False
     plain_after_failure: bool = False
     plain_after: int = 1
     replan_after: int | None = None
@@ -223,7 +232,7 @@ class BrachiateSettings:
         if self.under_line_window is not None and not (isinstance(self.under_line_window, (int, float))
                                                        and math.isfinite(self.under_line_window) and self.under_line_window > 0):  # fmt: skip
             raise ParamsError("under_line_window", self.under_line_window, "must be a number > 0 [m] or None")
-        for name in ("under_line_shoulder", "plain_after_failure"):
+        for name in ("under_line_shoulder", "plain_after_failure", "under_line_spheres"):
             if not isinstance(getattr(self, name), bool):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):

@@ -30,7 +30,7 @@ from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
 from .recovery import posture_guess
-from .under_line import HandUnderLine
+from .under_line import HandUnderLine, bounded_here
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
@@ -106,6 +106,8 @@ class SwingAhead:
             A plan that restarts after two failed refinements restarts from zero torques: the posture is an
             ansatz in the actuated joints only, and with the grip swinging its own way it can leave the hand
             over the line, where the first QPs fail (line-irregular seed 8, robot-1).
+        under_line_spheres: On a line with spheres, the bound ``under_line`` in the swings with no sphere near
+            (:func:`~controllers.under_line.bounded_here`).
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -121,9 +123,10 @@ class SwingAhead:
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
         arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
-        posture: tuple[float, float] | None = None,
+        posture: tuple[float, float] | None = None, under_line_spheres: bool = False,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots, self.under_line, self.posture = line, settings, knots, under_line, posture
+        self.under_line_spheres = under_line_spheres
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
@@ -213,8 +216,8 @@ class SwingAhead:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
         width, deceleration = self.arrival
         add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
-        # The predicted grip is the grasp point itself, on the line; no bound on a line with spheres (Brachiate).
-        if self.under_line is not None and not self.line.obstacles:
+        # The predicted grip is the grasp point itself, on the line; on a line with spheres as Brachiate decides.
+        if self.under_line is not None and bounded_here(self.line, self.nmpc.settings.obstacles, self.under_line_spheres):
             skip, depth, ramp, shoulder, window = self.under_line
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing
             self.nmpc.problem.constraints.append(

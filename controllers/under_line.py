@@ -153,4 +153,11 @@ class HandUnderLine(FixedBounds):
                 rows[s:, 1, 1] = -self.shoulder * np.cos(data.xs[1 + s :, 0])
 
 
-__all__ = ["HandUnderLine", "support_length"]
+def bounded_here(line: "Line", near: tuple, spheres_too: bool) -> bool:
+    """Whether a swing plan takes the bound: always on a line without spheres; on one with spheres only with
+    ``spheres_too`` and no sphere ``near`` the swing's grip (with their clearances the bound took line-sphere's
+    hand 0.48 m into its sphere, ``docs/line.md`` fifth session)."""
+    return not line.obstacles or (spheres_too and not near)
+
+
+__all__ = ["HandUnderLine", "bounded_here", "support_length"]

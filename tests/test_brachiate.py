@@ -335,3 +335,19 @@ def test_no_plan_is_tried_with_the_shoulder_over_the_line_behind_the_grip_and_fa
     u = gait(0.0, falling)
     assert gait.step_info()["phase"] == "recover" and gait.step_info()["fallback"]
     assert np.all(np.abs(u) <= gait.grip.robot.tau_max)
+
+
+def test_past_the_last_grasp_point_the_gait_brakes_the_motors_and_pushes_their_joints_back_inside():
+    """Held at the last grasp there is no swing: the torques are the recovery's brake, zero at rest inside the
+    limits, and against a swing arm turning past its bound they push it back (not zero torques)."""
+    from brachio.controllers.recovery import brake_and_return
+
+    gait, plant = _gait(grasp=LINE.count - 1)
+    settings = gait.settings
+    at_rest = np.array([-np.pi / 2, 0.3, 0.1, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(gait(0.0, at_rest), 0.0, atol=1e-12)
+    assert gait.step_info()["phase"] == "hold"
+    past = np.array([-np.pi / 2, 3.1, 0.1, 0.0, 4.0, 0.0])
+    u = gait(0.02, past)
+    np.testing.assert_array_equal(u, brake_and_return(plant.robot, past, settings.recover_inset, settings.recover_stiffness, settings.recover_gain))
+    assert u[0] < -10.0

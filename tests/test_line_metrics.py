@@ -45,6 +45,17 @@ def test_catches_misses_and_swings_are_counted():
     assert swing["duration"] == 0.5 and swing["work"] == pytest.approx(3.0) and swing["peak_torque"] == 4.0
 
 
+def test_a_catch_onto_a_grasp_reached_before_is_a_repeat_and_breaks_the_run():
+    """From grasp 1: 2, 3, back onto 2, 3 again, 4, 5: catches onto new grasps 2, 3, 4, 5; repeats 2 and 3; the longest run 2."""
+    trajectory = _trajectory()
+    trajectory.grasp[:] = 1
+    catch = {"kind": "catch", "hand": 0, "hand_speed": 0.2, "energy_lost": 0.1}
+    trajectory.events = [dict(catch, time=0.1 * (i + 1), grasp=g) for i, g in enumerate((2, 3, 2, 3, 4, 5))]
+    summary = summarize_travel(trajectory, RobotParams.paper())
+    assert (summary["catches"], summary["repeat_catches"], summary["misses"], summary["consecutive_catches"]) == (4, 2, 0, 2)
+    assert len(summary["swings"]) == 6
+
+
 def test_no_distance_is_an_infinite_cost_of_transport():
     """A run that does not move has cot = inf."""
     trajectory = _trajectory()
