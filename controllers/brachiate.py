@@ -58,6 +58,7 @@ from brachio.collision import Clearance
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
+from brachio.travel import hanging_pose
 
 from .arrival import SUPPORT, add_arrival
 from .brachiate_settings import BrachiateSettings
@@ -65,7 +66,7 @@ from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC
 from .pump import PumpTurns
-from .recovery import brake_and_return, brake_guess, plannable, wrap_passive
+from .recovery import brake_and_return, brake_guess, plannable, posture_guess, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
 from .under_line import HandUnderLine, bounded_here
 
@@ -214,8 +215,12 @@ class Brachiate(Controller):
                 if not self._plannable(x):  # a cold plan would be infeasible: not tried
                     return self._recover(x, "fallback: state outside what a plan can keep within the limits")
                 iterations = self.settings.nmpc.max_iterations
-                if self.settings.brake_guess and self._moved:  # the run's first plan, at rest, from zero torques
-                    s = self.settings
+                s = self.settings
+                if s.posture_guess and self._moved and self._failures_here == 0:
+                    # A swing's first plan from the catch, not made ahead: from the posture, as SwingAhead's.
+                    q_final = hanging_pose(self.grip.robot.params, self.grip.target(nxt))
+                    self._us = posture_guess(self.grip.robot, x, q_final, s.knots, s.nmpc.dt, s.recover_stiffness, s.recover_gain)
+                elif s.brake_guess and self._moved:  # the run's first plan, at rest, from zero torques
                     self._us = brake_guess(self.grip.robot, x, s.knots, s.nmpc.dt, s.recover_inset, s.recover_stiffness, s.recover_gain)
             self._plan_now = False
             u = self._solve(x, nxt, self.settings.knots, iterations, "plan", deadline, guess_fallback=warm)

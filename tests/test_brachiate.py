@@ -235,16 +235,17 @@ def test_a_failed_first_call_from_the_plan_made_ahead_applies_it_and_the_next_ca
 
 
 
-def test_every_swing_plan_keeps_the_hand_under_the_line_but_not_on_a_line_with_spheres():
+def test_every_swing_plan_keeps_the_hand_and_the_shoulder_under_the_line_but_not_on_a_line_with_spheres():
     """The default bound (controllers/under_line.py) is a row of the swing's problem, with the depth ramped from
-    the swing's start; a line with spheres plans without it (docs/line.md, fifth session)."""
+    the swing's start, and the shoulder's row at the support arm's length; a line with spheres plans without it
+    (docs/line.md, fifth session)."""
     for line, bounded in ((LINE, True), (replace(LINE, obstacles=(Sphere(2.5, 0.0, 0.2),)), False)):
         gait, _ = _gait(UNHURRIED, line=line)
         gait(0.0, start_state(PARAMS, line))
         rows = [c for c in gait.nmpc.problem.constraints if c.name == "hand_under_line"]
         assert len(rows) == int(bounded)
         if bounded:
-            assert rows[0].skip == 3 and rows[0].depth == 0.1 and rows[0].elapsed == 0 and rows[0].shoulder is None
+            assert rows[0].skip == 3 and rows[0].depth == 0.1 and rows[0].elapsed == 0 and rows[0].shoulder == 1.0
 
 
 def test_once_a_converged_plan_arrives_off_the_capture_circle_the_swing_bounds_the_body_off_the_swing_arm():

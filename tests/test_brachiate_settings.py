@@ -21,9 +21,12 @@ def test_bad_gait_settings_are_refused_by_name(field, value):
         BrachiateSettings(**{field: value})
 
 
-def test_the_defaults_plan_a_one_second_swing_of_fifty_knots_with_the_hand_under_the_line_and_no_replan():
+def test_the_defaults_plan_a_one_second_swing_of_fifty_knots_with_the_hand_and_shoulder_under_the_line_and_no_replan():
+    """The line runs' settings (docs/line.md, seventh session): the shoulder's row, the arrival's switch after a
+    converged plan off the capture circle, retries without them after two failures, the posture guess."""
     settings = BrachiateSettings()
-    assert settings.knots == 50 and settings.replan_after is None and settings.brake_guess
+    assert settings.knots == 50 and settings.replan_after is None and settings.brake_guess and settings.posture_guess
     assert settings.under_line_skip == 3 and settings.under_line_depth == 0.1 and settings.under_line_ramp == 15
-    assert settings.under_line_window is None and not settings.under_line_shoulder and not settings.plain_after_failure
-    assert settings.arrival_width == 1.3 and settings.arrival_margin is None and settings.arrival_miss == 0.015
+    assert settings.under_line_window is None and settings.under_line_shoulder and not settings.under_line_spheres
+    assert settings.plain_after_failure and settings.plain_after == 2
+    assert settings.arrival_width == 1.3 and settings.arrival_margin == 0.27 and settings.arrival_miss == 0.015
