@@ -133,6 +133,27 @@ class BodyOffSwingArm(FixedBounds):
             out[start, 1 + BODY] = sign
 
 
+class ShoulderUnderLine(FixedBounds):
+    r"""The shoulder under the line at the last knot, :math:`-\pi \le \theta_1 \le 0`: the support arm below
+    the grip (on the line), so that the catch leaves the next root's support arm below it too (its grip on
+    the line at the same height). The under-line rows (:mod:`controllers.under_line`) bound the shoulder at
+    every knot; this is the arrival's share of them, for a line with spheres, where those rows are off.
+    """
+
+    name = "arrival_shoulder"
+    terminal = True
+
+    def __init__(self) -> None:
+        self._lower, self._upper = _read_only(-math.pi, 0.0)
+
+    def fill(self, data: "HorizonData", out: np.ndarray, start: int, jacobians: bool) -> None:
+        """The row θ1 at knot N and, with ``jacobians``, its gradient (1 at θ1)."""
+        out[start, 0] = data.xs[-1][SUPPORT]
+        if jacobians:
+            out[start, 1:] = 0.0
+            out[start, 1 + SUPPORT] = 1.0
+
+
 class StoppableArrival(FixedBounds):
     r"""Each actuated joint able to stop within its bounds less ``margin`` at ``deceleration``, at the last knot.
 
@@ -171,17 +192,20 @@ class StoppableArrival(FixedBounds):
 
 def add_arrival(
     problem: "HorizonProblem", width: float | None, margin: float = 0.0, deceleration: float | None = None,
-    body_margin: float | None = None,
+    body_margin: float | None = None, shoulder: bool = False,
 ) -> None:  # fmt: skip
     """Append the arrival's constraints to ``problem``'s: an :class:`ArrivalPosture` of ``width``
-    (none when None), a :class:`BodyOffSwingArm` of ``body_margin`` (none when None) and a
-    :class:`StoppableArrival` at ``deceleration`` (none when None)."""
+    (none when None), a :class:`BodyOffSwingArm` of ``body_margin`` (none when None), a
+    :class:`ShoulderUnderLine` with ``shoulder`` and a :class:`StoppableArrival` at ``deceleration``
+    (none when None)."""
     if width is not None:
         problem.constraints.append(ArrivalPosture(width))
     if body_margin is not None:
         problem.constraints.append(BodyOffSwingArm(body_margin))
+    if shoulder:
+        problem.constraints.append(ShoulderUnderLine())
     if deceleration is not None:
         problem.constraints.append(StoppableArrival(problem.robot, margin, deceleration))
 
 
-__all__ = ["ArrivalPosture", "BodyOffSwingArm", "StoppableArrival", "add_arrival"]
+__all__ = ["ArrivalPosture", "BodyOffSwingArm", "ShoulderUnderLine", "StoppableArrival", "add_arrival"]

@@ -99,7 +99,7 @@ class Brachiate(Controller):
         self.ahead = SwingAhead(
             line, s.nmpc, s.knots, s.qp_max_iter, s.active_set_max, (s.arrival_width, s.recover_deceleration),
             None if s.under_line_skip is None else (s.under_line_skip, s.under_line_depth, s.under_line_ramp, s.under_line_shoulder, s.under_line_window),
-            (s.recover_stiffness, s.recover_gain) if s.posture_guess else None, s.under_line_spheres,
+            (s.recover_stiffness, s.recover_gain) if s.posture_guess else None, s.under_line_spheres, s.arrival_shoulder,
         )
         self._arrival: np.ndarray | None = None  # the current plan's last state
         self._timed = False
@@ -316,11 +316,13 @@ class Brachiate(Controller):
         # off the swing arm in its place (docs/line.md, sixth session).
         plain = s.plain_after_failure and self._failures_here >= s.plain_after
         width, body = (None, s.arrival_margin) if self._loose and not plain else (s.arrival_width, None)
-        add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body)
         # The line's height in the grip's frame (the grip is up to the capture radius off it). Not on a line with
         # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
-        # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session).
-        if s.under_line_skip is not None and bounded_here(self.line, settings.obstacles, s.under_line_spheres):
+        # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session); there, the shoulder under
+        # the line at the arrival only (arrival_shoulder).
+        bounded = s.under_line_skip is not None and bounded_here(self.line, settings.obstacles, s.under_line_spheres)
+        add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body, s.arrival_shoulder and not (bounded or plain))
+        if bounded:
             # The depth's ramps in the swing's knots; none in an extension past the arrival.
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))
             height = self.line.y - float(self.grip.position[1])

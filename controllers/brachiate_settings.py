@@ -148,6 +148,9 @@ class BrachiateSettings:
             recoveries entered) before its retries are planned so; 1: from the first.
         under_line_spheres: On a line with spheres, keep ``under_line_skip``'s bound (and the shoulder's row) in
             the swings with no sphere near the grip; False: no such bound on a line with spheres.
+        arrival_shoulder: Where a swing plan has no under-line bound (a line with spheres), keep the shoulder
+            under the line at its last knot (:class:`~controllers.arrival.ShoulderUnderLine`), but in the retries
+            ``plain_after_failure`` plans without the shoulder's row.
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support
@@ -189,6 +192,7 @@ class BrachiateSettings:
     under_line_shoulder: bool = True
     under_line_window: float | None = None
     under_line_spheres: bool = False
+    arrival_shoulder: bool = False
     plain_after_failure: bool = True
     plain_after: int = 2
     replan_after: int | None = None
@@ -232,7 +236,7 @@ class BrachiateSettings:
         if self.under_line_window is not None and not (isinstance(self.under_line_window, (int, float))
                                                        and math.isfinite(self.under_line_window) and self.under_line_window > 0):  # fmt: skip
             raise ParamsError("under_line_window", self.under_line_window, "must be a number > 0 [m] or None")
-        for name in ("under_line_shoulder", "plain_after_failure", "under_line_spheres"):
+        for name in ("under_line_shoulder", "plain_after_failure", "under_line_spheres", "arrival_shoulder"):
             if not isinstance(getattr(self, name), bool):
                 raise ParamsError(name, getattr(self, name), "must be True or False")
         if not (isinstance(self.under_line_depth, (int, float)) and math.isfinite(self.under_line_depth) and self.under_line_depth >= 0):

@@ -108,6 +108,8 @@ class SwingAhead:
             over the line, where the first QPs fail (line-irregular seed 8, robot-1).
         under_line_spheres: On a line with spheres, the bound ``under_line`` in the swings with no sphere near
             (:func:`~controllers.under_line.bounded_here`).
+        arrival_shoulder: Where the plan has no such bound, the shoulder under the line at its last knot
+            (:class:`~controllers.arrival.ShoulderUnderLine`).
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -123,10 +125,10 @@ class SwingAhead:
     def __init__(
         self, line: Line, settings: NMPCSettings, knots: int, qp_max_iter: int, active_set_max: int | None = None,
         arrival: tuple[float | None, float | None] = (None, None), under_line: tuple[int, float, int, bool, float | None] | None = None,
-        posture: tuple[float, float] | None = None, under_line_spheres: bool = False,
+        posture: tuple[float, float] | None = None, under_line_spheres: bool = False, arrival_shoulder: bool = False,
     ) -> None:  # fmt: skip
         self.line, self.settings, self.knots, self.under_line, self.posture = line, settings, knots, under_line, posture
-        self.under_line_spheres = under_line_spheres
+        self.under_line_spheres, self.arrival_shoulder = under_line_spheres, arrival_shoulder
         self.qp_max_iter, self.active_set_max, self.arrival = qp_max_iter, active_set_max, arrival
         self._robots: dict = {}
         self.nmpc: NMPC | None = None
@@ -215,9 +217,10 @@ class SwingAhead:
     def _add_arrival(self) -> None:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
         width, deceleration = self.arrival
-        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration)
         # The predicted grip is the grasp point itself, on the line; on a line with spheres as Brachiate decides.
-        if self.under_line is not None and bounded_here(self.line, self.nmpc.settings.obstacles, self.under_line_spheres):
+        bounded = self.under_line is not None and bounded_here(self.line, self.nmpc.settings.obstacles, self.under_line_spheres)
+        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, shoulder=self.arrival_shoulder and not bounded)
+        if bounded:
             skip, depth, ramp, shoulder, window = self.under_line
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing
             self.nmpc.problem.constraints.append(

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brachio import ParamsError, RobotParams
-from brachio.controllers.arrival import ArrivalPosture, BodyOffSwingArm, StoppableArrival, add_arrival
+from brachio.controllers.arrival import ArrivalPosture, BodyOffSwingArm, ShoulderUnderLine, StoppableArrival, add_arrival
 from brachio.controllers.brachiate import BrachiateSettings
 from brachio.controllers.nmpc import NMPC
 from brachio.reroot import reroot_angles
@@ -118,3 +118,16 @@ def test_the_body_row_and_its_gradient_at_the_last_knot():
 def test_a_body_margin_outside_zero_to_half_pi_is_refused_by_name(margin):
     with pytest.raises(ParamsError, match="arrival_margin"):
         BodyOffSwingArm(margin)
+
+
+def test_the_shoulder_row_is_the_grip_angle_at_the_last_knot_between_minus_pi_and_zero():
+    """θ1 at knot N within [−π, 0] (the shoulder under the grip's line), gradient 1 at θ1; appended by add_arrival."""
+    term = ShoulderUnderLine()
+    assert term.terminal and term.size == 1 and (term.lower[0], term.upper[0]) == (-np.pi, 0.0)
+    nmpc = NMPC(ROBOT, replace(BrachiateSettings().nmpc, horizon=10, target=(1.0, 0.0)))
+    data = nmpc.problem.rollout(X0, np.full((10, 2), 3.0), derivatives=True)
+    rows = np.full((1, 1 + 6 + 2), np.nan)
+    term.fill(data, rows, 0, True)
+    np.testing.assert_array_equal(rows[0], [data.xs[-1][0], 1, 0, 0, 0, 0, 0, 0, 0])
+    add_arrival(nmpc.problem, None, shoulder=True)
+    assert [c.name for c in nmpc.problem.constraints][-1] == "arrival_shoulder"
