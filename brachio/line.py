@@ -210,6 +210,11 @@ class Line:
         """Planar position (x, y) [m] of grasp point ``index``."""
         return np.array([self.grasps[index], self.y])
 
+    def spheres_between(self, first: int, second: int) -> bool:
+        """Whether a sphere's centre lies strictly between grasp points ``first`` and ``second`` (a swing past it)."""
+        low, high = sorted((self.grasps[first], self.grasps[second]))
+        return any(low < sphere.x < high for sphere in self.obstacles)
+
     def check_reachable(self, params: RobotParams) -> None:
         """Check that the robot's two arms can span every spacing of the line.
 

@@ -243,7 +243,7 @@ class Brachiate(Controller):
         if pump is None or not self._failed_here:
             return False
         here, there = float(self.grip.position[0]), float(self.line.point(grasp)[0])
-        if not any(min(here, there) < sphere.x < max(here, there) for sphere in self.line.obstacles):
+        if not self.line.spheres_between(self.grip.grasp, grasp):
             return False
         if self._turns is None:
             if self._nearest(x) < (0.0 if self.settings.push_off is None else self.settings.push_off.reach):
@@ -321,7 +321,8 @@ class Brachiate(Controller):
         # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session); there, the shoulder under
         # the line at the arrival only (arrival_shoulder).
         bounded = s.under_line_skip is not None and bounded_here(self.line, settings.obstacles, s.under_line_spheres)
-        add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body, s.arrival_shoulder and not (bounded or plain))
+        shoulder = s.arrival_shoulder and not (bounded or plain or self.line.spheres_between(self.grip.grasp, grasp))
+        add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body, shoulder)
         if bounded:
             # The depth's ramps in the swing's knots; none in an extension past the arrival.
             depth, elapsed = (0.0, 0) if phase == "extend" else (s.under_line_depth, max(s.knots - horizon, 0))

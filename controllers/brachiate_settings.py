@@ -148,9 +148,10 @@ class BrachiateSettings:
             recoveries entered) before its retries are planned so; 1: from the first.
         under_line_spheres: On a line with spheres, keep ``under_line_skip``'s bound (and the shoulder's row) in
             the swings with no sphere near the grip; False: no such bound on a line with spheres.
-        arrival_shoulder: Where a swing plan has no under-line bound (a line with spheres), keep the shoulder
-            under the line at its last knot (:class:`~controllers.arrival.ShoulderUnderLine`), but in the retries
-            ``plain_after_failure`` plans without the shoulder's row.
+        arrival_shoulder: Where a swing plan has no under-line bound (a line with spheres) and passes no
+            sphere, keep the shoulder under the line at its last knot (:class:`~controllers.arrival.ShoulderUnderLine`),
+            but in the retries ``plain_after_failure`` plans without the shoulder's row. In every swing it cost
+            line-spheres seed 0 its spheres (15.5 cm into one, 12 in a row; docs/obstacles.md, seventh session).
         under_line_window: σ [m]: the depth only round the grasp points other than the held one, in windows
             exp(−((x − g)/σ)²) of the hand's x; None: everywhere.
         under_line_shoulder: With ``under_line_skip``, keep the shoulder under the line too (the support

@@ -108,8 +108,8 @@ class SwingAhead:
             over the line, where the first QPs fail (line-irregular seed 8, robot-1).
         under_line_spheres: On a line with spheres, the bound ``under_line`` in the swings with no sphere near
             (:func:`~controllers.under_line.bounded_here`).
-        arrival_shoulder: Where the plan has no such bound, the shoulder under the line at its last knot
-            (:class:`~controllers.arrival.ShoulderUnderLine`).
+        arrival_shoulder: Where the plan has no such bound and passes no sphere, the shoulder under the line
+            at its last knot (:class:`~controllers.arrival.ShoulderUnderLine`).
 
     Attributes:
         grasp: The grasp point the planned swing goes to (the one after the catch), or None.
@@ -219,7 +219,8 @@ class SwingAhead:
         width, deceleration = self.arrival
         # The predicted grip is the grasp point itself, on the line; on a line with spheres as Brachiate decides.
         bounded = self.under_line is not None and bounded_here(self.line, self.nmpc.settings.obstacles, self.under_line_spheres)
-        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, shoulder=self.arrival_shoulder and not bounded)
+        shoulder = self.arrival_shoulder and not (bounded or self.line.spheres_between(self.grasp - 1, self.grasp))
+        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, shoulder=shoulder)
         if bounded:
             skip, depth, ramp, shoulder, window = self.under_line
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing

@@ -143,3 +143,11 @@ def test_a_sphere_the_arms_cannot_hold_around_is_refused_with_the_numbers():
     wide.check_passable(params, margin=0.01)  # 1.5 cm at best: a·√(1 − a²) ≤ 0.5 m for arms of 1 m
     with pytest.raises(ParamsError, match="0.0149 m from it, where 0.02 m"):
         wide.check_passable(params, margin=0.02)
+
+
+def test_a_sphere_is_between_two_grasp_points_when_its_centre_is_strictly_between_them():
+    """spheres_between(i, j): a swing from grasp i to grasp j passes a sphere (either order)."""
+    line = Line([0.0, 1.0, 2.5, 3.5], obstacles=[Sphere(1.75, 0.0, 0.3)])
+    assert line.spheres_between(1, 2) and line.spheres_between(2, 1)
+    assert not line.spheres_between(0, 1) and not line.spheres_between(2, 3)
+    assert not Line([0.0, 1.0]).spheres_between(0, 1)
