@@ -176,24 +176,26 @@ class SwingAhead:
         floating, other = self._models(robot)
         x0 = floating.catch(arrival[:3], arrival[3:]).x_after
         self.x0 = np.concatenate([wrap(x0[:3]), x0[3:]])
-        grip = self.line.point(catch_grasp)
-        settings = replace(
-            self.settings,
-            horizon=self.knots,
-            max_iterations=1,  # one SQP iteration a call: ~40 calls of a swing converge it many times over
-            target=tuple(self.line.point(target_grasp) - grip),
-            obstacles=near_obstacles(self.line, grip, other),
-        )
-        if self.nmpc is None:
-            self.nmpc = NMPC(other, settings)
+        # The problem depends on the robot and the catch's grasp only: built once for them, not at every call
+        # (NMPCSettings compare by identity, and a rebuild cost ~1.7 ms of a refinement's ~7, docs/line.md).
+        if self.nmpc is None or self.nmpc.robot is not other or self._built != catch_grasp:
+            grip = self.line.point(catch_grasp)
+            settings = replace(
+                self.settings,
+                horizon=self.knots,
+                max_iterations=1,  # one SQP iteration a call: ~40 calls of a swing converge it many times over
+                target=tuple(self.line.point(target_grasp) - grip),
+                obstacles=near_obstacles(self.line, grip, other),
+            )
+            if self.nmpc is None:
+                self.nmpc = NMPC(other, settings)
+            else:
+                if self.nmpc.robot is not other:
+                    self.nmpc.robot = other
+                self.nmpc.settings = settings
             limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
             self._add_arrival()
-        elif self.nmpc.robot is not other or self.nmpc.settings != settings or self._built != catch_grasp:  # each rebuilds the problem
-            if self.nmpc.robot is not other:
-                self.nmpc.robot = other
-            self.nmpc.settings = settings
-            limit_qps(self.nmpc, self.qp_max_iter, self.active_set_max)
-            self._add_arrival()
+        settings = self.nmpc.settings
         if self.us is None and self.posture is not None and not self._posed:
             # The plan's first start; its restarts after failures are from zero torques (docs/line.md, seventh session).
             self._posed = True
