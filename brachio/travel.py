@@ -118,10 +118,8 @@ def hanging_pose(params: RobotParams, hand: tuple[float, float] | np.ndarray) ->
     along = point / d
     a = (l1**2 - l2**2 + d**2) / (2 * d)  # along the chord from the grip towards the hand
     h = math.sqrt(max(l1**2 - a**2, 0.0))
-    normal = np.array([-along[1], along[0]])
-    shoulder = a * along + h * normal
-    if shoulder[1] > (a * along - h * normal)[1]:
-        shoulder = a * along - h * normal
+    base, offset = a * along, h * np.array([-along[1], along[0]])
+    shoulder = min(base + offset, base - offset, key=lambda crossing: crossing[1])  # the lower crossing
     theta1 = math.atan2(shoulder[1], shoulder[0])
     arm = point - shoulder
     theta2 = math.atan2(arm[1], arm[0]) - theta1

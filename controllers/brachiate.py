@@ -58,7 +58,6 @@ from brachio.collision import Clearance
 from brachio.exceptions import ParamsError, SolveFailed
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
-from brachio.travel import hanging_pose
 
 from .arrival import SUPPORT, add_arrival
 from .brachiate_settings import BrachiateSettings
@@ -66,9 +65,9 @@ from .budget import Deadline
 from .controller import Controller
 from .nmpc import NMPC
 from .pump import PumpTurns
-from .recovery import brake_and_return, brake_guess, plannable, posture_guess, wrap_passive
+from .recovery import brake_and_return, brake_guess, plannable, swing_guess, wrap_passive
 from .swing_ahead import SwingAhead, limit_qps, near_obstacles
-from .under_line import HandUnderLine, bounded_here
+from .under_line import HandUnderLine, swing_rows
 
 
 class Brachiate(Controller):
@@ -218,8 +217,7 @@ class Brachiate(Controller):
                 s = self.settings
                 if s.posture_guess and self._moved and self._failures_here == 0:
                     # A swing's first plan from the catch, not made ahead: from the posture, as SwingAhead's.
-                    q_final = hanging_pose(self.grip.robot.params, self.grip.target(nxt))
-                    self._us = posture_guess(self.grip.robot, x, q_final, s.knots, s.nmpc.dt, s.recover_stiffness, s.recover_gain)
+                    self._us = swing_guess(self.grip.robot, x, self.grip.target(nxt), s.knots, s.nmpc.dt, s.recover_stiffness, s.recover_gain)
                 elif s.brake_guess and self._moved:  # the run's first plan, at rest, from zero torques
                     self._us = brake_guess(self.grip.robot, x, s.knots, s.nmpc.dt, s.recover_inset, s.recover_stiffness, s.recover_gain)
             self._plan_now = False
@@ -320,8 +318,8 @@ class Brachiate(Controller):
         # spheres: with their clearances the bound took line-sphere's hand 0.48 m into its sphere, and off only
         # near them it cost line-spheres seed 0 its limits (docs/line.md, fifth session); there, the shoulder under
         # the line at the arrival only (arrival_shoulder).
-        bounded = s.under_line_skip is not None and bounded_here(self.line, settings.obstacles, s.under_line_spheres)
-        shoulder = s.arrival_shoulder and not (bounded or plain or self.line.spheres_between(self.grip.grasp, grasp))
+        bounded, shoulder = swing_rows(self.line, settings.obstacles, self.grip.grasp, grasp, s.under_line_skip is not None,
+                                       s.under_line_spheres, s.arrival_shoulder and not plain)  # fmt: skip
         add_arrival(self.nmpc.problem, width, s.nmpc.q_margin, s.recover_deceleration, body, shoulder)
         if bounded:
             # The depth's ramps in the swing's knots; none in an extension past the arrival.

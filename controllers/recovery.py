@@ -35,6 +35,7 @@ import numpy as np
 
 from brachio.reroot import wrap
 from brachio.robot import Robot
+from brachio.travel import hanging_pose
 
 
 def wrap_passive(robot: Robot, x: np.ndarray) -> np.ndarray:
@@ -118,7 +119,8 @@ def posture_guess(robot: Robot, x: np.ndarray, q_final: np.ndarray, knots: int, 
     folded the swing arm back onto the support arm.
     """
     a = robot.actuated
-    start, change = np.asarray(x[: robot.nq], dtype=float)[a], np.asarray(q_final, dtype=float)[a] - np.asarray(x[: robot.nq], dtype=float)[a]
+    start = np.asarray(x[: robot.nq], dtype=float)[a]
+    change = np.asarray(q_final, dtype=float)[a] - start
     span = knots * dt
 
     def law(k: int, state: np.ndarray) -> np.ndarray:
@@ -129,6 +131,12 @@ def posture_guess(robot: Robot, x: np.ndarray, q_final: np.ndarray, knots: int, 
         return np.clip(u, -robot.tau_max, robot.tau_max)
 
     return closed_loop_guess(robot, x, knots, dt, law)
+
+
+def swing_guess(robot: Robot, x: np.ndarray, target, knots: int, dt: float, stiffness: float, gain: float) -> np.ndarray:
+    """:func:`posture_guess` to the arms' V with the swing hand at ``target`` (the grip's frame) [m]
+    (:func:`brachio.travel.hanging_pose`): the first guess of a swing's plan from a catch."""
+    return posture_guess(robot, x, hanging_pose(robot.params, target), knots, dt, stiffness, gain)
 
 
 def closed_loop_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, law) -> np.ndarray:
@@ -145,4 +153,4 @@ def closed_loop_guess(robot: Robot, x: np.ndarray, knots: int, dt: float, law) -
     return us
 
 
-__all__ = ["brake_and_return", "brake_guess", "closed_loop_guess", "plannable", "posture_guess", "stopping_angles", "wrap_passive"]
+__all__ = ["brake_and_return", "brake_guess", "closed_loop_guess", "plannable", "posture_guess", "stopping_angles", "swing_guess", "wrap_passive"]

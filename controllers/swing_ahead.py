@@ -24,13 +24,13 @@ from brachio.impact import FloatingRobot
 from brachio.line import Line, Sphere
 from brachio.reroot import wrap
 from brachio.robot import Robot
-from brachio.travel import hanging_pose, other_root
+from brachio.travel import other_root
 
 from .arrival import add_arrival
 from .budget import Deadline
 from .nmpc import NMPC, NMPCSettings
-from .recovery import posture_guess
-from .under_line import HandUnderLine, bounded_here
+from .recovery import swing_guess
+from .under_line import HandUnderLine, swing_rows
 from .soft import QP_ITERATION_LIMITS
 from .solvers import proxsuite_stage
 
@@ -102,12 +102,12 @@ class SwingAhead:
             whether the shoulder is bounded too and the depth's window [m] round the grasps (None: everywhere);
             None for no such bound.
         posture: The PD gains (k_p [N·m/rad], k_d [N·m·s/rad]) of the plan's first guess, the actuated joints
-            taken to the arms' V at the target (:func:`~controllers.recovery.posture_guess`); None: zero torques.
+            taken to the arms' V at the target (:func:`~controllers.recovery.swing_guess`); None: zero torques.
             A plan that restarts after two failed refinements restarts from zero torques: the posture is an
             ansatz in the actuated joints only, and with the grip swinging its own way it can leave the hand
             over the line, where the first QPs fail (line-irregular seed 8, robot-1).
         under_line_spheres: On a line with spheres, the bound ``under_line`` in the swings with no sphere near
-            (:func:`~controllers.under_line.bounded_here`).
+            (:func:`~controllers.under_line.swing_rows`).
         arrival_shoulder: Where the plan has no such bound and passes no sphere, the shoulder under the line
             at its last knot (:class:`~controllers.arrival.ShoulderUnderLine`).
 
@@ -199,7 +199,7 @@ class SwingAhead:
         if self.us is None and self.posture is not None and not self._posed:
             # The plan's first start; its restarts after failures are from zero torques (docs/line.md, seventh session).
             self._posed = True
-            self.us = posture_guess(other, self.x0, hanging_pose(other.params, settings.target), self.knots, settings.dt, *self.posture)
+            self.us = swing_guess(other, self.x0, settings.target, self.knots, settings.dt, *self.posture)
         try:
             plan = self.nmpc.solve(self.x0, self.us, deadline=deadline, final_check=False)
         except (SolveFailed, ValueError, FloatingPointError):
@@ -220,9 +220,9 @@ class SwingAhead:
         self._built = self.grasp - 1  # the grasp the problem's rows are placed from (the line's windows)
         width, deceleration = self.arrival
         # The predicted grip is the grasp point itself, on the line; on a line with spheres as Brachiate decides.
-        bounded = self.under_line is not None and bounded_here(self.line, self.nmpc.settings.obstacles, self.under_line_spheres)
-        shoulder = self.arrival_shoulder and not (bounded or self.line.spheres_between(self.grasp - 1, self.grasp))
-        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, shoulder=shoulder)
+        bounded, at_arrival = swing_rows(self.line, self.nmpc.settings.obstacles, self.grasp - 1, self.grasp,
+                                         self.under_line is not None, self.under_line_spheres, self.arrival_shoulder)  # fmt: skip
+        add_arrival(self.nmpc.problem, width, self.settings.q_margin, deceleration, shoulder=at_arrival)
         if bounded:
             skip, depth, ramp, shoulder, window = self.under_line
             grip = float(self.line.point(self.grasp - 1)[0])  # the catch's grasp point, held in the planned swing

@@ -153,11 +153,20 @@ class HandUnderLine(FixedBounds):
                 rows[s:, 1, 1] = -self.shoulder * np.cos(data.xs[1 + s :, 0])
 
 
-def bounded_here(line: "Line", near: tuple, spheres_too: bool) -> bool:
-    """Whether a swing plan takes the bound: always on a line without spheres; on one with spheres only with
-    ``spheres_too`` and no sphere ``near`` the swing's grip (with their clearances the bound took line-sphere's
-    hand 0.48 m into its sphere, ``docs/line.md`` fifth session)."""
-    return not line.obstacles or (spheres_too and not near)
+def swing_rows(
+    line: "Line", near: tuple, first: int, second: int, rows: bool, spheres_too: bool, arrival_shoulder: bool
+) -> tuple[bool, bool]:  # fmt: skip
+    """Which line rows the plan of a swing from grasp ``first`` to ``second`` takes: ``(under, shoulder)``.
+
+    ``under``: the bound of this module (configured: ``rows``), always on a line without spheres, and on
+    one with spheres only with ``spheres_too`` and no sphere ``near`` the swing's grip (with their
+    clearances the bound took line-sphere's hand 0.48 m into its sphere, ``docs/line.md`` fifth session).
+    ``shoulder``: the shoulder under the line at the arrival only
+    (:class:`~controllers.arrival.ShoulderUnderLine`), with ``arrival_shoulder``, where the plan has no
+    such bound and the swing passes no sphere.
+    """
+    under = rows and (not line.obstacles or (spheres_too and not near))
+    return under, arrival_shoulder and not (under or line.spheres_between(first, second))
 
 
-__all__ = ["HandUnderLine", "bounded_here", "support_length"]
+__all__ = ["HandUnderLine", "support_length", "swing_rows"]
